@@ -83,9 +83,17 @@ def is_double_text(text: str) -> bool:
     return len(text) == max(DOUBLE_WIDTH, len(num)) and _DOUBLE.match(num) is not None
 
 
+#: Tokens (names, sources) already checked: a log repeats a few dozen of them.
+_GOOD_TOKENS: set[str] = set()
+
+
 def _check_token(what: str, text: str) -> str:
+    if type(text) is str and text in _GOOD_TOKENS:
+        return text
     if not isinstance(text, str) or not text or any(c.isspace() for c in text):
         raise ValueError(f"alog {what} must be a non-empty string without spaces, got {text!r}")
+    if len(_GOOD_TOKENS) < 100_000:
+        _GOOD_TOKENS.add(text)
     return text
 
 

@@ -24,6 +24,7 @@ import collections
 import contextlib
 import fnmatch
 import math
+import operator
 import threading
 import time
 from collections.abc import Callable
@@ -34,6 +35,8 @@ from bus.netconf import DEFAULT_PORT, NetConfig, make_zenoh_config, rendezvous_e
 from bus.wire import Message, WireError
 
 _OPEN_LOCK = threading.Lock()
+#: Delivery order of mail: (time, source, seq, name), as :meth:`Message.sort_key`.
+_SORT_KEY = operator.attrgetter("time", "source", "seq", "name")
 
 
 def direct(fn: Callable):
@@ -91,6 +94,7 @@ class Community:
         #: per-variable keys are guarded by Zenoh's access control); from ``net.security``.
         self.writers = dict(net.security.writers) if net and net.security else {}
         self.app = wire.check_name(app)
+        self._src_json = wire.json_text(self.app)
         self.community = wire.check_community(community)
         self.net = net or NetConfig()
         self.port = port
@@ -118,6 +122,9 @@ class Community:
         self._frame_sub = None
         self._callbacks: list[tuple[str, Callable[[Message], None]]] = []
         self._match_cache: dict[str, bool] = {}
+        #: Frame mode: a frame line's name (bytes) -> (name, for the mail queue, callbacks),
+        #: or None for a name nobody here registered (rebuilt on every registration).
+        self._routes: dict[bytes, tuple[str, bool, tuple] | None] = {}
         self._tick_listeners: list[Callable[[int, float], None]] = []
         self._joined = False
         self._timers: list[threading.Timer] = []
@@ -204,6 +211,17 @@ class Community:
         aux:
             Auxiliary source text (MOOS ``src:aux``).
         """
+        if self.frame_mode and type(value) is float and not aux \
+                and self._types.get(name) == "D":  # the common post of a lockstep tick
+            tt = self.time_fn() if t is None else float(t)
+            if math.isfinite(value) and math.isfinite(tt):
+                self._seq += 1
+                body = wire.encode_double(value, tt, self._src_json, self._seq)
+                self._frame.append(b"%s %s" % (name.encode(), body))
+                self._latest[name] = body
+                self.sent_counts[name] += 1
+                self.stats["sent"] += 1
+                return True
         pub = self._publishers.get(name)
         if pub is None and not self.frame_mode:
             pub = self._declare_publisher(wire.check_name(name))
@@ -268,6 +286,7 @@ class Community:
         keyexpr = wire.pattern_key(self.community, pattern)
         self._patterns.append((pattern, allow_nonfinite))
         self._match_cache.clear()
+        self._routes.clear()
         if callback is not None:
             self._callbacks.append((pattern, callback))
         self._ensure_frame_sub()
@@ -310,24 +329,23 @@ class Community:
         except WireError as exc:
             self._reject(exc.reason, str(exc))
             return
-        if self._patterns:
-            for app, frame in frames:
-                self._on_frame(frame, app)
+        if self._patterns and frames:
+            early: list[Message] = []  # admitted for callbacks, and wanted in the mail too
+            if self._callbacks:
+                for app, frame in frames:
+                    for m, cbs, mail in self._frame_messages(frame, app, True):
+                        for cb in cbs:
+                            cb(m)
+                        if mail:
+                            early.append(m)
+            if len(self._callbacks) < len(self._patterns):
+                self._mail.append((early, frames, 2))
+                self._mail_event.set()
         if k >= 0:  # k = -1: the master's last relay, not a tick
             if self._first_tick_t is None:
                 self._first_tick_t = t
             for fn in self._tick_listeners:
                 fn(k, t)
-
-    def _on_frame(self, payload: bytes, app: str) -> None:
-        if self._callbacks:
-            for m in self._frame_messages(payload, app):
-                for pat, cb in self._callbacks:
-                    if fnmatch.fnmatchcase(m.name, pat):
-                        cb(m)
-        if len(self._callbacks) < len(self._patterns):
-            self._mail.append((app, payload, 2))
-            self._mail_event.set()
 
     def _matches(self, name: str) -> bool:
         hit = self._match_cache.get(name)
@@ -336,15 +354,47 @@ class Community:
                                                 for p, _a in self._patterns)
         return hit
 
-    def _frame_messages(self, payload: bytes, app: str) -> list[Message]:
+    def _route(self, raw: bytes) -> tuple[str, bool, tuple] | None:
+        """Where a frame line named ``raw`` goes: (name, to the mail queue, its callbacks)."""
+        name = raw.decode("utf-8", "replace")
+        route = None
+        if self._matches(name):
+            cbs = tuple(cb for pat, cb in self._callbacks if fnmatch.fnmatchcase(name, pat))
+            cb_pats = {pat for pat, _cb in self._callbacks}
+            mail = any(fnmatch.fnmatchcase(name, p) for p, _a in self._patterns
+                       if p not in cb_pats)
+            route = (name, mail, cbs)
+        self._routes[raw] = route
+        return route
+
+    def _frame_messages(self, payload: bytes, app: str, callbacks: bool = False) -> list:
+        """The accepted messages of a frame for the mail queue (``callbacks=False``), or with
+        ``callbacks=True`` ``(message, callbacks, also_mail)`` for those with callbacks.
+
+        Each message is admitted (duplicate, type and finiteness checks) once: by the callback
+        pass (at the tick, on Zenoh's thread) if a callback registration matches it, else by
+        the mail pass (:meth:`fetch_mail`).
+        """
         out = []
         writers = self.writers
-        for name, body in wire.frame_lines(payload):
-            if not self._matches(name):
+        routes = self._routes
+        for line in payload.split(b"\n")[1:]:
+            sp = line.find(b" ")
+            if sp <= 0:
+                continue
+            raw = line[:sp]
+            route = routes.get(raw, False)
+            if route is False:
+                route = self._route(raw)
+            if route is None:
+                continue
+            name, mail, cbs = route
+            if (not cbs) if callbacks else (cbs or not mail):
                 continue
             if writers and name in writers and app not in writers[name]:
                 self._reject("acl", f"{name} in the frame of {app}: not a writer of it")
                 continue
+            body = line[sp + 1:]
             try:
                 m = wire.decode_fast(name, body, self.time_fn)
             except WireError as exc:
@@ -352,7 +402,7 @@ class Community:
                 continue
             m = self._admit(m, body, False)
             if m is not None:
-                out.append(m)
+                out.append((m, cbs, mail) if callbacks else m)
         return out
 
     def _ask_history(self, keyexpr: str, callback: Callable[[Message], None] | None) -> None:
@@ -421,25 +471,21 @@ class Community:
         got = self._held
         while q:
             key, payload, how = q.popleft()
-            if how == 2:
-                if len(self._callbacks) < len(self._patterns):
-                    got.extend(m for m in self._frame_messages(payload, key)
-                               if not self._callback_only(m.name))
+            if how == 2:  # a tick's relayed frames: [(app, frame), ...]
+                got.extend(key)  # those its callback pass admitted already
+                for app, frame in payload:
+                    got.extend(self._frame_messages(frame, app))
                 continue
             m = self._accept(key, payload, bool(how))
             if m is not None:
                 got.append(m)
-        if until is None:
+        if until is None or not got or max(m.time for m in got) <= until:
             out, self._held = got, []
         else:
             out = [m for m in got if m.time <= until]
             self._held = [m for m in got if m.time > until]
-        out.sort(key=Message.sort_key)
+        out.sort(key=_SORT_KEY)
         return out
-
-    def _callback_only(self, name: str) -> bool:
-        mail = [p for p, _a in self._patterns if p not in {c for c, _ in self._callbacks}]
-        return not any(fnmatch.fnmatchcase(name, p) for p in mail)
 
     def wait_mail(self, timeout: float) -> bool:
         """Block up to ``timeout`` s until mail arrives; True if there is some."""

@@ -132,13 +132,26 @@ def kind_of(value: object) -> str:
 _json_str = json.encoder.encode_basestring_ascii
 
 
+def json_text(text: str) -> str:
+    """``text`` as a JSON string literal (quoted, escaped)."""
+    return _json_str(text)
+
+
+def encode_double(v: float, t: float, src_json: str, seq: int) -> bytes:
+    """The canonical payload of a finite double without aux (what :func:`encode` gives).
+
+    ``v`` and ``t`` must be finite floats; ``src_json`` is the source as a JSON literal
+    (:func:`json_text`).
+    """
+    return f'{{"v":{v!r},"k":"D","t":{t!r},"src":{src_json},"seq":{seq}}}'.encode()
+
+
 def encode(msg: Message) -> bytes:
     """Encode ``msg`` as JSON payload bytes (NaN/inf are written as ``NaN``/``Infinity``)."""
     if msg.kind == "D" and not msg.aux:
         v = float(msg.value)
         if math.isfinite(v) and math.isfinite(msg.time):  # fast path: the common case
-            return (f'{{"v":{v!r},"k":"D","t":{float(msg.time)!r},"src":{_json_str(msg.source)},'
-                    f'"seq":{msg.seq}}}').encode()
+            return encode_double(v, float(msg.time), json_text(msg.source), msg.seq)
     if msg.kind == "B":
         v: object = base64.b64encode(bytes(msg.value)).decode("ascii")
     elif msg.kind == "D":

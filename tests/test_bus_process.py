@@ -178,6 +178,10 @@ def run_lockstep(tmp_path, community, port, tag, ticks=60):
     procs.busapp("pinger", "pb", json.dumps({"prefix": "B", "app_tick": 10, "listen_to": "A_*"}),
                  *lock)
     with Community("master", community, port=port) as c:
+        # an observer of the relayed frames: a callback on A_N and mail on A_* overlap
+        cb_got = []
+        c.register("A_N", callback=cb_got.append, history=False)
+        c.register("A_*", history=False)
         m = LockstepMaster(c.session, community, 0.05, ["rec", "slow", "pa", "pb"])
         assert m.wait_ready(10.0) == []
         stop = threading.Event()
@@ -187,7 +191,12 @@ def run_lockstep(tmp_path, community, port, tag, ticks=60):
         m.flush()
         time.sleep(0.3)
         m.close()
+        mail = c.fetch_mail()
     procs.close()
+    # each message reaches each of its deliveries once: the callback, and the mail
+    run_lockstep.observer = ([(x.time, x.value) for x in cb_got],
+                             [(x.time, x.value) for x in mail if x.name == "A_N"],
+                             {x.name for x in mail})
     run_lockstep.slow = [(r["at"], r["t"], r["name"], r["v"], r["src"]) for r in records(slow)]
     return [(r["at"], r["t"], r["name"], r["v"], r["src"]) for r in records(out)]
 
@@ -199,6 +208,10 @@ def test_lockstep_gives_identical_message_sequences(tmp_path, community, port):
     two = run_lockstep(tmp_path, community + "x", free_port(), "2")
     assert len(one) > 100
     assert one == two
+    cb_an, mail_an, mail_names = run_lockstep.observer
+    assert len(cb_an) >= 55 and cb_an == mail_an  # 60 ticks of pa at 20 Hz, the last unsent
+    assert [v for _t, v in cb_an] == [float(n) for n in range(1, len(cb_an) + 1)]
+    assert mail_names == {"A_N", "A_S", "A_B", "A_GOT"}
     # each app sees exactly the mail posted before its tick: pa (every tick) at t sees pb's
     # posts of t - 0.05 at the latest; the recorder sees everything up to its previous tick
     seen_at = {}
