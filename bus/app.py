@@ -17,6 +17,7 @@ and rejection counts, config and run warnings (MOOS AppCast style).
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import json
 import signal
 import sys
@@ -30,6 +31,9 @@ from bus.community import Community
 from bus.config import ConfigError, describe, example, from_mapping, plain
 from bus.netconf import DEFAULT_PORT, NetConfig, security_from_file
 from bus.wire import Message
+
+#: Seconds an app may take to close its Zenoh session after ``on_shutdown`` (then it exits 1).
+CLOSE_TIMEOUT_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -289,34 +293,40 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
     time_fn = real.now if real is not None else (lambda: follower.t if follower else 0.0)
     tick_rate = float(getattr(config, "app_tick", 10.0))
     period = max(1, round(1.0 / (tick_rate * args.tick)))  # lockstep: ticks per iteration
-    with Community(name, args.community, net=net, port=args.port, time_fn=time_fn,
-                   frame_mode=args.clock == "lockstep", period=period) as com:
-        app = cls(config, com, name)
-        if real is not None:
-            app.time_origin = real.origin
-        elif args.time_origin is not None:
-            app.time_origin = args.time_origin
-        try:
-            app.on_start_up()
-        except (ConfigError, ValueError) as exc:
-            print(f"{name}: error: {exc}", file=sys.stderr)
-            return 2
-        try:
+    try:
+        with Community(name, args.community, net=net, port=args.port, time_fn=time_fn,
+                       frame_mode=args.clock == "lockstep", period=period) as com:
+            app = cls(config, com, name)
             if real is not None:
-                _loop_real(app, com, real, tick_rate, stop)
-            else:
-                follower = LockstepFollower(com, args.community, name, period)
-                try:
+                app.time_origin = real.origin
+            elif args.time_origin is not None:
+                app.time_origin = args.time_origin
+            try:
+                app.on_start_up()
+            except (ConfigError, ValueError) as exc:
+                print(f"{name}: error: {exc}", file=sys.stderr)
+                return 2
+            try:
+                if real is not None:
+                    _loop_real(app, com, real, tick_rate, stop)
+                else:
+                    follower = LockstepFollower(com, args.community, name, period)
                     _loop_lockstep(app, com, follower, args.tick, stop)
-                finally:
+            finally:
+                app.on_shutdown()
+                st = com.stats
+                print(f"{name}: stopped at t={app.t:.3f} after {app.iterations} iterations; "
+                      f"posted {st.get('sent', 0)}, received {st.get('received', 0)}, rejected "
+                      f"{ {k[9:]: v for k, v in st.items() if k.startswith('rejected_')} }",
+                      file=sys.stderr, flush=True)
+                # Last resort against a hang in closing the session (a stuck Zenoh call would
+                # keep the process past its SIGTERM budget): faulthandler's own thread needs
+                # no GIL; it prints every thread's stack to the log and exits with status 1.
+                faulthandler.dump_traceback_later(CLOSE_TIMEOUT_S, exit=True)
+                if follower is not None:
                     follower.close()
-        finally:
-            app.on_shutdown()
-            st = com.stats
-            print(f"{name}: stopped at t={app.t:.3f} after {app.iterations} iterations; "
-                  f"posted {st.get('sent', 0)}, received {st.get('received', 0)}, rejected "
-                  f"{ {k[9:]: v for k, v in st.items() if k.startswith('rejected_')} }",
-                  file=sys.stderr, flush=True)
+    finally:
+        faulthandler.cancel_dump_traceback_later()
     return 0
 
 
@@ -338,9 +348,11 @@ def _loop_real(app: App, com: Community, clock: RealClock, rate: float,
 
 def _loop_lockstep(app: App, com: Community, follower: LockstepFollower, dt: float,
                    stop: threading.Event) -> None:
-    while follower.next_tick(stop):
+    def tick() -> None:
         app.step(follower.t, com.fetch_mail(until=follower.t - dt / 2))
         follower.finish(com.take_frame())
+
+    follower.run_inline(tick, stop)  # each tick runs on the thread that delivers it
 
 
 def main_for(cls: type[App]) -> None:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -100,11 +101,68 @@ class LockstepFollower:
         com.add_tick_listener(self._on_tick)
         self._done_pub = _reliable_publisher(self.session, f"{self.base}/done/{app}")
         self._started = False
+        self._inline: Callable[[], None] | None = None
+        self._run_lock = threading.Lock()
+        self._halted = False
+        self.error: BaseException | None = None
+        self._stop: threading.Event | None = None
 
     def _on_tick(self, k: int, t: float) -> None:
+        if self._inline is not None:
+            self._run_tick(k, t)
+            return
         with self._cond:
             self._ticks.append((k, t))
             self._cond.notify_all()
+
+    def _run_tick(self, k: int, t: float) -> None:
+        """Inline mode: run the app's tick here, on the thread that delivered the tick."""
+        self._started = True
+        if k % self.period != 0:
+            return
+        with self._run_lock:
+            if self._halted:
+                return
+            self.k, self.t = k, t
+            try:
+                self._inline()
+            except BaseException as exc:  # the main thread re-raises it
+                self.error, self._halted = exc, True
+                if self._stop is not None:
+                    self._stop.set()
+
+    def run_inline(self, body: Callable[[], None], stop: threading.Event,
+                   announce_every: float = 0.2, halt_timeout: float = 1.0) -> None:
+        """Run ``body()`` at each of this app's ticks until ``stop`` is set.
+
+        ``body`` runs on the Zenoh thread that delivers the tick, right after the tick's mail
+        is queued, so a tick costs no wake-up of another thread (a tick's work is short; the
+        app has nothing else to do meanwhile). ``self.k`` and ``self.t`` hold the tick. This
+        thread announces the app until the first tick, then waits for ``stop``; on return no
+        ``body`` is running or will run (unless one has been stuck for ``halt_timeout`` s,
+        which is reported on stderr). An exception raised by ``body`` is re-raised here.
+
+        A body's only network call is the put of its frame, to the master: one small express
+        message per tick, which Zenoh's queue of that link always has room for, so the put
+        does not wait for the Zenoh thread it runs on.
+        """
+        self._stop = stop
+        self._inline = body
+        last_announce = 0.0
+        while not stop.is_set():
+            if not self._started and time.monotonic() - last_announce > announce_every:
+                self.announce()
+                last_announce = time.monotonic()
+            stop.wait(0.05)
+        if self._run_lock.acquire(timeout=halt_timeout):
+            self._halted = True
+            self._run_lock.release()
+        else:
+            self._halted = True
+            print(f"{self.app}: warning: a tick still running {halt_timeout} s after the stop",
+                  file=sys.stderr, flush=True)
+        if self.error is not None:
+            raise self.error
 
     def announce(self) -> None:
         """Put ``ready/<app>`` with this app's period (repeated until the first tick)."""
@@ -160,14 +218,19 @@ class LockstepMaster:
         Tick length (s of community time).
     expected:
         Names of the apps that must be ready before the first tick.
+    local:
+        The :class:`bus.community.Community` of this process, if it observes the ticks: it
+        is handed each tick's frames directly (make it with ``relay_ticks=False``).
     """
 
-    def __init__(self, session, community: str, dt: float, expected: list[str]) -> None:
+    def __init__(self, session, community: str, dt: float, expected: list[str],
+                 local=None) -> None:
         import zenoh
 
         if not 0.0 < dt <= 10.0:
             raise ValueError(f"lockstep tick must be in (0, 10] s, got {dt}")
         self.session = session
+        self.local = local
         self.dt = float(dt)
         self.base = f"{wire.PREFIX}/{community}/clock"
         self.expected = set(expected)
@@ -178,6 +241,9 @@ class LockstepMaster:
         #: Per period (ticks): the frames since that period's last tick (sent at its next one).
         self._pending: dict[int, list[tuple[str, bytes]]] = {}
         self._outstanding: set[str] = set()
+        #: Inline mode (:meth:`run_inline`): whether to start the tick after ``t``, or None.
+        self._keep_going: Callable[[float], bool] | None = None
+        self._sending = False
         self._app_pubs: dict[int, object] = {}
         #: Per app: summed seconds from a tick's publication to the app's end-of-tick frame.
         self.latency: dict[str, float] = {}
@@ -218,8 +284,10 @@ class LockstepMaster:
             self.done[name] = max(k, self.done.get(name, -1))
             if name in self._outstanding and k >= self.k:
                 self._outstanding.discard(name)
-                if not self._outstanding:
+                if not self._outstanding and self._keep_going is None:
                     self._cond.notify_all()  # the last of the tick: wake the master once
+        if self._keep_going is not None and not self._outstanding:
+            self._advance()
 
     def _on_alive(self, sample) -> None:
         name = str(sample.key_expr).rsplit("/", 1)[-1]
@@ -233,6 +301,8 @@ class LockstepMaster:
             else:
                 self.dead.discard(name)  # back (restarted); it announces its period again
             self._cond.notify_all()
+        if self._keep_going is not None and not self._outstanding:
+            self._advance()
 
     def wait_ready(self, timeout: float, settle: float = 0.3) -> list[str]:
         """Wait until every expected app announced itself; returns the missing ones (if any)."""
@@ -251,16 +321,9 @@ class LockstepMaster:
 
         Returns False if an app neither finished nor died within ``timeout`` s.
         """
-        self.k += 1
-        k = self.k
-        t = round(k * self.dt, 9)
         with self._cond:
+            k, t, frames, deliveries = self._prepare()
             scheduled = [a for a, p in self.periods.items() if k % p == 0]
-            frames, self._frames = sorted(self._frames), []
-            deliveries = self._take_pending(frames, [p for p in self._pending if k % p == 0])
-            self._outstanding = {a for a in scheduled
-                                 if a not in self.dead and self.done.get(a, -1) < k}
-        self._tick_sent = time.perf_counter()
         self._send(k, t, frames, deliveries)
         deadline = time.monotonic() + timeout
         with self._cond:
@@ -273,6 +336,85 @@ class LockstepMaster:
                     return False
                 self._cond.wait(0.05)
         return True
+
+    def _prepare(self) -> tuple[int, float, list, dict[int, list]]:
+        """Start tick ``k + 1`` (locked): its frames, deliveries and the apps it waits for."""
+        self.k += 1
+        k = self.k
+        frames, self._frames = sorted(self._frames), []
+        deliveries = self._take_pending(frames, [p for p in self._pending if k % p == 0])
+        self._outstanding = {a for a, p in self.periods.items() if k % p == 0
+                             and a not in self.dead and self.done.get(a, -1) < k}
+        self._tick_sent = time.perf_counter()
+        return k, round(k * self.dt, 9), frames, deliveries
+
+    def _advance(self) -> None:
+        """Inline mode: start the next tick if the current one is complete (any thread).
+
+        Called by the callback that completes a tick (the last frame, or a death), so ticks
+        follow one another with no wake-up of the main thread. One thread sends at a time;
+        a tick completed while another thread was sending is started by that thread.
+        """
+        while True:
+            with self._cond:
+                keep = self._keep_going
+                if keep is None or self._sending or self._outstanding:
+                    return
+                if not keep(self.t):
+                    self._keep_going = None
+                    self._cond.notify_all()
+                    return
+                self._sending = True
+                k, t, frames, deliveries = self._prepare()
+            try:
+                self._send(k, t, frames, deliveries)
+            finally:
+                with self._cond:
+                    self._sending = False
+                    if self._keep_going is None:
+                        self._cond.notify_all()  # run_inline may wait for the last send
+
+    def run_inline(self, keep_going: Callable[[float], bool], stop: threading.Event,
+                   on_poll: Callable[[float], None] | None = None, poll: float = 0.05,
+                   stall_timeout: float = 10.0) -> bool:
+        """Tick while ``keep_going(t)`` is true after each complete tick at ``t``.
+
+        Each tick is started by the Zenoh callback that completes the previous one (the
+        last app's frame, or its death), so the master's main thread is not woken per tick:
+        it calls ``on_poll(t)`` every ``poll`` s (watchdog, progress) and returns when
+        ``keep_going`` said no or ``stop`` was set (True), or when no tick completed for
+        ``stall_timeout`` s (False). ``keep_going`` runs on Zenoh's thread: keep it short.
+        The same sequence of ticks as :meth:`step` in a loop, so runs stay deterministic.
+        """
+        def keep(t: float) -> bool:
+            return not stop.is_set() and keep_going(t)
+
+        with self._cond:
+            self._keep_going = keep
+        self._advance()
+        last_k, last_change, ok = self.k, time.monotonic(), True
+        with self._cond:
+            while self._keep_going is not None:
+                self._cond.wait(poll)
+                if self._keep_going is None:
+                    break
+                k = self.k
+                self._cond.release()
+                try:
+                    if on_poll is not None:
+                        on_poll(self.t)
+                finally:
+                    self._cond.acquire()
+                now = time.monotonic()
+                if k != last_k:
+                    last_k, last_change = k, now
+                elif now - last_change > stall_timeout or stop.is_set():
+                    ok = stop.is_set()
+                    break
+            self._keep_going = None
+            while self._sending:
+                self._cond.wait(poll)
+        return ok
 
     def wait_done(self, timeout: float) -> bool:
         """Wait until every live app scheduled at the last tick has sent its frame."""
@@ -311,6 +453,8 @@ class LockstepMaster:
     def _send(self, k: int, t: float, frames: list, deliveries: dict[int, list]) -> None:
         """Put the observers' tick and each scheduled period group's tick message."""
         everything = wire.encode_tick(k, t, frames)
+        if self.local is not None:
+            self.local.deliver_tick(k, t, frames)
         self._tick_pub.put(everything)
         for p, mine in sorted(deliveries.items()):
             pub = self._app_pubs.get(p)

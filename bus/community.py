@@ -76,6 +76,9 @@ class Community:
     period:
         Lockstep: the app's period in ticks; it receives the ticks of its period group only
         (``clock/tick/p<period>``). Members not in frame mode receive every tick.
+    relay_ticks:
+        Subscribe to the lockstep ticks' relayed frames (False in the process of the
+        master, which hands them over with :meth:`deliver_tick`).
     """
 
     def __init__(
@@ -89,6 +92,7 @@ class Community:
         retain_received: bool = True,
         frame_mode: bool = False,
         period: int = 1,
+        relay_ticks: bool = True,
     ) -> None:
         #: Variable -> apps allowed to post it, checked on relayed lockstep frames (the
         #: per-variable keys are guarded by Zenoh's access control); from ``net.security``.
@@ -101,6 +105,7 @@ class Community:
         self.time_fn = time_fn
         self.retain_received = retain_received
         self.period = max(1, int(period))
+        self.relay_ticks = relay_ticks
         self._session = None
         self._publishers: dict[str, object] = {}
         self._subs: list[object] = []
@@ -316,7 +321,7 @@ class Community:
         self._ensure_frame_sub()
 
     def _ensure_frame_sub(self) -> None:
-        if self._frame_sub is None:
+        if self._frame_sub is None and self.relay_ticks:
             # a lockstep app gets its period group's ticks only; observers every tick's frames
             key = f"{wire.PREFIX}/{self.community}/clock/tick"
             self._frame_sub = self.session.declare_subscriber(
@@ -329,6 +334,12 @@ class Community:
         except WireError as exc:
             self._reject(exc.reason, str(exc))
             return
+        self.deliver_tick(k, t, frames)
+
+    def deliver_tick(self, k: int, t: float, frames: list[tuple[str, bytes]]) -> None:
+        """File a lockstep tick's relayed frames ``[(app, frame), ...]``, then pass the tick
+        ``(k, t)`` to the tick listeners (called for each tick message; ``k = -1``: the
+        master's last relay). The lockstep master calls it directly for its own process."""
         if self._patterns and frames:
             early: list[Message] = []  # admitted for callbacks, and wanted in the mail too
             if self._callbacks:

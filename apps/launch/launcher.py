@@ -150,10 +150,11 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
         net = (NetConfig(mode="router", listen=(f"tcp/127.0.0.1:{port}",),
                          security=security_from_file(str(secure["launch"]))) if secure else None)
         with Community("launch", community, port=port, retain_received=False, net=net,
-                       time_fn=lambda: (time.time() - origin) * clock.warp) as com:
+                       time_fn=lambda: (time.time() - origin) * clock.warp,
+                       relay_ticks=clock.mode != "lockstep") as com:
             com.watch_alive(lambda app, up, _t: alive.add(app) if up else alive.discard(app))
             com.register("MISSION_DONE", callback=lambda m: done.append(str(m.value)))
-            master = (LockstepMaster(com.session, community, clock.tick, list(procs))
+            master = (LockstepMaster(com.session, community, clock.tick, list(procs), local=com)
                       if clock.mode == "lockstep" else None)
             for p in procs.values():
                 p.start()
@@ -307,23 +308,19 @@ def _run(mission, master, watch, done, res, stop, progress, origin) -> None:
     last_report = time.monotonic()
     t = 0.0
     if master is not None:
-        k = 0
-        while not stop.is_set() and not done and master.t < mission.timeout_s:
-            if not master.step(stop, timeout=10.0):
-                if stop.is_set():
-                    break
-                res.ended = "lockstep stalled (an app neither finished its tick nor died)"
-                progress(f"launch: {res.ended}")
-                return
-            k += 1
-            t = master.t
-            if k % 5 == 0 or master.dead:
-                watch.check(t)
-            if watch.over(t):
-                break
+        def on_poll(t: float) -> None:  # the main thread, every 50 ms of wall time
+            nonlocal last_report
+            watch.check(t)
             if time.monotonic() - last_report > 2.0:
                 last_report = time.monotonic()
                 progress(f"launch: t = {t:7.1f} s")
+
+        # ticks follow one another on Zenoh's thread; this thread watches the processes
+        if not master.run_inline(lambda t: not done and t < mission.timeout_s
+                                 and not watch.over(t), stop, on_poll, stall_timeout=10.0):
+            res.ended = "lockstep stalled (an app neither finished its tick nor died)"
+            progress(f"launch: {res.ended}")
+            return
     else:
         while not stop.is_set() and not done:
             t = (time.time() - origin) * mission.clock.warp
