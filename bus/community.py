@@ -130,6 +130,8 @@ class Community:
         #: Frame mode: a frame line's name (bytes) -> (name, for the mail queue, callbacks),
         #: or None for a name nobody here registered (rebuilt on every registration).
         self._routes: dict[bytes, tuple[str, bool, tuple] | None] = {}
+        #: Frame mode: finds the lines of registered names (:func:`bus.wire.frame_scanner`).
+        self._scan = None
         self._tick_listeners: list[Callable[[int, float], None]] = []
         self._joined = False
         self._timers: list[threading.Timer] = []
@@ -292,6 +294,7 @@ class Community:
         self._patterns.append((pattern, allow_nonfinite))
         self._match_cache.clear()
         self._routes.clear()
+        self._scan = None
         if callback is not None:
             self._callbacks.append((pattern, callback))
         self._ensure_frame_sub()
@@ -389,11 +392,11 @@ class Community:
         out = []
         writers = self.writers
         routes = self._routes
-        for line in payload.split(b"\n")[1:]:
-            sp = line.find(b" ")
-            if sp <= 0:
-                continue
-            raw = line[:sp]
+        scan = self._scan
+        if scan is None:
+            scan = self._scan = wire.frame_scanner([p for p, _a in self._patterns])
+        for hit in scan.finditer(payload):
+            raw, v, t, src, seq, body = hit.groups()
             route = routes.get(raw, False)
             if route is False:
                 route = self._route(raw)
@@ -405,12 +408,15 @@ class Community:
             if writers and name in writers and app not in writers[name]:
                 self._reject("acl", f"{name} in the frame of {app}: not a writer of it")
                 continue
-            body = line[sp + 1:]
-            try:
-                m = wire.decode_fast(name, body, self.time_fn)
-            except WireError as exc:
-                self._reject(exc.reason, str(exc))
-                continue
+            if v is not None:  # a canonical double, parsed by the scan
+                body = hit.group(0)[len(raw) + 1:]
+                m = Message(name, float(v), "D", float(t), src.decode(), "", int(seq))
+            else:
+                try:
+                    m = wire.decode_fast(name, body, self.time_fn)
+                except WireError as exc:
+                    self._reject(exc.reason, str(exc))
+                    continue
             m = self._admit(m, body, False)
             if m is not None:
                 out.append((m, cbs, mail) if callbacks else m)

@@ -294,6 +294,25 @@ _CANONICAL_D = re.compile(rb'\{"v":(' + _NUM + rb'),"k":"D","t":(' + _NUM
                           + rb'),"src":"([A-Za-z0-9_.\-]*)","seq":(0|[1-9][0-9]*)\}')
 
 
+_CANONICAL_BODY = (rb'\{"v":(' + _NUM + rb'),"k":"D","t":(' + _NUM
+                   + rb'),"src":"([A-Za-z0-9_.\-]*)","seq":(0|[1-9][0-9]*)\}')
+
+
+def frame_scanner(patterns: list[str]) -> re.Pattern[bytes]:
+    """A regular expression that finds the posts of a frame whose names match ``patterns``.
+
+    ``patterns`` are MOOS-style (``*`` matches any name characters). ``finditer`` over a
+    frame yields one match per wanted post, in order, with groups (name, value, time,
+    source, seq) for a canonical double (:func:`encode_double`) and the payload in group 6
+    for anything else; the lines of other variables are skipped at C speed.
+    """
+    alts = [b"[A-Za-z0-9_.\\-]*".join(re.escape(part).encode() for part in p.split("*"))
+            for p in patterns]
+    names = b"|".join(alts) or b"(?!)"
+    return re.compile(rb"^(?=[A-Za-z_])(" + names + rb") (?:" + _CANONICAL_BODY
+                      + rb"|(.*))$", re.M)
+
+
 def decode_fast(name: str, payload: bytes, now: float | Callable[[], float]) -> Message:
     """:func:`decode`, with quick paths for well-formed doubles from this package.
 

@@ -103,3 +103,28 @@ def test_decode_fast_canonical_path_equals_the_json_path():
     for p in (b'{"v":5,"k":"D","t":1.0,"src":"s","seq":1}', b'{"v":1.0,"k":"D","t":1.0,'
               b'"src":"s","aux":"a","seq":1}', b'{"v":"hi","k":"S","t":1.0,"src":"s","seq":1}'):
         assert wire.decode_fast("X", p, 0.0) == wire.decode("X", p, 0.0)
+
+
+def test_frame_scanner_finds_only_registered_posts_in_order():
+    rng = np.random.default_rng(7)
+    names = ["NAV_HEADING", "NAV_X", "FOO", "DESIRED_HEADING", "DESIRED_HEADINGS", "A.B-C"]
+    posts = []
+    for i in range(200):
+        name = names[int(rng.integers(len(names)))]
+        kind = rng.integers(3)
+        value = (float(rng.normal() * 10.0 ** int(rng.integers(-8, 9))) if kind == 0 else
+                 f"s {i}\nline" if kind == 1 else bytes([i % 256]))
+        posts.append(Message(name, value, wire.kind_of(value), 0.1 * i, "sim", "", i + 1))
+    frame = wire.encode_frame(4, [wire.frame_line(m) for m in posts])
+    scan = wire.frame_scanner(["NAV_*", "DESIRED_HEADING", "A.B-C"])
+    got = []
+    for hit in scan.finditer(frame):
+        raw, v, t, src, seq, body = hit.groups()
+        if v is not None:  # a canonical double: parsed by the scan itself
+            got.append(Message(raw.decode(), float(v), "D", float(t), src.decode(), "", int(seq)))
+        else:
+            got.append(wire.decode(raw.decode(), body, 0.0))
+    want = [m for m in posts if m.name.startswith("NAV_") or m.name in ("DESIRED_HEADING",
+                                                                         "A.B-C")]
+    assert len(want) > 60 and got == want
+    assert list(wire.frame_scanner([]).finditer(frame)) == []
