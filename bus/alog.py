@@ -247,6 +247,8 @@ class AlogWriter:
         self.mark_datatype = bool(mark_datatype)
         self.fsync = bool(fsync)
         self.lines = 0
+        #: (name, src, aux) -> the checked, padded name and source fields of a line.
+        self._mids: dict[tuple, str] = {}
         self._blog_fd: int | None = None
         self._blog_pos = 0
         self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
@@ -310,8 +312,19 @@ class AlogWriter:
         :func:`_write_all` completes).
         """
         parts = []
+        mids = self._mids
+        td, dd = self.time_decimals, self.double_decimals
         for name, t, value, src, aux in items:
-            fields = format_fields(t, name, src, aux, time_decimals=self.time_decimals)
+            if type(value) is float and type(t) is float and not self.mark_datatype \
+                    and math.isfinite(t):  # the common line: a double
+                mid = mids.get((name, src, aux))
+                if mid is None:
+                    mid = format_fields(0.0, name, src, aux)[TIME_WIDTH + 1:]
+                    if len(mids) < 100_000:
+                        mids[(name, src, aux)] = mid
+                parts.append(f"{t:<{TIME_WIDTH}.{td}f} {mid}{value:<{DOUBLE_WIDTH}.{dd}f} \n")
+                continue
+            fields = format_fields(t, name, src, aux, time_decimals=td)
             if isinstance(value, (bytes, bytearray, memoryview)):
                 parts.append(fields + self._write_binary(fields, bytes(value)) + "\n")
             else:

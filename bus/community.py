@@ -395,6 +395,9 @@ class Community:
         scan = self._scan
         if scan is None:
             scan = self._scan = wire.frame_scanner([p for p, _a in self._patterns])
+        last, types, name_time = self._last, self._types, self._name_time
+        retain = self._latest if self.retain_received else None
+        me, ok = self.app, 0
         for hit in scan.finditer(payload):
             raw, v, t, src, seq, body = hit.groups()
             route = routes.get(raw, False)
@@ -408,6 +411,22 @@ class Community:
             if writers and name in writers and app not in writers[name]:
                 self._reject("acl", f"{name} in the frame of {app}: not a writer of it")
                 continue
+            if v is not None and types.get(name) == "D":
+                # A canonical double (finite: the scan's number syntax has no NaN/inf), of a
+                # variable known to be a double: :meth:`_admit` inlined (the frame's hot path).
+                t, src, seq = float(t), src.decode(), int(seq)
+                prev = last.get((name, src))
+                if prev is not None and seq <= prev[0] and t <= prev[1]:
+                    continue
+                last[(name, src)] = (seq, t)
+                if t > name_time.get(name, -math.inf):
+                    name_time[name] = t
+                if retain is not None and src != me:
+                    retain[name] = hit.group(0)[len(raw) + 1:]
+                ok += 1
+                m = Message(name, float(v), "D", t, src, "", seq)
+                out.append((m, cbs, mail) if callbacks else m)
+                continue
             if v is not None:  # a canonical double, parsed by the scan
                 body = hit.group(0)[len(raw) + 1:]
                 m = Message(name, float(v), "D", float(t), src.decode(), "", int(seq))
@@ -420,6 +439,8 @@ class Community:
             m = self._admit(m, body, False)
             if m is not None:
                 out.append((m, cbs, mail) if callbacks else m)
+        if ok:
+            self.stats["received"] += ok
         return out
 
     def _ask_history(self, keyexpr: str, callback: Callable[[Message], None] | None) -> None:

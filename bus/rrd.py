@@ -249,6 +249,33 @@ class RrdWriter:
         self._pending += 1
         self.poll()
 
+    def log_many(self, items) -> None:
+        """:meth:`log_message` for each ``(name, t, value, src)``, then one :meth:`poll`."""
+        if self._rec is None:
+            raise ValueError("RrdWriter is closed")
+        buf = self._buf
+        n = 0
+        for name, t, value, src in items:
+            if type(value) is float:
+                kind = "double"
+            elif isinstance(value, (bytes, bytearray, memoryview)):
+                kind, value = "binary", bytes(value)
+            elif isinstance(value, str):
+                kind = "string"
+            else:
+                kind, value = "double", float(value)
+            b = buf.get((name, kind))
+            if b is None:
+                b = buf[(name, kind)] = _Buffer()
+            b.times.append(float(t))
+            b.values.append(value)
+            b.sources.append(str(src))
+            b.seqs.append(self.seq + n)
+            n += 1
+        self.seq += n
+        self._pending += n
+        self.poll()
+
     def poll(self) -> None:
         """Send the buffers if ``buffer_s`` has passed (or ``max_rows`` are waiting)."""
         if self._pending and (

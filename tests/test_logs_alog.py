@@ -232,3 +232,26 @@ def test_cut_last_line_is_a_warning_not_an_error(tmp_path):
     log = read_alog(p)
     np.testing.assert_array_equal(log["A"].values, [1.0, 2.0])
     assert "no newline" in log.warnings[0]
+
+
+def test_write_many_writes_the_same_lines_as_write(tmp_path):
+    rng = np.random.default_rng(11)
+    items = []
+    for i in range(300):
+        name = ["NAV_X", "A_LONG_VARIABLE_NAME_OVER_20", "HELM_STATE"][i % 3]
+        value = (float(rng.normal() * 10.0 ** int(rng.integers(-6, 12))) if i % 4
+                 else f"text {i}" if i % 8 else int(rng.integers(-5, 5)))
+        t = float(i * 0.1 + rng.uniform(0, 1e4 if i % 50 == 0 else 1))
+        items.append((name, t, value, ["sim", "a_source_longer_than_15"][i % 2],
+                      None if i % 5 else "aux"))
+    one, many = AlogWriter(tmp_path / "one.alog", logstart=0.0, opened="x", log_file="f"), \
+        AlogWriter(tmp_path / "many.alog", logstart=0.0, opened="x", log_file="f")
+    for it in items:
+        one.write(*it)
+    many.write_many(items[:150])
+    many.write_many(iter(items[150:]))
+    one.close()
+    many.close()
+    assert (tmp_path / "one.alog").read_text() == (tmp_path / "many.alog").read_text()
+    with pytest.raises(ValueError, match="without spaces"):
+        AlogWriter(tmp_path / "bad.alog").write_many([("BAD NAME", 0.0, 1.0, "s", None)])

@@ -142,3 +142,20 @@ def test_unreadable_rrd_is_a_log_error(tmp_path):
         load_log(p)
     with pytest.raises(LogError, match="no such file"):
         read_rrd(tmp_path / "none.rrd")
+
+
+def test_log_many_records_what_log_message_records(tmp_path):
+    rng = np.random.default_rng(5)
+    items = [(["NAV_X", "HELM_STATE", "BLOB", "N_INT"][i % 4], 0.1 * i,
+              float(rng.normal()) if i % 4 == 0 else f"s{i}" if i % 4 == 1
+              else bytes([i % 256]) if i % 4 == 2 else int(i), ["sim", "helm:aux"][i % 2])
+             for i in range(400)]
+    with RrdWriter(tmp_path / "one.rrd") as w:
+        for it in items:
+            w.log_message(*it)
+    with RrdWriter(tmp_path / "many.rrd") as w:
+        w.log_many(items[:123])
+        w.log_many(iter(items[123:]))
+    one, many = read_rrd(tmp_path / "one.rrd"), read_rrd(tmp_path / "many.rrd")
+    assert len(one["NAV_X"]) == 100 and one["N_INT"].values[0] == 3.0
+    assert_same_log(one, many)

@@ -66,11 +66,10 @@ class LoggerApp(App):
 
     def on_new_mail(self, msgs) -> None:
         self.alog.write_many((m.name, m.time, m.value, m.source, m.aux or None) for m in msgs)
-        for m in msgs:
-            if self.rec is not None:
-                src = f"{m.source}:{m.aux}" if m.aux else m.source
-                self.rec.log_message(m.name, m.time, m.value, src)
-            self.logged += 1
+        if self.rec is not None:
+            self.rec.log_many((m.name, m.time, m.value,
+                               f"{m.source}:{m.aux}" if m.aux else m.source) for m in msgs)
+        self.logged += len(msgs)
 
     def iterate(self, t: float) -> None:
         if self.rec is not None:

@@ -338,6 +338,18 @@ class Recording:
             Posting app (``src:aux`` allowed).
         """
         self.writer.log_message(name, t, value, src)
+        if name in POSE_VARS or name == STEP_VAR:
+            self._derive(name, t, value, src)
+
+    def log_many(self, items) -> None:
+        """:meth:`log_message` for each ``(name, t, value, src)`` (one poll at the end)."""
+        items = list(items)
+        self.writer.log_many(items)
+        for name, t, value, src in items:
+            if name in POSE_VARS or name == STEP_VAR:
+                self._derive(name, t, value, src)
+
+    def _derive(self, name: str, t: float, value: float | str | bytes, src: str) -> None:
         if name in POSE_VARS:
             num = _as_float(value)
             if num is None:
