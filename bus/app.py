@@ -77,6 +77,10 @@ class App:
     Config: ClassVar[type] = BaseConfig
     INTERFACE: ClassVar[Interface] = Interface()
     DESCRIPTION: ClassVar[str] = ""
+    #: Lockstep: deliver the mail in :meth:`after_tick`'s turn instead of before ``iterate``
+    #: (for an app whose posts never depend on its mail, such as the logger: the clock then
+    #: need not wait for it to read the tick's mail).
+    MAIL_AFTER_TICK: ClassVar[bool] = False
 
     def __init__(self, config: Any, community: Community, name: str | None = None) -> None:
         self.config = config
@@ -111,6 +115,14 @@ class App:
 
     def on_shutdown(self) -> None:
         """Called once before the session closes (SIGTERM, SIGINT or end of run)."""
+
+    def after_tick(self) -> None:
+        """Work that posts nothing, done after the tick's posts are sent (e.g. writing logs).
+
+        In lockstep it runs on the main thread while the community goes on with the next
+        tick, off the clock's critical path; the app's next :meth:`step` waits for it. With
+        the real-time clock it runs right after each step. It must not ``notify``.
+        """
 
     def status(self) -> dict[str, Any]:
         """Extra app-specific fields for the APPCAST report."""
@@ -338,6 +350,7 @@ def _loop_real(app: App, com: Community, clock: RealClock, rate: float,
     t_next = clock.now()
     while not stop.is_set():
         app.step(clock.now(), com.fetch_mail())
+        app.after_tick()
         t_next += period
         now = clock.now()
         if t_next < now - 5 * period:  # fell far behind: do not try to catch up
@@ -348,11 +361,37 @@ def _loop_real(app: App, com: Community, clock: RealClock, rate: float,
 
 def _loop_lockstep(app: App, com: Community, follower: LockstepFollower, dt: float,
                    stop: threading.Event) -> None:
-    def tick() -> None:
-        app.step(follower.t, com.fetch_mail(until=follower.t - dt / 2))
-        follower.finish(com.take_frame())
+    pending, idle = threading.Event(), threading.Event()
+    idle.set()
+    mail_after = app.MAIL_AFTER_TICK
+    deferred = mail_after or type(app).after_tick is not App.after_tick
+    last_t = [0.0]
 
-    follower.run_inline(tick, stop)  # each tick runs on the thread that delivers it
+    def tick() -> None:
+        if deferred and not idle.wait(5.0):  # the previous tick's after_tick comes first
+            raise RuntimeError("after_tick of the previous tick did not finish within 5 s")
+        t = last_t[0] = follower.t
+        app.step(t, [] if mail_after else com.fetch_mail(until=t - dt / 2))
+        follower.finish(com.take_frame())
+        if deferred:
+            idle.clear()
+            pending.set()
+
+    def after() -> None:
+        try:
+            if mail_after:
+                msgs = com.fetch_mail(until=last_t[0] - dt / 2)
+                if msgs:
+                    app.mail_count += len(msgs)
+                    app.on_new_mail(msgs)
+            app.after_tick()
+        finally:
+            idle.set()
+
+    # each tick runs on the thread that delivers it; after_tick on this thread
+    follower.run_inline(tick, stop, after=(pending, after) if deferred else None)
+    if deferred:
+        after()
 
 
 def main_for(cls: type[App]) -> None:

@@ -132,7 +132,8 @@ class LockstepFollower:
                     self._stop.set()
 
     def run_inline(self, body: Callable[[], None], stop: threading.Event,
-                   announce_every: float = 0.2, halt_timeout: float = 1.0) -> None:
+                   announce_every: float = 0.2, halt_timeout: float = 1.0,
+                   after: tuple[threading.Event, Callable[[], None]] | None = None) -> None:
         """Run ``body()`` at each of this app's ticks until ``stop`` is set.
 
         ``body`` runs on the Zenoh thread that delivers the tick, right after the tick's mail
@@ -145,6 +146,9 @@ class LockstepFollower:
         A body's only network call is the put of its frame, to the master: one small express
         message per tick, which Zenoh's queue of that link always has room for, so the put
         does not wait for the Zenoh thread it runs on.
+
+        ``after = (event, fn)``: this thread calls ``fn()`` whenever ``event`` is set (by
+        ``body``, for work after its frame is sent).
         """
         self._stop = stop
         self._inline = body
@@ -153,7 +157,11 @@ class LockstepFollower:
             if not self._started and time.monotonic() - last_announce > announce_every:
                 self.announce()
                 last_announce = time.monotonic()
-            stop.wait(0.05)
+            if after is None:
+                stop.wait(0.05)
+            elif after[0].wait(0.05):
+                after[0].clear()
+                after[1]()
         if self._run_lock.acquire(timeout=halt_timeout):
             self._halted = True
             self._run_lock.release()

@@ -41,6 +41,7 @@ class LoggerApp(App):
     NAME = "logger"
     DESCRIPTION = "logger: every variable to .alog (pLogger layout) and .rrd (Rerun)"
     Config = LoggerConfig
+    MAIL_AFTER_TICK = True  # it posts nothing that depends on its mail
     INTERFACE = Interface(
         subscribes=(VarSpec("*", "any", "", None, "every variable of the community"),),
         publishes=(
@@ -60,23 +61,26 @@ class LoggerApp(App):
                                   viewer_url=c.viewer_url, buffer_s=c.rrd_flush_s) \
             if (c.rrd or c.viewer_url) else None
         self.logged = 0
+        self._pending: list = []  # this tick's mail, written by after_tick
         for p in c.patterns:
             self.register(p, allow_nonfinite=True)
         self.notify("LOGGER_DIRECTORY", str(out))
 
     def on_new_mail(self, msgs) -> None:
+        self._pending.extend(msgs)
+        self.logged += len(msgs)
+
+    def after_tick(self) -> None:
+        """Write the tick's mail to both files (after the tick: off the lockstep's path)."""
+        msgs, self._pending = self._pending, []
         self.alog.write_many((m.name, m.time, m.value, m.source, m.aux or None) for m in msgs)
         if self.rec is not None:
             self.rec.log_many((m.name, m.time, m.value,
                                f"{m.source}:{m.aux}" if m.aux else m.source) for m in msgs)
-        self.logged += len(msgs)
-
-    def iterate(self, t: float) -> None:
-        if self.rec is not None:
-            self.rec.poll()
 
     def on_shutdown(self) -> None:
         self.on_new_mail(self.community.fetch_mail())  # everything that arrived before the stop
+        self.after_tick()
         self.alog.close()
         if self.rec is not None:
             self.rec.close()
