@@ -12,7 +12,6 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from apps.logger import recording
 from bus.alog import AlogWriter
 from bus.app import App, BaseConfig, Interface, VarSpec
 
@@ -51,6 +50,8 @@ class LoggerApp(App):
     )
 
     def on_start_up(self) -> None:
+        from apps.logger import recording  # Rerun: imported here, not by the launcher
+
         c = self.config
         out = Path(c.out_dir)
         out.mkdir(parents=True, exist_ok=True)
