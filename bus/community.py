@@ -218,14 +218,18 @@ class Community:
         aux:
             Auxiliary source text (MOOS ``src:aux``).
         """
-        if self.frame_mode and type(value) is float and not aux \
-                and self._types.get(name) == "D":  # the common post of a lockstep tick
+        if type(value) is float and not aux and self._types.get(name) == "D":
+            # the common post (a double of a known double variable): no Message object
             tt = self.time_fn() if t is None else float(t)
-            if math.isfinite(value) and math.isfinite(tt):
+            pub = None if self.frame_mode else self._publishers.get(name)
+            if math.isfinite(value) and math.isfinite(tt) and (self.frame_mode or pub):
                 self._seq += 1
                 body = wire.encode_double(value, tt, self._src_json, self._seq)
-                self._frame.append(b"%s %s" % (name.encode(), body))
                 self._latest[name] = body
+                if pub is None:
+                    self._frame.append(b"%s %s" % (name.encode(), body))
+                else:
+                    pub.put(body)  # type: ignore[attr-defined]
                 self.sent_counts[name] += 1
                 self.stats["sent"] += 1
                 return True

@@ -40,6 +40,8 @@ MAX_VALUE_BYTES = 65536
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
 _PATTERN_RE = re.compile(r"^[A-Za-z0-9_.\-*]+$")
 _COMMUNITY_RE = re.compile(r"^[A-Za-z0-9_\-]+$")
+#: A JSON number as Python's ``repr`` of a finite float or an int writes it.
+_NUM = rb"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?"
 
 
 class WireError(ValueError):
@@ -251,17 +253,26 @@ def frame_line(msg: Message) -> bytes:
 
 
 def encode_tick(k: int, t: float, frames: list[tuple[str, bytes]]) -> bytes:
-    """A lockstep tick message: a JSON header line, then the relayed frames back to back."""
-    head = json.dumps({"k": k, "t": t, "frames": [[a, len(f)] for a, f in frames]},
-                      separators=(",", ":")).encode()
-    return head + b"\n" + b"".join(f for _a, f in frames)
+    """A lockstep tick message: a JSON header line, then the relayed frames back to back.
+
+    The header is ``{"k":K,"t":T,"frames":[["app",nbytes],...]}`` (compact JSON).
+    """
+    sizes = ",".join([f"[{_json_str(a)},{len(f)}]" for a, f in frames])
+    head = f'{{"k":{int(k)},"t":{float(t)!r},"frames":[{sizes}]}}\n'.encode()
+    return head + b"".join([f for _a, f in frames])
+
+
+_DECODER = json.JSONDecoder()
 
 
 def decode_tick(payload: bytes) -> tuple[int, float, list[tuple[str, bytes]]]:
     """(k, t, [(app, frame), ...]) of a tick message (raises :class:`WireError`)."""
     try:
         nl = payload.index(b"\n")
-        head = json.loads(payload[:nl])
+        text = payload[:nl].decode()
+        head, end = _DECODER.raw_decode(text)  # json.loads without its per-call overhead
+        if end != len(text) and text[end:].strip():
+            raise ValueError(f"extra data after the header at {end}")
         k, t = int(head["k"]), float(head["t"])
         frames, pos = [], nl + 1
         for app, n in head["frames"]:
@@ -288,7 +299,6 @@ def frame_lines(payload: bytes) -> list[tuple[str, bytes]]:
     return out
 
 
-_NUM = rb"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?"
 #: The exact shape :func:`encode` gives a finite double without aux (the common message).
 _CANONICAL_D = re.compile(rb'\{"v":(' + _NUM + rb'),"k":"D","t":(' + _NUM
                           + rb'),"src":"([A-Za-z0-9_.\-]*)","seq":(0|[1-9][0-9]*)\}')
@@ -309,8 +319,10 @@ def frame_scanner(patterns: list[str]) -> re.Pattern[bytes]:
     alts = [b"[A-Za-z0-9_.\\-]*".join(re.escape(part).encode() for part in p.split("*"))
             for p in patterns]
     names = b"|".join(alts) or b"(?!)"
-    return re.compile(rb"^(?=[A-Za-z_])(" + names + rb") (?:" + _CANONICAL_BODY
-                      + rb"|(.*))$", re.M)
+    # each post line follows a newline (the frame starts with its tick number): a literal
+    # first character lets the engine jump from line to line
+    return re.compile(rb"\n(?=[A-Za-z_])(" + names + rb") (?:" + _CANONICAL_BODY
+                      + rb"|([^\n]*))(?=\n|\Z)")
 
 
 def decode_fast(name: str, payload: bytes, now: float | Callable[[], float]) -> Message:

@@ -128,3 +128,21 @@ def test_frame_scanner_finds_only_registered_posts_in_order():
                                                                          "A.B-C")]
     assert len(want) > 60 and got == want
     assert list(wire.frame_scanner([]).finditer(frame)) == []
+
+
+def test_tick_messages_round_trip_and_bad_ones_are_rejected():
+    import json
+
+    frames = [("sim", b"12\nNAV_X {}"), ("a.b-c", b"12"), ("heading", b"")]
+    for k, t in ((0, 0.0), (12, 1.2), (-1, 1e-7), (10**6, 123456.7)):
+        b = wire.encode_tick(k, t, frames)
+        # the header is plain JSON for any client
+        assert json.loads(b[:b.index(b"\n")]) == {"k": k, "t": t,
+                                                   "frames": [[a, len(f)] for a, f in frames]}
+        assert wire.decode_tick(b) == (k, t, frames)
+    other = json.dumps({"t": 1.5, "k": 3, "frames": [["sim", 2]]}).encode() + b"\nab"
+    assert wire.decode_tick(other) == (3, 1.5, [("sim", b"ab")])
+    for bad, why in ((b"{}\n", "'k'"), (b'{"k":1}x\n', "extra data"), (b"no newline", "not found"),
+                     (b'{"k":1,"t":0,"frames":[["a"]]}\n', "unpack")):
+        with pytest.raises(WireError, match=why):
+            wire.decode_tick(bad)
