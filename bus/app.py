@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import faulthandler
+import gc
 import json
 import signal
 import sys
@@ -318,6 +319,9 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
             except (ConfigError, ValueError) as exc:
                 print(f"{name}: error: {exc}", file=sys.stderr)
                 return 2
+            # What start-up made (modules, models, tables) lives until exit: keep it out of
+            # the cyclic collector's full passes (16 ms each in the logger, during a tick).
+            gc.freeze()
             try:
                 if real is not None:
                     _loop_real(app, com, real, tick_rate, stop)

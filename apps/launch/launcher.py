@@ -12,6 +12,7 @@ with SIGTERM (the logger last, so that it records everything), kills what does n
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import secrets
@@ -168,6 +169,7 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
                     res.failures.append(f"not ready: {', '.join(missing)}")
             if not res.failures:
                 progress("launch: all apps alive; mission running")
+                gc.freeze()  # start-up's objects stay: no full collector passes over them
                 t_run, cpu_run = time.monotonic(), _cpu_seconds(procs)
                 watch = _Watch(procs, restart, alive, res, progress)
                 _run(mission, master, watch, done, res, stop, progress, origin)
