@@ -163,7 +163,7 @@ def test_sigterm_ends_every_app_within_2s(procs, tmp_path, community, port):
 def run_lockstep(tmp_path, community, port, tag, ticks=60):
     from conftest import Procs
 
-    from bus.clock import LockstepMaster
+    from bus.clock_master import LockstepMaster
 
     procs = Procs(community, port, tmp_path)
 

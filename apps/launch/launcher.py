@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from apps.launch.mission import Mission
-from bus.clock import LockstepMaster
+from bus.clock_master import LockstepMaster
 from bus.community import Community
 from bus.config import plain
 from bus.netconf import STEERING_WRITERS, NetConfig, security_from_file
