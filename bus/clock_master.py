@@ -118,7 +118,7 @@ class LockstepMaster:
         if self._keep_going is not None and not self._outstanding:
             self._advance()
 
-    def wait_ready(self, timeout: float, settle: float = 0.1) -> list[str]:
+    def wait_ready(self, timeout: float, settle: float = 0.3) -> list[str]:
         """Wait until every expected app announced itself; returns the missing ones (if any)."""
         deadline = time.monotonic() + timeout
         with self._cond:

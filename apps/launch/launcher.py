@@ -179,7 +179,7 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
             if master is not None:
                 master.wait_done(2.0)
                 master.flush()  # the last tick's posts reach the logger too
-                time.sleep(0.05)  # the relay is on its way to the logger, which stops last
+                time.sleep(0.2)  # the relay on its way to the logger, which stops last
                 res.sim_time = master.t
                 ticks = max(master.k, 1)
                 res.tick_ms = {a: round(1000 * v / ticks * master.periods.get(a, 1), 3)
