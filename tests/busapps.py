@@ -88,6 +88,14 @@ class Recorder(App):
         self.f.close()
 
 
+class LateRecorder(Recorder):
+    """A recorder that takes its mail after the tick (``MAIL_AFTER_TICK``, as the logger)."""
+
+    NAME = "late_recorder"
+    MAIL_AFTER_TICK = True
+
+
 if __name__ == "__main__":
     kind = sys.argv.pop(1)
-    raise SystemExit(run_app({"pinger": Pinger, "recorder": Recorder}[kind]))
+    raise SystemExit(run_app({"pinger": Pinger, "recorder": Recorder,
+                              "late_recorder": LateRecorder}[kind]))

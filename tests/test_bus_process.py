@@ -173,6 +173,9 @@ def run_lockstep(tmp_path, community, port, tag, ticks=60):
     procs.busapp("recorder", "rec", json.dumps({"out": str(out), "app_tick": 20}), *lock)
     # a 4 Hz recorder: woken every fifth tick only, with the frames of the five
     procs.busapp("recorder", "slow", json.dumps({"out": str(slow), "app_tick": 4}), *lock)
+    # the same as "rec", taking its mail after each tick (as the logger does)
+    late = tmp_path / f"ls_{tag}_late.jsonl"
+    procs.busapp("late_recorder", "late", json.dumps({"out": str(late), "app_tick": 20}), *lock)
     procs.busapp("pinger", "pa", json.dumps({"prefix": "A", "app_tick": 20, "listen_to": "B_*"}),
                  *lock)
     procs.busapp("pinger", "pb", json.dumps({"prefix": "B", "app_tick": 10, "listen_to": "A_*"}),
@@ -182,7 +185,7 @@ def run_lockstep(tmp_path, community, port, tag, ticks=60):
         cb_got = []
         c.register("A_N", callback=cb_got.append, history=False)
         c.register("A_*", history=False)
-        m = LockstepMaster(c.session, community, 0.05, ["rec", "slow", "pa", "pb"])
+        m = LockstepMaster(c.session, community, 0.05, ["rec", "slow", "late", "pa", "pb"])
         assert m.wait_ready(10.0) == []
         stop = threading.Event()
         for _ in range(ticks):
@@ -198,6 +201,7 @@ def run_lockstep(tmp_path, community, port, tag, ticks=60):
                              [(x.time, x.value) for x in mail if x.name == "A_N"],
                              {x.name for x in mail})
     run_lockstep.slow = [(r["at"], r["t"], r["name"], r["v"], r["src"]) for r in records(slow)]
+    run_lockstep.late = [(r["at"], r["t"], r["name"], r["v"], r["src"]) for r in records(late)]
     return [(r["at"], r["t"], r["name"], r["v"], r["src"]) for r in records(out)]
 
 
@@ -205,7 +209,10 @@ def test_lockstep_gives_identical_message_sequences(tmp_path, community, port):
     from conftest import free_port
 
     one = run_lockstep(tmp_path, community, port, "1")
+    late = run_lockstep.late
     two = run_lockstep(tmp_path, community + "x", free_port(), "2")
+    # mail taken after the tick (MAIL_AFTER_TICK): the same messages at the same ticks
+    assert late == one
     assert len(one) > 100
     assert one == two
     cb_an, mail_an, mail_names = run_lockstep.observer
