@@ -404,8 +404,7 @@ class Community(FrameReceiver):
             key, payload, how = q.popleft()
             if how == 2:  # a tick's relayed frames: [(app, frame), ...]
                 got.extend(key)  # those its callback pass admitted already
-                for app, frame in payload:
-                    got.extend(self._frame_messages(frame, app))
+                got.extend(self._frame_messages(payload))
                 continue
             m = self._accept(key, payload, bool(how))
             if m is not None:

@@ -34,12 +34,11 @@ class FrameReceiver:
         if self._patterns and frames:
             early: list[Message] = []  # admitted for callbacks, and wanted in the mail too
             if self._callbacks:
-                for app, frame in frames:
-                    for m, cbs, mail in self._frame_messages(frame, app, True):
-                        for cb in cbs:
-                            cb(m)
-                        if mail:
-                            early.append(m)
+                for m, cbs, mail in self._frame_messages(frames, True):
+                    for cb in cbs:
+                        cb(m)
+                    if mail:
+                        early.append(m)
             if len(self._callbacks) < len(self._patterns):
                 self._mail.append((early, frames, 2))
                 self._mail_event.set()
@@ -69,9 +68,10 @@ class FrameReceiver:
         self._routes[raw] = route
         return route
 
-    def _frame_messages(self, payload: bytes, app: str, callbacks: bool = False) -> list:
-        """The accepted messages of a frame for the mail queue (``callbacks=False``), or with
-        ``callbacks=True`` ``(message, callbacks, also_mail)`` for those with callbacks.
+    def _frame_messages(self, frames: list[tuple[str, bytes]], callbacks: bool = False) -> list:
+        """The accepted messages of a tick's frames ``[(app, frame), ...]`` for the mail queue
+        (``callbacks=False``), or with ``callbacks=True`` ``(message, callbacks, also_mail)``
+        for those with callbacks.
 
         Each message is admitted (duplicate, type and finiteness checks) once: by the callback
         pass (at the tick, on Zenoh's thread) if a callback registration matches it, else by
@@ -86,47 +86,48 @@ class FrameReceiver:
         last, types, name_time = self._last, self._types, self._name_time
         retain = self._latest if self.retain_received else None
         me, ok = self.app, 0
-        for hit in scan.finditer(payload):
-            raw, v, t, src, seq, body = hit.groups()
-            route = routes.get(raw, False)
-            if route is False:
-                route = self._route(raw)
-            if route is None:
-                continue
-            name, mail, cbs = route
-            if (not cbs) if callbacks else (cbs or not mail):
-                continue
-            if writers and name in writers and app not in writers[name]:
-                self._reject("acl", f"{name} in the frame of {app}: not a writer of it")
-                continue
-            if v is not None and types.get(name) == "D":
-                # A canonical double (finite: the scan's number syntax has no NaN/inf), of a
-                # variable known to be a double: :meth:`_admit` inlined (the frame's hot path).
-                t, src, seq = float(t), src.decode(), int(seq)
-                prev = last.get((name, src))
-                if prev is not None and seq <= prev[0] and t <= prev[1]:
+        for app, frame in frames:
+            for hit in scan.finditer(frame):
+                raw, v, t, src, seq, body = hit.groups()
+                route = routes.get(raw, False)
+                if route is False:
+                    route = self._route(raw)
+                if route is None:
                     continue
-                last[(name, src)] = (seq, t)
-                if t > name_time.get(name, -math.inf):
-                    name_time[name] = t
-                if retain is not None and src != me:
-                    retain[name] = hit.group(0)[len(raw) + 1:]
-                ok += 1
-                m = Message(name, float(v), "D", t, src, "", seq)
-                out.append((m, cbs, mail) if callbacks else m)
-                continue
-            if v is not None:  # a canonical double, parsed by the scan
-                body = hit.group(0)[len(raw) + 1:]
-                m = Message(name, float(v), "D", float(t), src.decode(), "", int(seq))
-            else:
-                try:
-                    m = wire.decode_fast(name, body, self.time_fn)
-                except WireError as exc:
-                    self._reject(exc.reason, str(exc))
+                name, mail, cbs = route
+                if (not cbs) if callbacks else (cbs or not mail):
                     continue
-            m = self._admit(m, body, False)
-            if m is not None:
-                out.append((m, cbs, mail) if callbacks else m)
+                if writers and name in writers and app not in writers[name]:
+                    self._reject("acl", f"{name} in the frame of {app}: not a writer of it")
+                    continue
+                if v is not None and types.get(name) == "D":
+                    # A canonical double (finite: the scan's number syntax has no NaN/inf), of a
+                    # variable known to be a double: :meth:`_admit` inlined (the frame's hot path).
+                    t, src, seq = float(t), src.decode(), int(seq)
+                    prev = last.get((name, src))
+                    if prev is not None and seq <= prev[0] and t <= prev[1]:
+                        continue
+                    last[(name, src)] = (seq, t)
+                    if t > name_time.get(name, -math.inf):
+                        name_time[name] = t
+                    if retain is not None and src != me:
+                        retain[name] = hit.group(0)[len(raw) + 1:]
+                    ok += 1
+                    m = Message(name, float(v), "D", t, src, "", seq)
+                    out.append((m, cbs, mail) if callbacks else m)
+                    continue
+                if v is not None:  # a canonical double, parsed by the scan
+                    body = hit.group(0)[len(raw) + 1:]
+                    m = Message(name, float(v), "D", float(t), src.decode(), "", int(seq))
+                else:
+                    try:
+                        m = wire.decode_fast(name, body, self.time_fn)
+                    except WireError as exc:
+                        self._reject(exc.reason, str(exc))
+                        continue
+                m = self._admit(m, body, False)
+                if m is not None:
+                    out.append((m, cbs, mail) if callbacks else m)
         if ok:
             self.stats["received"] += ok
         return out

@@ -334,8 +334,13 @@ def decode_fast(name: str, payload: bytes, now: float | Callable[[], float]) -> 
     m = _CANONICAL_D.fullmatch(payload)
     if m is not None:
         return Message(name, float(m[1]), "D", float(m[2]), m[3].decode(), "", int(m[4]))
+    if len(payload) > 4 * MAX_VALUE_BYTES:
+        return decode(name, payload, now)  # raises the size error
     try:
-        obj = json.loads(payload)
+        obj = json.loads(payload.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError):
+        return decode(name, payload, now)  # raises the undecodable error
+    try:
         v = obj["v"]
         if obj["k"] == "D" and type(v) is float and len(obj) == 5:
             t = obj["t"]
@@ -343,4 +348,4 @@ def decode_fast(name: str, payload: bytes, now: float | Callable[[], float]) -> 
                 return Message(name, v, "D", t, obj["src"], "", obj["seq"])
     except Exception:
         pass
-    return decode(name, payload, now)
+    return from_obj(name, obj, now)  # decoded once: the checks of decode on the object

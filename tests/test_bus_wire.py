@@ -50,9 +50,14 @@ def test_minimal_payloads_from_outside_tools():
     ],
 )
 def test_bad_payloads_rejected_with_reason(payload, reason):
-    with pytest.raises(WireError) as ei:
-        wire.decode("X", payload, 0.0)
-    assert ei.value.reason == reason
+    for decode in (wire.decode, wire.decode_fast):
+        with pytest.raises(WireError) as ei:
+            decode("X", payload, 0.0)
+        assert ei.value.reason == reason
+    utf16 = '{"v": 1.5}'.encode("utf-16")  # json.loads would take it; the wire is UTF-8
+    for decode in (wire.decode, wire.decode_fast):
+        with pytest.raises(WireError, match="undecodable"):
+            decode("X", utf16, 0.0)
 
 
 def test_nonfinite_doubles_decode_so_the_receiver_can_reject_them():
