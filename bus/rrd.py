@@ -230,24 +230,7 @@ class RrdWriter:
         Numbers (``float``, ``int``, ``bool``, numpy scalars) become a scalar, ``str`` a text
         log entry, ``bytes`` a text entry giving its size.
         """
-        if self._rec is None:
-            raise ValueError("RrdWriter is closed")
-        if isinstance(value, (bytes, bytearray, memoryview)):
-            kind, value = "binary", bytes(value)
-        elif isinstance(value, str):
-            kind = "string"
-        else:
-            kind, value = "double", float(value)
-        b = self._buf.get((name, kind))
-        if b is None:
-            b = self._buf[(name, kind)] = _Buffer()
-        b.times.append(float(t))
-        b.values.append(value)
-        b.sources.append(str(src))
-        b.seqs.append(self.seq)
-        self.seq += 1
-        self._pending += 1
-        self.poll()
+        self.log_many(((name, t, value, src),))
 
     def log_many(self, items) -> None:
         """:meth:`log_message` for each ``(name, t, value, src)``, then one :meth:`poll`."""
@@ -255,25 +238,28 @@ class RrdWriter:
             raise ValueError("RrdWriter is closed")
         buf = self._buf
         n = 0
-        for name, t, value, src in items:
-            if type(value) is float:
-                kind = "double"
-            elif isinstance(value, (bytes, bytearray, memoryview)):
-                kind, value = "binary", bytes(value)
-            elif isinstance(value, str):
-                kind = "string"
-            else:
-                kind, value = "double", float(value)
-            b = buf.get((name, kind))
-            if b is None:
-                b = buf[(name, kind)] = _Buffer()
-            b.times.append(float(t))
-            b.values.append(value)
-            b.sources.append(str(src))
-            b.seqs.append(self.seq + n)
-            n += 1
-        self.seq += n
-        self._pending += n
+        try:
+            for name, t, value, src in items:
+                if type(value) is float:
+                    kind = "double"
+                elif isinstance(value, (bytes, bytearray, memoryview)):
+                    kind, value = "binary", bytes(value)
+                elif isinstance(value, str):
+                    kind = "string"
+                else:
+                    kind, value = "double", float(value)  # raises before anything is added
+                tf = float(t)
+                b = buf.get((name, kind))
+                if b is None:
+                    b = buf[(name, kind)] = _Buffer()
+                b.times.append(tf)
+                b.values.append(value)
+                b.sources.append(str(src))
+                b.seqs.append(self.seq + n)
+                n += 1
+        finally:  # what was added before a bad item stays, numbered
+            self.seq += n
+            self._pending += n
         self.poll()
 
     def poll(self) -> None:
