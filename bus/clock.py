@@ -18,9 +18,12 @@ Lockstep: a :class:`bus.clock_master.LockstepMaster` advances community time in 
    ``tick``.
 3. The app takes the frames' messages that match its registrations into its mail, runs
    ``on_new_mail`` with the mail posted before ``t_k`` and ``iterate(t_k)``, and puts its frame
-   of posts (time ``t_k``) on ``done/<app>``: that is its end-of-tick marker.
-4. The master advances when every app scheduled at ``k`` is done (or dead: liveliness); its
-   main thread is woken once, by the last of them.
+   of posts (time ``t_k``) on ``done/<app>``: that is its end-of-tick marker. All of it runs
+   on the Zenoh thread that delivered the tick (:meth:`LockstepFollower.run_inline`); work
+   that posts nothing may follow on the main thread (``App.after_tick``).
+4. The master advances when every app scheduled at ``k`` is done (or dead: liveliness): the
+   callback that completes the tick starts the next one
+   (:meth:`bus.clock_master.LockstepMaster.run_inline`).
 
 So each app sees exactly the mail posted before its tick, and two runs with the same seed
 produce identical message sequences. Posts from outside the lockstep (``auv poke``) travel on
@@ -96,8 +99,6 @@ class LockstepFollower:
         self.base = f"{wire.PREFIX}/{community}/clock"
         self.t = 0.0
         self.k = -1
-        self._ticks: list[tuple[int, float]] = []
-        self._cond = threading.Condition()
         com.add_tick_listener(self._on_tick)
         self._done_pub = reliable_publisher(self.session, f"{self.base}/done/{app}")
         self._started = False
@@ -108,15 +109,9 @@ class LockstepFollower:
         self._stop: threading.Event | None = None
 
     def _on_tick(self, k: int, t: float) -> None:
-        if self._inline is not None:
-            self._run_tick(k, t)
-            return
-        with self._cond:
-            self._ticks.append((k, t))
-            self._cond.notify_all()
-
-    def _run_tick(self, k: int, t: float) -> None:
-        """Inline mode: run the app's tick here, on the thread that delivered the tick."""
+        """Run the app's tick here, on the thread that delivered the tick."""
+        if self._inline is None:
+            return  # cannot happen: the app announces itself (and gets ticks) in run_inline
         self._started = True
         if k % self.period != 0:
             return
@@ -178,30 +173,6 @@ class LockstepFollower:
 
         self.session.put(f"{self.base}/ready/{self.app}", json.dumps({"period": self.period}),
                          congestion_control=zenoh.CongestionControl.BLOCK)
-
-    def next_tick(self, stop: threading.Event, announce_every: float = 0.2) -> bool:
-        """Block until this app's next scheduled tick; False if ``stop`` was set.
-
-        On return ``self.k`` and ``self.t`` hold the tick, and the mail it may see is queued.
-        """
-        last_announce = 0.0
-        while not stop.is_set():
-            with self._cond:
-                item = self._ticks.pop(0) if self._ticks else None
-                if item is None:
-                    self._cond.wait(0.05)
-            if item is None:
-                if not self._started and time.monotonic() - last_announce > announce_every:
-                    self.announce()
-                    last_announce = time.monotonic()
-                continue
-            self._started = True
-            k, t = item
-            if k % self.period != 0:
-                continue
-            self.k, self.t = k, t
-            return True
-        return False
 
     def finish(self, frame: list[bytes] = ()) -> None:
         """Put this app's end-of-tick marker: the frame of its posts of this tick."""
