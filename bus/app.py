@@ -35,6 +35,9 @@ from bus.wire import Message
 
 #: Seconds an app may take to close its Zenoh session after ``on_shutdown`` (then it exits 1).
 CLOSE_TIMEOUT_S = 1.0
+#: Lockstep, an app with after-tick work (the logger): at most this long after its stop it
+#: waits for the master's last relay (the posts of the last tick), if it has not come yet.
+FINAL_RELAY_WAIT_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -395,6 +398,8 @@ def _loop_lockstep(app: App, com: Community, follower: LockstepFollower, dt: flo
     # each tick runs on the thread that delivers it; after_tick on this thread
     follower.run_inline(tick, stop, after=(pending, after) if deferred else None)
     if deferred:
+        if follower.started:  # the master relays the last tick's posts before it stops us
+            com.final_relay.wait(FINAL_RELAY_WAIT_S)
         after()
 
 

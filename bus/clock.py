@@ -167,6 +167,11 @@ class LockstepFollower:
         if self.error is not None:
             raise self.error
 
+    @property
+    def started(self) -> bool:
+        """True once the first tick has arrived."""
+        return self._started
+
     def announce(self) -> None:
         """Put ``ready/<app>`` with this app's period (repeated until the first tick)."""
         import zenoh

@@ -122,6 +122,9 @@ class Community(FrameReceiver):
         #: everything posted from then on, so history replies that new are dropped: otherwise
         #: a reply racing the frames would move a message into another tick's batch.
         self._first_tick_t: float | None = None
+        #: Set once the lockstep master's last relay (``k = -1``, sent before it stops the
+        #: apps) has been filed into the mail.
+        self.final_relay = threading.Event()
         self._seq = 0
         self.frame_mode = frame_mode
         self._frame: list[bytes] = []

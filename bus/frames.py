@@ -42,11 +42,13 @@ class FrameReceiver:
             if len(self._callbacks) < len(self._patterns):
                 self._mail.append((early, frames, 2))
                 self._mail_event.set()
-        if k >= 0:  # k = -1: the master's last relay, not a tick
-            if self._first_tick_t is None:
-                self._first_tick_t = t
-            for fn in self._tick_listeners:
-                fn(k, t)
+        if k < 0:  # k = -1: the master's last relay, not a tick
+            self.final_relay.set()
+            return
+        if self._first_tick_t is None:
+            self._first_tick_t = t
+        for fn in self._tick_listeners:
+            fn(k, t)
 
     def _matches(self, name: str) -> bool:
         hit = self._match_cache.get(name)

@@ -178,8 +178,7 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
                                for a, v in _cpu_seconds(procs).items()}
             if master is not None:
                 master.wait_done(2.0)
-                master.flush()  # the last tick's posts reach the logger too
-                time.sleep(0.2)  # the relay on its way to the logger, which stops last
+                master.flush()  # the last tick's posts: the logger waits for them at its stop
                 res.sim_time = master.t
                 ticks = max(master.k, 1)
                 res.tick_ms = {a: round(1000 * v / ticks * master.periods.get(a, 1), 3)
