@@ -160,7 +160,7 @@ def test_sigterm_ends_every_app_within_2s(procs, tmp_path, community, port):
     assert [p.returncode for p in ps] == [0, 0, 0, 0]
 
 
-def run_lockstep(tmp_path, community, port, tag, ticks=60):
+def run_lockstep(tmp_path, community, port, tag, ticks=60, inline=False):
     from conftest import Procs
 
     from bus.clock_master import LockstepMaster
@@ -188,8 +188,12 @@ def run_lockstep(tmp_path, community, port, tag, ticks=60):
         m = LockstepMaster(c.session, community, 0.05, ["rec", "slow", "late", "pa", "pb"])
         assert m.wait_ready(10.0) == []
         stop = threading.Event()
-        for _ in range(ticks):
-            assert m.step(stop, timeout=10)
+        if inline:  # ticks started by the callback that completes the previous one
+            assert m.run_inline(lambda t: t < (ticks - 1.5) * 0.05, stop, stall_timeout=10)
+            assert m.k == ticks - 1
+        else:
+            for _ in range(ticks):
+                assert m.step(stop, timeout=10)
         assert m.wait_done(5.0)
         m.flush()
         time.sleep(0.3)
@@ -210,11 +214,11 @@ def test_lockstep_gives_identical_message_sequences(tmp_path, community, port):
 
     one = run_lockstep(tmp_path, community, port, "1")
     late = run_lockstep.late
-    two = run_lockstep(tmp_path, community + "x", free_port(), "2")
+    two = run_lockstep(tmp_path, community + "x", free_port(), "2", inline=True)
     # mail taken after the tick (MAIL_AFTER_TICK): the same messages at the same ticks
     assert late == one
     assert len(one) > 100
-    assert one == two
+    assert one == two  # and the master's two ways of ticking give the same run
     cb_an, mail_an, mail_names = run_lockstep.observer
     assert len(cb_an) >= 55 and cb_an == mail_an  # 60 ticks of pa at 20 Hz, the last unsent
     assert [v for _t, v in cb_an] == [float(n) for n in range(1, len(cb_an) + 1)]
