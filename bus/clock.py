@@ -9,7 +9,9 @@ Lockstep: a :class:`bus.clock_master.LockstepMaster` advances community time in 
 
 1. Each app, once configured and registered, puts ``ready/<app>`` with its period in ticks,
    repeating until the first tick arrives.
-2. The master waits for every expected app, lets subscriptions settle, then puts, for each
+2. The master waits for every expected app, then probes each period's tick key until every
+   app has answered the probe (a ``ready`` with ``"probe": true``: its tick subscription is
+   reachable, with no guessed settling time), then puts, for each
    period ``p`` of the apps scheduled at tick ``k`` (``k % p == 0``), ``tick/p<p>``: a header
    line ``{"k": k, "t": t_k, "frames": [[app, nbytes], ...]}`` followed by the frames (see
    :func:`bus.wire.encode_frame`) that the apps sent since that period's previous tick. An app
@@ -112,6 +114,9 @@ class LockstepFollower:
         """Run the app's tick here, on the thread that delivered the tick."""
         if self._inline is None:
             return  # cannot happen: the app announces itself (and gets ticks) in run_inline
+        if k == wire.PROBE:  # the master asks whether its ticks reach us: they do
+            self.announce(probe=True)
+            return
         self._started = True
         if k % self.period != 0:
             return
@@ -172,11 +177,13 @@ class LockstepFollower:
         """True once the first tick has arrived."""
         return self._started
 
-    def announce(self) -> None:
-        """Put ``ready/<app>`` with this app's period (repeated until the first tick)."""
+    def announce(self, probe: bool = False) -> None:
+        """Put ``ready/<app>`` with this app's period (repeated until the first tick), with
+        ``"probe": true`` in answer to the master's probe on this app's tick key."""
         import zenoh
 
-        self.session.put(f"{self.base}/ready/{self.app}", json.dumps({"period": self.period}),
+        ready = {"period": self.period, **({"probe": True} if probe else {})}
+        self.session.put(f"{self.base}/ready/{self.app}", json.dumps(ready),
                          congestion_control=zenoh.CongestionControl.BLOCK)
 
     def finish(self, frame: list[bytes] = ()) -> None:

@@ -55,6 +55,8 @@ class LockstepMaster:
         #: Per period (ticks): the frames since that period's last tick (sent at its next one).
         self._pending: dict[int, list[tuple[str, bytes]]] = {}
         self._outstanding: set[str] = set()
+        #: Apps that answered a probe on their tick key (before the first tick).
+        self._probed: set[str] = set()
         #: Inline mode (:meth:`run_inline`): whether to start the tick after ``t``, or None.
         self._keep_going: Callable[[float], bool] | None = None
         self._sending = False
@@ -76,12 +78,16 @@ class LockstepMaster:
     def _on_ready(self, sample) -> None:
         name = str(sample.key_expr).rsplit("/", 1)[-1]
         try:
-            period = max(1, int(json.loads(sample.payload.to_bytes())["period"]))
-        except (ValueError, KeyError, TypeError):
+            ready = json.loads(sample.payload.to_bytes())
+            period = max(1, int(ready["period"]))
+            probed = ready.get("probe") is True
+        except (ValueError, KeyError, TypeError, AttributeError):
             return
         with self._cond:
             self._pending.setdefault(period, [])
             self.periods[name] = period
+            if probed:
+                self._probed.add(name)
             self._cond.notify_all()
 
     def _on_done(self, sample) -> None:
@@ -118,17 +124,35 @@ class LockstepMaster:
         if self._keep_going is not None and not self._outstanding:
             self._advance()
 
-    def wait_ready(self, timeout: float, settle: float = 0.3) -> list[str]:
-        """Wait until every expected app announced itself; returns the missing ones (if any)."""
+    def wait_ready(self, timeout: float, probe_every: float = 0.02) -> list[str]:
+        """Wait until every expected app announced itself and answered a probe sent on its
+        tick key (so the first tick will reach it); returns the missing ones (if any)."""
         deadline = time.monotonic() + timeout
+        probe = wire.encode_tick(wire.PROBE, 0.0, [])
+        next_probe = 0.0
         with self._cond:
             while True:
-                missing = sorted(self.expected - set(self.periods))
-                if not missing or time.monotonic() >= deadline:
-                    break
-                self._cond.wait(0.05)
-        time.sleep(settle)
-        return missing
+                missing = sorted(self.expected - (set(self.periods) & self._probed))
+                now = time.monotonic()
+                if not missing or now >= deadline:
+                    return missing
+                if now >= next_probe:  # at most one round per probe_every: answers wake us
+                    next_probe = now + probe_every
+                    periods = {p for a, p in self.periods.items() if a not in self._probed}
+                    self._cond.release()
+                    try:
+                        for p in periods:
+                            self._group_pub(p).put(probe)
+                    finally:
+                        self._cond.acquire()
+                self._cond.wait(max(0.0, next_probe - time.monotonic()))
+
+    def _group_pub(self, p: int):
+        """The publisher of the tick messages of period ``p``."""
+        pub = self._app_pubs.get(p)
+        if pub is None:
+            pub = self._app_pubs[p] = reliable_publisher(self.session, f"{self.base}/tick/p{p}")
+        return pub
 
     def step(self, stop: threading.Event | None = None, timeout: float = 30.0) -> bool:
         """Publish the next tick and wait until every app scheduled at it is done.
@@ -271,11 +295,7 @@ class LockstepMaster:
             self.local.deliver_tick(k, t, frames)
         self._tick_pub.put(everything)
         for p, mine in sorted(deliveries.items()):
-            pub = self._app_pubs.get(p)
-            if pub is None:
-                pub = self._app_pubs[p] = reliable_publisher(self.session,
-                                                              f"{self.base}/tick/p{p}")
-            pub.put(everything if mine == frames else wire.encode_tick(k, t, mine))
+            self._group_pub(p).put(everything if mine == frames else wire.encode_tick(k, t, mine))
 
     @property
     def t(self) -> float:

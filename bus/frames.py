@@ -29,8 +29,9 @@ class FrameReceiver:
 
     def deliver_tick(self, k: int, t: float, frames: list[tuple[str, bytes]]) -> None:
         """File a lockstep tick's relayed frames ``[(app, frame), ...]``, then pass the tick
-        ``(k, t)`` to the tick listeners (called for each tick message; ``k = -1``: the
-        master's last relay). The lockstep master calls it directly for its own process."""
+        ``(k, t)`` to the tick listeners (called for each tick message; ``k < 0``: the
+        master's last relay or its probe, see :data:`bus.wire.PROBE`). The lockstep master
+        calls it directly for its own process."""
         if self._patterns and frames:
             early: list[Message] = []  # admitted for callbacks, and wanted in the mail too
             if self._callbacks:
@@ -42,8 +43,12 @@ class FrameReceiver:
             if len(self._callbacks) < len(self._patterns):
                 self._mail.append((early, frames, 2))
                 self._mail_event.set()
-        if k < 0:  # k = -1: the master's last relay, not a tick
+        if k == wire.FINAL_RELAY:  # not a tick: the frames of the master's last tick
             self.final_relay.set()
+            return
+        if k < 0:  # wire.PROBE: the master checks it can reach us; the follower answers
+            for fn in self._tick_listeners:
+                fn(k, t)
             return
         if self._first_tick_t is None:
             self._first_tick_t = t

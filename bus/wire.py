@@ -252,6 +252,11 @@ def frame_line(msg: Message) -> bytes:
     return msg.name.encode() + b" " + encode(msg)
 
 
+#: Tick numbers that are not ticks: the master's last relay of frames, and its probe of an
+#: app's tick subscription before the first tick (the app answers with a ``ready``).
+FINAL_RELAY, PROBE = -1, -2
+
+
 def encode_tick(k: int, t: float, frames: list[tuple[str, bytes]]) -> bytes:
     """A lockstep tick message: a JSON header line, then the relayed frames back to back.
 
