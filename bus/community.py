@@ -130,7 +130,6 @@ class Community(FrameReceiver):
         self._frame: list[bytes] = []
         self._frame_sub = None
         self._callbacks: list[tuple[str, Callable[[Message], None]]] = []
-        self._match_cache: dict[str, bool] = {}
         #: Frame mode: a frame line's name (bytes) -> (name, for the mail queue, callbacks),
         #: or None for a name nobody here registered (rebuilt on every registration).
         self._routes: dict[bytes, tuple[str, bool, tuple] | None] = {}
@@ -300,7 +299,6 @@ class Community(FrameReceiver):
         """
         keyexpr = wire.pattern_key(self.community, pattern)
         self._patterns.append((pattern, allow_nonfinite))
-        self._match_cache.clear()
         self._routes.clear()
         self._scan = None
         if callback is not None:

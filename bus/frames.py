@@ -55,18 +55,11 @@ class FrameReceiver:
         for fn in self._tick_listeners:
             fn(k, t)
 
-    def _matches(self, name: str) -> bool:
-        hit = self._match_cache.get(name)
-        if hit is None:
-            hit = self._match_cache[name] = any(fnmatch.fnmatchcase(name, p)
-                                                for p, _a in self._patterns)
-        return hit
-
     def _route(self, raw: bytes) -> tuple[str, bool, tuple] | None:
         """Where a frame line named ``raw`` goes: (name, to the mail queue, its callbacks)."""
         name = raw.decode("utf-8", "replace")
         route = None
-        if self._matches(name):
+        if any(fnmatch.fnmatchcase(name, p) for p, _a in self._patterns):
             cbs = tuple(cb for pat, cb in self._callbacks if fnmatch.fnmatchcase(name, pat))
             cb_pats = {pat for pat, _cb in self._callbacks}
             mail = any(fnmatch.fnmatchcase(name, p) for p, _a in self._patterns

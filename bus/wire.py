@@ -294,16 +294,6 @@ def frame_tick(payload: bytes) -> int:
     return int(payload if nl < 0 else payload[:nl])
 
 
-def frame_lines(payload: bytes) -> list[tuple[str, bytes]]:
-    """(name, payload) of each post in a frame."""
-    out = []
-    for line in payload.split(b"\n")[1:]:
-        sp = line.find(b" ")
-        if sp > 0:
-            out.append((line[:sp].decode("utf-8", "replace"), line[sp + 1:]))
-    return out
-
-
 #: The exact shape :func:`encode` gives a finite double without aux (the common message).
 _CANONICAL_D = re.compile(rb'\{"v":(' + _NUM + rb'),"k":"D","t":(' + _NUM
                           + rb'),"src":"([A-Za-z0-9_.\-]*)","seq":(0|[1-9][0-9]*)\}')
