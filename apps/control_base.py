@@ -8,7 +8,7 @@ or out-of-order messages are ignored), and in ``iterate``:
 - publishes nothing, and raises the run warning ``PID_STALE``, while any input is older than
   ``stale_s`` seconds of community time (or has never arrived); recovers by itself when fresh
   data returns;
-- otherwise converts the bus values once (:mod:`vehicle.frames`), calls the pure control law
+- otherwise converts the bus values once (:mod:`vehicle.model.frames`), calls the pure control law
   (:mod:`vehicle.control`) and posts the output in bus units.
 
 Gains come from a gain set of the vehicle file by name (``gains: A1``) or as numbers
@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from bus.app import App, BaseConfig
-from vehicle.params import load_vehicle
+from vehicle.model.files import load_vehicle
 
 
 @dataclass(frozen=True)

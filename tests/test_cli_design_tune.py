@@ -8,7 +8,7 @@ import json
 import pytest
 
 from apps import cli
-from vehicle.params import load_vehicle
+from vehicle.model.files import load_vehicle
 
 # A short search (a few generations): the plumbing, not the optimum (see
 # tests/test_vehicle_design_tune.py for the default search).

@@ -108,7 +108,7 @@ def test_extra_subcommand_registered_when_present(tmp_path, monkeypatch, capsys)
 
 
 def test_fmt_poly():
-    from vehicle.linear_tf import format_poly
+    from vehicle.linear.tf import format_poly
 
     assert format_poly([1.0, 1.471, 0.2891, 0.0]) == "s³ + 1.471 s² + 0.2891 s"
     assert format_poly([-0.6944, -0.4325]) == "-0.6944 s - 0.4325"

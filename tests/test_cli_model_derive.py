@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from apps import cli
-from vehicle.params import load_vehicle
+from vehicle.model.files import load_vehicle
 
 KEYS = ("Xuu", "Xudot", "Yvv", "Yrr", "Yvdot", "Yrdot", "Yuv", "Zww", "Zqq", "Zwdot", "Zqdot",
         "Zuw", "Mww", "Mqq", "Mwdot", "Mqdot", "Muw", "Nvv", "Nrr", "Nvdot", "Nrdot", "Nuv",

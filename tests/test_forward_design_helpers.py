@@ -17,9 +17,9 @@ from apps.commands.forward_design_report import (
 )
 from apps.errors import UsageError
 from bus.logs import Log, series_from_lists
-from vehicle import forward_design as vf
-from vehicle.linear import plane_summary
-from vehicle.params import load_vehicle
+from vehicle.design import forward as vf
+from vehicle.linear.plane import plane_summary
+from vehicle.model.files import load_vehicle
 from vehicle.sysid import speeds as sp
 
 
@@ -283,8 +283,8 @@ def test_mission_derived_goals():
 
 def test_agreement_columns_designed_to_flown():
     from apps.commands.forward_design_report import agreement
-    from vehicle.design_tune_goals import TuneGoals
-    from vehicle.params import load_vehicle
+    from vehicle.design.goals import TuneGoals
+    from vehicle.model.files import load_vehicle
 
     veh = load_vehicle("caribou_extended")
     lin = veh.linear_sets["A"]
@@ -301,10 +301,10 @@ def test_agreement_columns_designed_to_flown():
 
 
 def test_speed_robustness_rows_are_the_loops_worst():
-    from vehicle.design_tune_goals import TuneGoals
-    from vehicle.design_tune_robust import robustness
-    from vehicle.forward_design import speed_robustness
-    from vehicle.params import load_vehicle
+    from vehicle.design.forward import speed_robustness
+    from vehicle.design.goals import TuneGoals
+    from vehicle.design.robust import robustness
+    from vehicle.model.files import load_vehicle
 
     veh = load_vehicle("caribou_extended")
     sets = {k: veh.linear_sets[k] for k in ("A", "C2_0")}

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from vehicle.params import load_vehicle
+from vehicle.model.files import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 

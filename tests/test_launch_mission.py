@@ -162,7 +162,7 @@ def test_cli_rejects_each_bad_mission_with_status_2_and_one_line(tmp_path, capsy
 def test_relative_vehicle_path_in_a_mission_file_is_relative_to_that_file(tmp_path, monkeypatch):
     import shutil
 
-    from vehicle.params import vehicle_path
+    from vehicle.model.files import vehicle_path
 
     d = tmp_path / "trip"
     d.mkdir()

@@ -36,9 +36,9 @@ from conftest import ROOT
 
 from apps import cli
 from bus.logs import load_log
-from vehicle.metrics import angle_error_deg, straight_run_figures, window
-from vehicle.params import load_vehicle
-from vehicle.propulsion import steady_speed
+from vehicle.design.performance import angle_error_deg, straight_run_figures, window
+from vehicle.model.files import load_vehicle
+from vehicle.model.propulsion import steady_speed
 
 pytestmark = [pytest.mark.process, pytest.mark.slow]
 

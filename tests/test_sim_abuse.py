@@ -1,7 +1,7 @@
 """The simulator under abuse (issue 8): an hour of full deflections and thrust, a dive to the
 depth limit, pitch driven towards ±90°: no NaN, no blow-up, the state stays physical.
 
-Kinematics: Euler angles with |cos θ| floored (vehicle.frames.guard_cos), not quaternions."""
+Kinematics: Euler angles with |cos θ| floored (vehicle.model.frames.guard_cos), not quaternions."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from apps.helm.app import HelmApp
-from vehicle import frames
-from vehicle.params import load_vehicle
-from vehicle.sim import NonlinearPlant
+from vehicle.model import frames
+from vehicle.model.files import load_vehicle
+from vehicle.sim.plant import NonlinearPlant
 
 VEH = load_vehicle("caribou_extended")
 MAX = math.radians(15.0)

@@ -19,8 +19,8 @@ import pytest
 
 from apps import cli
 from bus.alog import AlogWriter
-from vehicle.linear import plane_tf
-from vehicle.params import load_vehicle
+from vehicle.linear.plane import plane_tf
+from vehicle.model.files import load_vehicle
 from vehicle.sysid.speeds import carry
 from vehicle.sysid.synth import (
     ELEVATOR_STEPS,

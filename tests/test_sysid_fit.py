@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from vehicle.linear import plane_tf
-from vehicle.params import load_vehicle
+from vehicle.linear.plane import plane_tf
+from vehicle.model.files import load_vehicle
 from vehicle.sysid import data as D
 from vehicle.sysid import model as pm
 from vehicle.sysid.accel import ALPHA_FREE, initial_acceleration, model_alpha

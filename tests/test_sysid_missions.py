@@ -36,8 +36,8 @@ from apps import cli
 from apps.launch.launcher import launch
 from apps.launch.mission import load_mission
 from bus.logs import load_log
-from vehicle.linear import plane_tf
-from vehicle.params import load_vehicle
+from vehicle.linear.plane import plane_tf
+from vehicle.model.files import load_vehicle
 
 pytestmark = [pytest.mark.process, pytest.mark.slow]
 
@@ -79,11 +79,11 @@ def flights(tmp_path_factory):
 
 def _plant_latency(h: float) -> float:
     """The linear simulator's input latency (s), measured on its own plant: a noise-free
-    rudder doublet through :class:`vehicle.sim.LinearPlant`, and the latency that makes the
+    rudder doublet through :class:`vehicle.sim.plant.LinearPlant`, and the latency that makes the
     identification's model of the same commands (actuator model, first-order hold of the duct
     angle) reproduce its yaw rate at the truth."""
-    from vehicle.frames import initial_state
-    from vehicle.sim import LinearPlant
+    from vehicle.model.frames import initial_state
+    from vehicle.sim.plant import LinearPlant
     from vehicle.sysid import data as D
     from vehicle.sysid import model as pm
     from vehicle.sysid.fit import DELAY, Problem, fit

@@ -10,8 +10,8 @@ import pytest
 from scipy import signal
 from scipy.linalg import expm
 
-from vehicle.linear import pitch_state_space, yaw_state_space
-from vehicle.params import load_vehicle
+from vehicle.linear.plane import pitch_state_space, yaw_state_space
+from vehicle.model.files import load_vehicle
 from vehicle.sysid import model as pm
 from vehicle.sysid.accel import model_alpha
 from vehicle.sysid.speeds import SPEED_DEPENDENT, carry, nominal

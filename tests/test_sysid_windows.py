@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vehicle.frames import nav_to_state, state_to_nav
+from vehicle.model.frames import nav_to_state, state_to_nav
 from vehicle.sysid.signals import (
     Signal,
     deflection_to_model,

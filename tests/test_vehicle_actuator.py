@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from vehicle.actuator import Tailcone, clip, elevator_tf, rate_limit, rudder_tf
-from vehicle.params import load_vehicle
+from vehicle.model.files import load_vehicle
+from vehicle.sim.actuator import Tailcone, clip, elevator_tf, rate_limit, rudder_tf
 
 VEH = load_vehicle("caribou_extended")
 H = 0.01

@@ -1,4 +1,4 @@
-"""Closed-loop analysis (vehicle.design) against the thesis's A1 design figures (§8, issue 7)."""
+"""Closed-loop analysis (vehicle.design.analysis) against the thesis's A1 figures (§8, issue 7)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from vehicle import design
-from vehicle.linear_tf import TransferFunction
-from vehicle.params import load_vehicle
+from vehicle.design import analysis as design
+from vehicle.linear.tf import TransferFunction
+from vehicle.model.files import load_vehicle
 
 VEH = load_vehicle("caribou_extended")
 SET_A = VEH.linear_sets["A"]

@@ -1,4 +1,4 @@
-"""The sampled loop (vehicle.design_sampled): Padé delays, the lockstep timing of the emulation,
+"""The sampled loop (vehicle.design.sampled): Padé delays, the lockstep timing of the emulation,
 its agreement with the tuner's polynomials, and the tuner's sampled-loop overshoot check."""
 
 from __future__ import annotations
@@ -9,12 +9,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from vehicle import design_tune as dt
-from vehicle import design_tune_metrics as tm
-from vehicle.design_sampled import Leg, fly, loop_delays, pade, plan_overshoot, step_overshoot
-from vehicle.design_tune_goals import TuneGoals
-from vehicle.design_tune_search import sampled_overshoots, tune
-from vehicle.params import load_vehicle
+from vehicle.design import objective as dt
+from vehicle.design import polys as tm
+from vehicle.design.goals import TuneGoals
+from vehicle.design.sampled import Leg, fly, loop_delays, pade, plan_overshoot, step_overshoot
+from vehicle.design.search import sampled_overshoots, tune
+from vehicle.model.files import load_vehicle
 
 VEH = load_vehicle("caribou_extended")
 A = VEH.linear_sets["A"]
@@ -125,7 +125,7 @@ def test_plan_overshoot_is_the_worst_step_of_the_plan():
 
 def test_rate_filter_factor_matches_the_filtered_difference_of_white_noise():
     from vehicle.control import lowpass_step
-    from vehicle.design_tune_goals import rate_filter_factor
+    from vehicle.design.goals import rate_filter_factor
 
     rng = np.random.default_rng(11)
     n = rng.standard_normal(200_001)

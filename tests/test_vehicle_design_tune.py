@@ -8,13 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from vehicle import design
-from vehicle import design_tune as dt
-from vehicle import design_tune_search as ds
-from vehicle.design_tune_goals import TuneGoals, integral_limits
-from vehicle.design_tune_metrics import depth_integral_need, heading_integral_need, steady_error
-from vehicle.design_tune_robust import resolve_sets
-from vehicle.params import load_vehicle
+from vehicle.design import analysis as design
+from vehicle.design import objective as dt
+from vehicle.design import search as ds
+from vehicle.design.goals import TuneGoals, integral_limits
+from vehicle.design.polys import depth_integral_need, heading_integral_need, steady_error
+from vehicle.design.robust import resolve_sets
+from vehicle.model.files import load_vehicle
 
 VEH = load_vehicle("caribou_extended")
 SPEEDS = ["C1_0", "C1_5", "C2_0", "1.0", "2.0"]

@@ -1,5 +1,5 @@
-"""Fast loop figures of the tuner (vehicle.design_tune_metrics) against vehicle.design, closed
-forms and invariants; goals and requirement functions (vehicle.design_tune_goals)."""
+"""Fast loop figures of the tuner (vehicle.design.polys) against vehicle.design.analysis, closed
+forms and invariants; goals and requirement functions (vehicle.design.goals)."""
 
 from __future__ import annotations
 
@@ -8,16 +8,17 @@ import math
 import numpy as np
 import pytest
 
-from vehicle import design
-from vehicle import design_tune as dt
-from vehicle import design_tune_metrics as tm
-from vehicle.design_tune_goals import (
+from vehicle.design import analysis as design
+from vehicle.design import objective as dt
+from vehicle.design import polys as tm
+from vehicle.design.goals import (
     TuneGoals,
     deflection_noise,
     depth_saturation,
     integral_limits,
 )
-from vehicle.params import GainSet, PIDGains, load_vehicle
+from vehicle.model.files import load_vehicle
+from vehicle.model.params import GainSet, PIDGains
 
 VEH = load_vehicle("caribou_extended")
 MASS, ACT = VEH.linear_mass, VEH.actuator

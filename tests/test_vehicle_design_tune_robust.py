@@ -1,4 +1,4 @@
-"""Speed sets and the robustness report (vehicle.design_tune_robust): B over 1.0–2.0 m/s."""
+"""Speed sets and the robustness report (vehicle.design.robust): B over 1.0–2.0 m/s."""
 
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from vehicle import design
-from vehicle.design_tune_robust import buildup_set, resolve_sets, robustness, unstable
-from vehicle.params import PIDGains, load_vehicle
+from vehicle.design import analysis as design
+from vehicle.design.robust import buildup_set, resolve_sets, robustness, unstable
+from vehicle.model.files import load_vehicle
+from vehicle.model.params import PIDGains
 from vehicle.sysid.speeds import carry
 
 VEH = load_vehicle("caribou_extended")

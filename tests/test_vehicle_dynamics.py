@@ -9,18 +9,18 @@ import math
 import numpy as np
 import pytest
 
-from vehicle import frames as F
-from vehicle import propulsion as P
-from vehicle.dynamics import build_model, derivative, kinetic_energy, mass_matrix
-from vehicle.integrate import make_stepper, rk4_step, simulate, simulate_batch
-from vehicle.params import load_vehicle
+from vehicle.model import frames as F
+from vehicle.model import propulsion as P
+from vehicle.model.dynamics import build_model, derivative, kinetic_energy, mass_matrix
+from vehicle.model.files import load_vehicle
+from vehicle.model.integrate import make_stepper, rk4_step, simulate, simulate_batch
 
 EXT = load_vehicle("caribou_extended")
 MODEL = build_model(EXT)
 
 
 def _reference(state, thrust, rudder, elevator, veh):
-    """Independent, slow, matrix-form statement of §6.1 (see vehicle/dynamics.py docstring)."""
+    """Independent, slow, matrix-form statement of §6.1 (see vehicle/model/dynamics.py)."""
     x, y, z, phi, th, psi, u, v, w, p, q, r = state
     nu = np.array([u, v, w, p, q, r])
     lin, ang = nu[:3], nu[3:]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from vehicle import frames as F
+from vehicle.model import frames as F
 
 
 def test_wrap_functions_ranges_and_values():

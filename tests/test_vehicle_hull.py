@@ -1,4 +1,4 @@
-"""Hull geometry (vehicle.hull) and the Lamb/Blevins and Schoenherr building blocks."""
+"""Hull geometry (vehicle.hull.geometry) and the Lamb/Blevins and Schoenherr building blocks."""
 
 from __future__ import annotations
 
@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from vehicle.hull import (
+from vehicle.hull.added_mass import lamb_coefficients, spheroid_axial_added_mass
+from vehicle.hull.coeffs import schoenherr_cf
+from vehicle.hull.geometry import (
     BASE_LENGTH,
     EXTENDED_MIDBODY,
     GERTLER_4154,
@@ -15,9 +17,7 @@ from vehicle.hull import (
     SHORT_MIDBODY,
     Hull,
 )
-from vehicle.hull_added_mass import lamb_coefficients, spheroid_axial_added_mass
-from vehicle.hull_coeffs import schoenherr_cf
-from vehicle.hull_tailcone import Tailcone
+from vehicle.hull.tailcone import Tailcone
 
 RHO = 1025.0
 

@@ -1,8 +1,8 @@
-"""Coefficients from geometry (vehicle.hull_coeffs) against T4.2–T4.5 and physical invariants.
+"""Coefficients from geometry (vehicle.hull.coeffs) against T4.2–T4.5 and physical invariants.
 
 Which coefficients reproduce the tables within 10 % and which do not (with the reason) is the
-subject of these tests; see also the module docstrings of vehicle.hull_coeffs and
-vehicle.hull_added_mass.
+subject of these tests; see also the module docstrings of vehicle.hull.coeffs and
+vehicle.hull.added_mass.
 """
 
 from __future__ import annotations
@@ -12,9 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from vehicle.hull import EXTENDED_MIDBODY, SHORT_MIDBODY, Hull
-from vehicle.hull_added_mass import lamb_coefficients
-from vehicle.hull_coeffs import (
+from vehicle.hull.added_mass import lamb_coefficients
+from vehicle.hull.coeffs import (
     COEFF_ORDER,
     CSF_THESIS,
     TAIL_CUT,
@@ -23,8 +22,9 @@ from vehicle.hull_coeffs import (
     schoenherr_cf,
     thesis_basis,
 )
-from vehicle.hull_tailcone import Tailcone
-from vehicle.hull_vehicle import thesis_table_convention
+from vehicle.hull.derive import thesis_table_convention
+from vehicle.hull.geometry import EXTENDED_MIDBODY, SHORT_MIDBODY, Hull
+from vehicle.hull.tailcone import Tailcone
 
 RHO, NU = 1025.0, 1.190e-6
 
@@ -292,7 +292,7 @@ def test_one_aft_limit_fits_both_hulls():
     # (0.13–0.15 m forward of the tip), though the hulls' tails sit 0.525 m apart.
     from scipy.optimize import brentq
 
-    from vehicle.hull_coeffs import crossflow_drag
+    from vehicle.hull.coeffs import crossflow_drag
 
     tc, cuts = Tailcone(), []
     for cfg, mid in MIDBODY.items():

@@ -1,4 +1,4 @@
-"""Derived vehicles (vehicle.hull_vehicle): mass, tailcone, propeller, stability."""
+"""Derived vehicles (vehicle.hull.derive): mass, tailcone, propeller, stability."""
 
 from __future__ import annotations
 
@@ -7,16 +7,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from vehicle.hull import EXTENDED_MIDBODY, SHORT_MIDBODY
-from vehicle.hull_vehicle import (
+from vehicle.hull.derive import (
     LINEAR_SET_NAME,
     NET_BUOYANCY_KG,
     derive_vehicle,
     render_vehicle_file,
 )
-from vehicle.linear import plane_summary
-from vehicle.params import load_vehicle
-from vehicle.propulsion import rise_time, steady_speed
+from vehicle.hull.geometry import EXTENDED_MIDBODY, SHORT_MIDBODY
+from vehicle.linear.plane import plane_summary
+from vehicle.model.files import load_vehicle
+from vehicle.model.propulsion import rise_time, steady_speed
 
 PAYLOAD_05 = SHORT_MIDBODY + 0.5  # a 0.5 m payload section in the short hull
 
@@ -160,8 +160,8 @@ def test_extended_buildup_against_T5_3(extended):
 def test_nonlinear_open_loop_straight_run(payload):
     # The derived 0.5 m-payload vehicle in the nonlinear model: 60 % thrust, duct centred,
     # from a disturbed start (sway, yaw rate, heave, pitch rate) — it settles to a straight run.
-    from vehicle.dynamics import build_model
-    from vehicle.integrate import simulate
+    from vehicle.model.dynamics import build_model
+    from vehicle.model.integrate import simulate
 
     model = build_model(payload.vehicle)
     state0 = np.zeros(12)

@@ -7,8 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from vehicle import linear
-from vehicle.linear_tf import TransferFunction
+from vehicle.linear import plane as linear
+from vehicle.linear.tf import TransferFunction
 
 # Model A, T9.3 (yaw and pitch rows), extended configuration.
 YAW_A = SimpleNamespace(Yv=-570, Nv=-390, Yr=428, Nr=-858, Ydr=354, Ndr=-644, Yvdot=-632,

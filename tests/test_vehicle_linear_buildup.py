@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vehicle import linear_buildup as lb
+from vehicle.linear import buildup as lb
+from vehicle.linear import plane as linear
+from vehicle.model.files import load_vehicle
 
 # T4.4/T4.5 extended-configuration coefficients; duct and propeller data of caribou.md §4.
 COEFFS = dict(Yvv=-944, Yrr=-34, Yuv=-128, Yur=-26, Nvv=-33, Nrr=-1027, Nuv=-413, Nur=57,
@@ -85,8 +87,7 @@ def test_rejects_non_positive_speed():
 
 
 def test_inputs_from_vehicle_file_match_reference():
-    params = pytest.importorskip("vehicle.params")
-    veh = params.load_vehicle("caribou_extended")
+    veh = load_vehicle("caribou_extended")
     inp = lb.inputs_from_vehicle(veh)
     for k, v in COEFFS.items():
         assert inp.coeffs[k] == pytest.approx(v), k
@@ -98,10 +99,7 @@ def test_inputs_from_vehicle_file_match_reference():
 
 
 def test_linear_set_from_buildup_is_a_stable_plane_model():
-    params = pytest.importorskip("vehicle.params")
-    from vehicle import linear
-
-    veh = params.load_vehicle("caribou_extended")
+    veh = load_vehicle("caribou_extended")
     T, pct = lb.trim_thrust(veh, 1.5)
     b = lb.analytic_buildup(lb.inputs_from_vehicle(veh), 1.5, T)
     lin = lb.linear_set_from_buildup(b, veh, pct)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vehicle import linear_buildup as lb
-from vehicle import linear_numeric as ln
-from vehicle.dynamics import build_model
-from vehicle.params import load_vehicle
+from vehicle.linear import buildup as lb
+from vehicle.linear import numeric as ln
+from vehicle.model.dynamics import build_model
+from vehicle.model.files import load_vehicle
 
 VEH = load_vehicle("caribou_extended")
 MODEL = build_model(VEH)

@@ -1,11 +1,11 @@
-"""Polynomial transfer functions (vehicle.linear_tf): round trips and invariants."""
+"""Polynomial transfer functions (vehicle.linear.tf): round trips and invariants."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from vehicle.linear_tf import TransferFunction, count_origin_roots, roots_as_pairs, trim_poly
+from vehicle.linear.tf import TransferFunction, count_origin_roots, roots_as_pairs, trim_poly
 
 
 def test_trim_poly_drops_roundoff_only():

@@ -1,4 +1,4 @@
-"""vehicle.lti (numpy tf2ss, zero-order hold, expm) against scipy's reference implementations."""
+"""vehicle.linear.lti (numpy tf2ss, zero-order hold, expm) against scipy's implementations."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from scipy.linalg import expm as scipy_expm
 from scipy.signal import cont2discrete
 from scipy.signal import tf2ss as scipy_tf2ss
 
-from vehicle.lti import expm, tf2ss, zoh
+from vehicle.linear.lti import expm, tf2ss, zoh
 
 
 def test_expm_matches_scipy_on_random_and_stiff_matrices():

@@ -1,11 +1,11 @@
-"""Closed-loop figures of vehicle.metrics on synthetic arrays (issue 7 item 3)."""
+"""Closed-loop figures of vehicle.design.performance on synthetic arrays (issue 7 item 3)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from vehicle import metrics as vm
+from vehicle.design import performance as vm
 
 
 def test_half_band_rms_and_rms_about_mean():

@@ -9,18 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vehicle.params import (
+from vehicle.model.files import (
     MODELS_DIR,
-    GainSet,
-    LinearSet,
-    PIDGains,
-    VehicleFileError,
     dump_vehicle,
     load_vehicle,
     vehicle_path,
     with_gain_set,
     with_linear_set,
 )
+from vehicle.model.params import GainSet, LinearSet, PIDGains, VehicleFileError
 
 EXT = MODELS_DIR / "caribou_extended.yaml"
 

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from vehicle.dynamics import build_model
-from vehicle.frames import initial_state, state_to_nav
-from vehicle.integrate import simulate
-from vehicle.params import load_vehicle
+from vehicle.model.dynamics import build_model
+from vehicle.model.files import load_vehicle
+from vehicle.model.frames import initial_state, state_to_nav
+from vehicle.model.integrate import simulate
 
 EXT = load_vehicle("caribou_extended")
 MODEL = build_model(EXT)

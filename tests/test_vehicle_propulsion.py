@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from vehicle import propulsion as P
-from vehicle.params import load_vehicle
+from vehicle.model import propulsion as P
+from vehicle.model.files import load_vehicle
 
 EXT = load_vehicle("caribou_extended")
 SHORT = load_vehicle("caribou_short")

@@ -3,7 +3,7 @@
 Frames and signs (caribou.md §1): every input is in the *model* frame of :mod:`vehicle`, SI units
 and radians: yaw ψ positive to port (ψ = −compass heading), yaw rate r positive to port, pitch θ
 positive nose down (θ = −MOOS pitch), pitch rate q = θ̇, depth d = −z positive down (m). The
-apps convert the MOOS bus values once (``vehicle.frames``) before calling these laws.
+apps convert the MOOS bus values once (``vehicle.model.frames``) before calling these laws.
 
 - :class:`HeadingPID`: error ``e = wrap(ψ_d − ψ)``, ``ė = ψ̇_d − r`` (derivative on the measured
   yaw rate, no derivative kick on a heading step), rudder ``δr = −(Kp e + Kd ė + I)`` clamped to
@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 
-from vehicle.frames import wrap_pi
+from vehicle.model.frames import wrap_pi
 
 #: Rudder and elevator deflection limit (§4, §7): ±15°.
 DEFLECTION_LIMIT = math.radians(15.0)
@@ -64,7 +64,7 @@ def clamp_symmetric(x: float, limit: float) -> float:
 
 
 def wrap_to_pi(angle: float) -> float:
-    """Angle wrapped to ``[-π, π)`` (rad); :func:`vehicle.frames.wrap_pi`."""
+    """Angle wrapped to ``[-π, π)`` (rad); :func:`vehicle.model.frames.wrap_pi`."""
     return wrap_pi(angle)
 
 

@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
 
         res = run_soak(args.hours)
     else:
-        from vehicle.bench import run_bench
+        from vehicle.sim.bench import run_bench
 
         res = run_bench(sim_seconds=args.seconds)
     if args.json:

@@ -3,14 +3,14 @@
 - ``auv design --vehicle V --set SET --gains GAINS [--json] [--plot DIR]``: per loop the
   closed-loop poles, the dominant (slowest oscillatory) pair with its damping ratio and natural
   frequency, the −3 dB bandwidth, the slowest pole and the gain and phase margins; ``--plot``
-  writes one root-locus PNG per loop. Loop structure: :mod:`vehicle.design`.
+  writes one root-locus PNG per loop. Loop structure: :mod:`vehicle.design.analysis`.
 - ``auv design --vehicle V --set SET --tune [--name NEW] [--out FILE] [--speeds S1,S2,...]
   [--json] [--plot DIR]``: tune heading PID, pitch PD and depth PI on SET with the goals also
-  checked at the speed sets (:mod:`vehicle.design_tune`, :mod:`vehicle.design_tune_search`),
+  checked at the speed sets (:mod:`vehicle.design.objective`, :mod:`vehicle.design.search`),
   print the new gain set (default name ``T_<SET>``) and the robustness table of the new gains,
   B and A1; ``--out`` writes a copy of the vehicle file with the new set.
 - ``auv design --robustness --gains G1,G2 [--set SET] [--sets S1,S2,...] [--json]``: the
-  robustness table alone (:mod:`vehicle.design_tune_robust`), flagging unstable speeds.
+  robustness table alone (:mod:`vehicle.design.robust`), flagging unstable speeds.
 
 Speed-set tokens: a set name of the file, a speed (the nominal set carried there by the T9.3
 law) or ``buildup:U`` (the vehicle's own analytic model at U). Progress of ``--tune`` goes
@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
         return _run_tune(args)
     if args.robustness:
         return _run_robustness(args)
-    from vehicle.design import analyse_loops
+    from vehicle.design.analysis import analyse_loops
 
     veh, lin, gains = _load(args)
     res = analyse_loops(lin, veh.linear_mass, gains, veh.actuator, args.reference_path)
@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------- tune
 def _goals(args):
     from apps.errors import UsageError
-    from vehicle.design_tune_goals import DEFAULT_OVERSHOOT, TuneGoals
+    from vehicle.design.goals import DEFAULT_OVERSHOOT, TuneGoals
 
     kw = {}
     os_ = dict(DEFAULT_OVERSHOOT)
@@ -134,7 +134,7 @@ def _goals(args):
 
 def _sets(veh, nominal: str, text: str) -> dict:
     from apps.errors import UsageError
-    from vehicle.design_tune_robust import resolve_sets
+    from vehicle.design.robust import resolve_sets
 
     try:
         return resolve_sets(veh, nominal, text.split(","))
@@ -158,8 +158,9 @@ def _round(gains):
 
 def _run_tune(args: argparse.Namespace) -> int:
     from apps.errors import UsageError
-    from vehicle.design_tune_search import tune
-    from vehicle.params import VehicleFileError, with_gain_set
+    from vehicle.design.search import tune
+    from vehicle.model.files import with_gain_set
+    from vehicle.model.params import VehicleFileError
 
     veh = resolve_vehicle(args.vehicle)
     pick(veh.linear_sets, args.set, "linear set", veh)
@@ -192,7 +193,7 @@ def _run_tune(args: argparse.Namespace) -> int:
     rows = _robust(veh, compare, report_sets, goals)
     plots = []
     if args.plot:
-        from vehicle.design import analyse_loops
+        from vehicle.design.analysis import analyse_loops
 
         ana = analyse_loops(sets[args.set], veh.linear_mass, gains, veh.actuator, "error")
         plots = _plot(ana, args.plot, f"{veh.name} set {args.set}, tuned gains {name}")
@@ -258,7 +259,7 @@ def _fin(x):
 
 # ---------------------------------------------------------------------------- robustness
 def _robust(veh, gains: dict, sets: dict, goals=None):
-    from vehicle.design_tune_robust import robustness
+    from vehicle.design.robust import robustness
 
     return robustness(veh, gains, sets, goals)
 
@@ -270,7 +271,7 @@ def _run_robustness(args: argparse.Namespace) -> int:
     sets = _sets(veh, args.set, args.sets)
     rows = _robust(veh, gains, sets)
     if args.json:
-        from vehicle.design_tune_robust import unstable
+        from vehicle.design.robust import unstable
 
         print(json.dumps({"vehicle": veh.name, "gains": names, "sets": list(sets),
                           "rows": [r.as_dict() for r in rows],
@@ -290,7 +291,7 @@ def _fmt(x, spec: str, none: str = "-") -> str:
 
 
 def _print_robust(rows) -> None:
-    from vehicle.design_tune_robust import unstable
+    from vehicle.design.robust import unstable
 
     print("robustness (linear models; zeta/wn: dominant pair; os/ts5: reference step as flown; "
           "trim: time to take up an 8 deg rudder bias / the elevator trim into 2 deg / 0.1 m; "
@@ -366,7 +367,7 @@ def _plot(res, outdir: str, title: str) -> list[Path]:
                          ) from None
     import numpy as np
 
-    from vehicle.design import root_locus
+    from vehicle.design.analysis import root_locus
 
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)

@@ -13,13 +13,13 @@ rudder zero offset — and sensor noise):
    then the pitch plane seeded with the mirrored yaw fit (§9.3; ``--pitch-window-s``, default
    10 s: elevator steps barely slow the vehicle, and the slow pitch pole, ≈ −0.13 rad/s, needs
    the longer window). A fit that ends at a non-physical inertia is moved along the moment
-   scale it cannot see (:func:`vehicle.forward_design.rescale_moment`; responses unchanged);
+   scale it cannot see (:func:`vehicle.design.forward.rescale_moment`; responses unchanged);
 3. carry the fit to the mission speed (the mean forward speed of the step missions' approach
    legs) and to the robustness speeds (``--tune-speeds``) with T9.3's speed law; a plane whose
    fit fails H5's adequacy test (RMS rate error above twice the noise — on the default truth
    the yaw plane, 0.46 against 0.09 deg/s) adds a set with the start model's plane at the
    mission speed, so that the goals hold on both;
-4. tune new gains on those sets (H6's :func:`vehicle.design_tune_search.tune`, the thesis's
+4. tune new gains on those sets (H6's :func:`vehicle.design.search.tune`, the thesis's
    loop structure) — in a second process while the A1 closed-loop missions fly (``--serial``:
    one after the other) — and write them, with the fitted sets, into a copy of the vehicle
    file. Goals given to the tuner besides its defaults: the integral limits sized for the trim
@@ -27,18 +27,18 @@ rudder zero offset — and sensor noise):
    bound of the §8 holding goals over the §9 changes flown (2° of 20°, 0.1 m of 1 m: 10 %);
    the missions' sensor noise, and at most ``--noise-margin`` (0.8) times the fin jitter the
    start gains make of it (at the noise floor that jitter sets the straight-run bands);
-   ``--goal KEY=VALUE`` sets any other :class:`vehicle.design_tune_goals.TuneGoals` field.
+   ``--goal KEY=VALUE`` sets any other :class:`vehicle.design.goals.TuneGoals` field.
    The loops are modelled with the missions' 0.1 s tick delays (Padé), and the overshoot goals
-   are checked on the emulated sampled loop (:mod:`vehicle.design_sampled`: ticks, ±15° clip,
+   are checked on the emulated sampled loop (:mod:`vehicle.design.sampled`: ticks, ±15° clip,
    15°/s rate limit, the pitch app's desired-pitch difference) on every tuning set — a loop
    that overshoots there is searched again with a tighter polynomial bound;
 5. fly ``straight_run`` (400 s; figures over its last 150 s, after ``--settle-s`` 250 s in
    which the integrators take up the trims: the new heading and depth integrals have time
    constants of ~40–60 s, and their tail would otherwise show in bands that are at the
    sensor-noise floor), ``heading_change`` and ``depth_change`` with A1 and with the new
-   gains and print the comparison (figures of :mod:`vehicle.metrics`). Straight-run bands at
+   gains and print the comparison (:mod:`vehicle.design.performance`). Straight-run bands at
    the sensor-noise floor for both gain sets that differ by less than two seed-to-seed spreads
-   of the noise's own band are reported as ties (:func:`vehicle.metrics.verdict`). The
+   of the noise's own band are reported as ties (:func:`vehicle.design.performance.verdict`). The
    designed overshoot (continuous, Padé, sampled) is printed beside the flown one, with the
    missions emulated on the fitted set: that column against the flown one is the fitted
    model's own error.
@@ -111,7 +111,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "ticks, corner 1.7 rad/s: at the pitch loop's bandwidth, above the "
                         "depth loop's); the tuner models it")
     p.add_argument("--goal", action="append", default=[], metavar="KEY=VALUE",
-                   help="a tuner goal (vehicle.design_tune_goals.TuneGoals field, value as "
+                   help="a tuner goal (vehicle.design.goals.TuneGoals field, value as "
                         "YAML), e.g. --goal 'overshoot={heading: 0.1, depth: 0.1}'")
     p.add_argument("--reuse-steps", metavar="DIR", default=None,
                    help="identify from the step missions of an earlier report folder DIR "
@@ -294,7 +294,7 @@ def _approach_mean(logs: list, name: str) -> float:
 
 def _noise_levels(overrides: list[str]) -> dict:
     """The simulator's sensor noise and the depth app's period in a closed-loop mission, as
-    :class:`vehicle.design_tune_goals.TuneGoals` fields."""
+    :class:`vehicle.design.goals.TuneGoals` fields."""
     from apps.launch.mission import MissionError, load_mission
 
     try:
@@ -311,7 +311,7 @@ def _noise_levels(overrides: list[str]) -> dict:
 def _largest_step(overrides: list[str], key: str) -> float:
     """Largest change of the helm's ``key`` goal between legs of a closed-loop mission."""
     from apps.launch.mission import MissionError, load_mission
-    from vehicle.metrics import angle_error_deg
+    from vehicle.design.performance import angle_error_deg
 
     name = "heading_change" if key == "heading_deg" else "depth_change"
     try:
@@ -352,7 +352,7 @@ def run(args: argparse.Namespace) -> int:
 
     print(f"forward design on {doc['truth']} (faults {doc['faults']}, noise on): "
           f"{args.gains} vs new gains '{args.name}'")
-    from vehicle.metrics import NoiseFloor
+    from vehicle.design.performance import NoiseFloor
 
     floors = {m: NoiseFloor(**f) for m, f in doc.get("floors", {}).items()}
     print(format_table(doc["table"], doc["details"], floors))

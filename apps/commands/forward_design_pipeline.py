@@ -65,7 +65,7 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
 
     Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
     """
-    from vehicle.forward_design import needs_rescale, plane_key_numbers, rescale_moment
+    from vehicle.design.forward import needs_rescale, plane_key_numbers, rescale_moment
     from vehicle.sysid.identify import Options, SysidError, identify
     from vehicle.sysid.report import to_json
 
@@ -135,15 +135,15 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
 
 
 def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, say):
-    """The tuning step: H6's tuner, :func:`vehicle.design_tune_search.tune`, on ``sets``.
+    """The tuning step: H6's tuner, :func:`vehicle.design.search.tune`, on ``sets``.
 
     Generation lines of the search go to ``say`` at most every 2 s. Returns its
     ``TuneResult`` (``.gains``, ``.score(loop)``, ``.feasible``, ``.seconds``).
     """
     try:
-        from vehicle.design_tune_search import tune
+        from vehicle.design.search import tune
     except ImportError as exc:  # pragma: no cover - the tuner ships with the package
-        raise PipelineError(f"the gain tuner (vehicle.design_tune_search) is not available: "
+        raise PipelineError(f"the gain tuner (vehicle.design.search) is not available: "
                             f"{exc}") from None
     last = [0.0]
 
@@ -163,7 +163,7 @@ def tune_worker(sets: dict, vehicle_path: str, goals, seed: int, maxiter: int, p
     """:func:`tune_gains` in a worker process (spawned; progress straight to stderr, with
     the parent's clock ``t0``, a ``time.monotonic()`` value)."""
     from apps.commands.forward_design import _Say
-    from vehicle.params import load_vehicle
+    from vehicle.model.files import load_vehicle
 
     say = _Say(quiet)
     say.t0 = t0
@@ -182,7 +182,7 @@ def _tune_doc(tuned, goals) -> dict:
 
 def worst_a1(table: dict) -> dict:
     """A1's worst figure relative to :data:`GOALS`, and how much the new gains improve it."""
-    from vehicle.metrics import improvement
+    from vehicle.design.performance import improvement
 
     best = None
     for mission, figs in table["A1"].items():
@@ -210,10 +210,11 @@ def _out_dir(args) -> Path:
 def pipeline(args, say) -> dict:
     """Fly, fit, tune, compare; write the report folder; return the document."""
     from apps.commands.model import pick, resolve_vehicle
-    from vehicle.design import analyse_loops
-    from vehicle.design_tune_goals import TuneGoals, deflection_noise
-    from vehicle.forward_design import robustness_set, tuning_sets
-    from vehicle.params import VehicleFileError, with_gain_set, with_linear_set
+    from vehicle.design.analysis import analyse_loops
+    from vehicle.design.forward import robustness_set, tuning_sets
+    from vehicle.design.goals import TuneGoals, deflection_noise
+    from vehicle.model.files import with_gain_set, with_linear_set
+    from vehicle.model.params import VehicleFileError
 
     vname, set_name = _split(args.start, "--start")
     veh = resolve_vehicle(vname)
@@ -353,7 +354,7 @@ def pipeline(args, say) -> dict:
     from apps.commands.forward_design_report import agreement, noise_floors, plan_of
 
     floors = noise_floors(details, noise)
-    from vehicle.sim import Noise
+    from vehicle.sim.plant import Noise
 
     plans = {m: plan_of(cl_logs[m][args.gains]) for m in ("heading_change", "depth_change")}
     fly_kw = {"noise": Noise(noise["noise_angle_deg"], noise["noise_rate_dps"],
@@ -365,7 +366,7 @@ def pipeline(args, say) -> dict:
         say(f"designed vs flown overshoot, {key}: " + "; ".join(
             f"{lp} " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in row.items())
             for lp, row in loops_.items()))
-    from vehicle.forward_design import THESIS_SPEED_SETS, speed_robustness
+    from vehicle.design.forward import THESIS_SPEED_SETS, speed_robustness
 
     rob_sets = {**sets, **{k: veh.linear_sets[k] for k in THESIS_SPEED_SETS
                            if k in veh.linear_sets}}

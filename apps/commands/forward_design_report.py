@@ -2,7 +2,7 @@
 
 The logs' arrays are cut here (legs at the helm's ``HELM_LEG`` markers, goals from the
 markers' ``heading_deg``/``depth_m``, the run's end at ``MISSION_DONE``) and handed to the
-pure figures of :mod:`vehicle.metrics`, whose docstring defines every figure.
+pure figures of :mod:`vehicle.design.performance`, whose docstring defines every figure.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from apps.launch.summary import leg_spans
-from vehicle import metrics as vm
+from vehicle.design import performance as vm
 
 __all__ = ["CLOSED_LOOP", "legs", "mission_figures", "format_table", "markdown", "plot_compare",
            "HEADING_BAND_DEG", "DEPTH_BAND_M"]
@@ -122,16 +122,16 @@ def agreement(veh, nominal, gains: dict, goals, table: dict, plans: dict | None 
 
     ``polynomial``: the continuous loop without delays; ``pade``: with the tick delays
     (what the tuner bounds); ``sampled``: the emulated community on the nominal fitted set
-    (:func:`vehicle.design_sampled.step_overshoot`; noise-free, no faults); ``mission``: the
+    (:func:`vehicle.design.sampled.step_overshoot`; noise-free, no faults); ``mission``: the
     mission's plan emulated on that set with the missions' faults, noise and seed
-    (:func:`vehicle.design_sampled.plan_overshoot`, ``plans`` ``{mission: [(heading_deg,
+    (:func:`vehicle.design.sampled.plan_overshoot`, ``plans`` ``{mission: [(heading_deg,
     depth_m, duration_s), ...]}`` and ``fly_kw``); ``flown``: the closed-loop mission on the
     truth. Fractions of the step. ``mission`` vs ``flown`` is the fitted model's own error.
     ``taus``: the pitch app's desired-rate low-pass (s) each gain set flies with (default 0).
     """
-    from vehicle import design_tune_metrics as tm
-    from vehicle.design_sampled import plan_overshoot, step_overshoot
-    from vehicle.design_tune import goal_delays, loop_polys, plant_polys
+    from vehicle.design import polys as tm
+    from vehicle.design.objective import goal_delays, loop_polys, plant_polys
+    from vehicle.design.sampled import plan_overshoot, step_overshoot
 
     period = max(1, round(goals.depth_tick / goals.tick))
     steps = {"heading": goals.heading_step_deg, "depth": goals.depth_step}
@@ -173,7 +173,8 @@ def _ratio(a: float, b: float) -> str:
     return "inf" if math.isinf(r) else f"{r:.2f}x"
 
 
-#: Straight-run bands compared with a noise-floor tie (:func:`vehicle.metrics.verdict`): metric
+#: Straight-run bands compared with a noise-floor tie
+#: (:func:`vehicle.design.performance.verdict`): metric
 #: → (signal whose sample count is used, noise level key of the pipeline's noise dict).
 FLOOR_BANDS = {"heading_band_deg": ("heading", "noise_angle_deg"),
                "pitch_band_deg": ("pitch", "noise_angle_deg"),
@@ -214,13 +215,13 @@ def floor_note(floors: dict) -> str:
     parts = [f"{m} floor {f.mean:.3g} ± {f.sd:.2g} (σ {f.sigma:g}, n {f.n})"
              for m, f in floors.items()]
     return ("tie = both bands at the sensor-noise floor (≤ 1.5 × the band of the noise alone) "
-            "and within 2 seed-to-seed spreads of it (vehicle.metrics.verdict): "
+            "and within 2 seed-to-seed spreads of it (vehicle.design.performance.verdict): "
             + "; ".join(parts))
 
 
 def format_table(table: dict, details: dict, floors: dict | None = None) -> str:
     """The A1-vs-new table as text (``>`` marks a settling time censored at the leg's end;
-    ``tie``: within the noise floor's spread, :func:`vehicle.metrics.verdict`)."""
+    ``tie``: within the noise floor's spread, :func:`vehicle.design.performance.verdict`)."""
     lines = [f"{'mission':<15} {'metric':<17} {'A1':>9} {'new':>9} {'A1/new':>8}  ok"]
     word = {"yes": "yes", "tie": "tie (noise floor)", "no": "WORSE"}
     for mission, metric, a, b, r, ok in _rows(table, details, floors):
@@ -260,7 +261,7 @@ def markdown(doc: dict) -> str:
     word = {"yes": "yes", "tie": "tie (noise floor)", "no": "**no**"}
     for mission, metric, a, b, r, ok in _rows(t, det, floors):
         L.append(f"| {mission} | {metric} | {a} | {b} | {r} | {word[ok]} |")
-    L += ["", "Figures (smaller is better; definitions in `vehicle/metrics.py`): straight run "
+    L += ["", "Figures (smaller is better; see `vehicle/design/performance.py`): straight run "
           f"over [{doc['settle_s']:g} s, end) — bands are half peak-to-peak (T11.1's ±), "
           "heading and depth RMS about the goal, pitch RMS about its mean; heading and depth "
           f"changes: overshoot past each new goal and settling time to ±{HEADING_BAND_DEG:g}° / "
@@ -297,7 +298,7 @@ def markdown(doc: dict) -> str:
     g = tu["goals"]
     L += ["", "Tuning sets (nominal first): " + ", ".join(
         f"{k} (U {v:.2f} m/s)" for k, v in doc["tuning_sets"].items()) + ".",
-          f"Tuner: `vehicle.design_tune_search.tune` (cascade {tu['cascade']}), "
+          f"Tuner: `vehicle.design.search.tune` (cascade {tu['cascade']}), "
           f"{tu['seconds']:.1f} s; all goals met at every set: "
           f"{'yes' if tu['feasible'] else '**no**'} (" + ", ".join(
               f"{n} σ {v['sigma']:.3g} rad/s" + ("" if v["feasible"] else

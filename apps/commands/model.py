@@ -19,7 +19,7 @@ import importlib
 import importlib.util
 import json
 
-from vehicle.linear_tf import format_poly
+from vehicle.linear.tf import format_poly
 
 NAME = "model"
 DEFAULT_VEHICLE = "caribou_extended"
@@ -77,7 +77,8 @@ def _vehicle_arg(p: argparse.ArgumentParser) -> None:
 def resolve_vehicle(name_or_path: str):
     """Load a vehicle file; a missing or invalid file becomes a :class:`UsageError`."""
     from apps.errors import UsageError
-    from vehicle.params import VehicleFileError, load_vehicle
+    from vehicle.model.files import load_vehicle
+    from vehicle.model.params import VehicleFileError
 
     try:
         return load_vehicle(name_or_path)
@@ -114,7 +115,7 @@ def fmt_roots(roots) -> str:
 
 # ---------------------------------------------------------------------------- tf
 def _run_tf(args: argparse.Namespace) -> int:
-    from vehicle.linear import plane_summary
+    from vehicle.linear.plane import plane_summary
 
     veh = resolve_vehicle(args.vehicle)
     lin = pick(veh.linear_sets, args.set, "linear set", veh)
@@ -152,7 +153,7 @@ _UNITS = {"Yv": "kg/s", "Nv": "kg·m/s", "Yr": "kg·m/s", "Nr": "kg·m²/s", "Yd
 
 def _run_linearize(args: argparse.Namespace) -> int:
     from apps.errors import UsageError
-    from vehicle import linear_buildup as lb
+    from vehicle.linear import buildup as lb
 
     veh = resolve_vehicle(args.vehicle)
     U = args.speed
@@ -167,12 +168,12 @@ def _run_linearize(args: argparse.Namespace) -> int:
         T, pct, source = lb.propeller_thrust(veh, args.thrust, U), args.thrust, "--thrust"
     if args.numeric:
         try:
-            from vehicle.linear_numeric import numeric_coefficients
+            from vehicle.linear.numeric import numeric_coefficients
         except ImportError as exc:
             raise UsageError(f"--numeric needs the nonlinear model ({exc})") from None
         coeffs = numeric_coefficients(veh, U, pct)
         parts = None
-        note = ("finite differences of vehicle.dynamics about straight and level flight: "
+        note = ("finite differences of vehicle.model.dynamics about straight and level flight: "
                 "quadratic crossflow drag has no slope at v = w = q = r = 0, so these omit the "
                 "tables' crossflow parts (linearised there at c_v = 0.12 m/s, c_r = 0.06 rad/s)")
         method = "numeric"

@@ -6,14 +6,15 @@
 
 ``--midbody`` is the cylindrical mid-body inserted at the Gertler hull's maximum radius (m):
 0.377 is the short Caribou, 1.427 the extended (field-test) one. The command derives the
-geometry, mass properties and every coefficient of T4.2–T4.5 (see :mod:`vehicle.hull_coeffs`)
+geometry, mass properties and every coefficient of T4.2–T4.5 (see :mod:`vehicle.hull.coeffs`)
 plus a linear set built up at ``--speed`` and writes a complete vehicle file in the schema of
-``vehicle/models/caribou_extended.yaml`` — every derived number with its formula as a comment —
+``vehicle/model/vehicles/caribou_extended.yaml`` — every derived number with its formula as a
+comment —
 to ``--out`` (or prints it). ``--json`` prints ``{"coefficients": {...}, "geometry": {...}, ...}``
 instead; its ``basis`` says for every coefficient whether it is ``from formula`` (reproduces
 T4.2–T4.5 within 10 %) or one the ``thesis gives as data``, and ``inferred_data`` lists the data
 the formulas need that the thesis does not print (c_sf, the strip integrals' aft limit). The file
-written is loaded back with :func:`vehicle.params.load_vehicle` before the command reports
+written is loaded back with :func:`vehicle.model.files.load_vehicle` before the command reports
 success.
 """
 
@@ -73,9 +74,9 @@ def _check(args: argparse.Namespace) -> None:
 
 
 def _csf(args: argparse.Namespace):
-    """The ``csf`` argument of :func:`vehicle.hull_vehicle.derive_vehicle` from ``--csf``."""
+    """The ``csf`` argument of :func:`vehicle.hull.derive.derive_vehicle` from ``--csf``."""
     from apps.errors import UsageError
-    from vehicle.hull_coeffs import CSF_THESIS
+    from vehicle.hull.coeffs import CSF_THESIS
 
     if args.csf is None:
         return CSF_THESIS
@@ -113,8 +114,8 @@ def _validate(text: str, args: argparse.Namespace) -> None:
     import yaml
 
     from apps.errors import UsageError
-    from vehicle.paramfile import Context, build
-    from vehicle.params import Vehicle, VehicleFileError
+    from vehicle.model.params import Vehicle, VehicleFileError
+    from vehicle.model.yamlfile import Context, build
 
     try:
         build(Vehicle, Context(f"derived vehicle (--midbody {args.midbody:g})"),
@@ -124,10 +125,10 @@ def _validate(text: str, args: argparse.Namespace) -> None:
 
 
 def summary(dv) -> dict:
-    """The JSON object of ``--json`` for a :class:`vehicle.hull_vehicle.DerivedVehicle`."""
-    from vehicle.hull_coeffs import INFERRED_DATA, thesis_basis
-    from vehicle.hull_vehicle import LINEAR_SET_NAME, thesis_table_convention
-    from vehicle.paramfile import to_plain
+    """The JSON object of ``--json`` for a :class:`vehicle.hull.derive.DerivedVehicle`."""
+    from vehicle.hull.coeffs import INFERRED_DATA, thesis_basis
+    from vehicle.hull.derive import LINEAR_SET_NAME, thesis_table_convention
+    from vehicle.model.yamlfile import to_plain
 
     v, d = dv.vehicle, dv.derivation
     coeffs = d.coefficients
@@ -160,8 +161,9 @@ def summary(dv) -> dict:
 def run(args: argparse.Namespace) -> int:
     """Derive, write (or print) and verify the vehicle file."""
     from apps.errors import UsageError
-    from vehicle.hull_vehicle import derive_vehicle, render_vehicle_file
-    from vehicle.params import VehicleFileError, load_vehicle
+    from vehicle.hull.derive import derive_vehicle, render_vehicle_file
+    from vehicle.model.files import load_vehicle
+    from vehicle.model.params import VehicleFileError
 
     _check(args)
     try:

@@ -251,7 +251,8 @@ def _set_name(base: str, U: float) -> str:
 
 
 def _write_sets(args, veh, ident) -> list[str]:
-    from vehicle.params import VehicleFileError, with_linear_set
+    from vehicle.model.files import with_linear_set
+    from vehicle.model.params import VehicleFileError
 
     names = []
     src = veh.path

@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 
 from apps.control_base import ControllerApp, ControllerConfig
 from bus.app import Interface, VarSpec
-from vehicle import frames
 from vehicle.control import HeadingPID
+from vehicle.model import frames
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 The derivative acts on the pitch error: the rate of the desired pitch (from the depth loop) is
 estimated from successive DESIRED_PITCH values and the measured pitch rate subtracted. That is
-the structure that reproduces the thesis's depth-loop poles (see :mod:`vehicle.design`).
+the structure that reproduces the thesis's depth-loop poles (see :mod:`vehicle.design.analysis`).
 ``desired_rate_tau_s`` > 0 passes that estimated rate through a first-order low-pass
 (:func:`vehicle.control.lowpass_step`): the finite difference of a noisy depth loop output over
 one depth tick is mostly noise above the depth loop's bandwidth.

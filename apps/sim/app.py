@@ -1,6 +1,6 @@
 """Simulator app: reads DESIRED_RUDDER/ELEVATOR/THRUST, flies the plant, posts NAV_* and ACTUAL_*.
 
-The plant is :mod:`vehicle.sim` (nonlinear 6-DOF by default, or a linear parameter set); the
+The plant is :mod:`vehicle.sim.plant` (nonlinear 6-DOF by default, or a linear parameter set); the
 physics runs in fixed steps inside each app tick. Commands keep their last value; a command
 that is out of range is clamped by the actuator (±15°) or to [0, 100] % of thrust.
 """
@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bus.app import App, BaseConfig, Interface, VarSpec
-from vehicle import frames
-from vehicle.params import load_vehicle
-from vehicle.propulsion import steady_speed
-from vehicle.sim import Noise, make_plant
+from vehicle.model import frames
+from vehicle.model.files import load_vehicle
+from vehicle.model.propulsion import steady_speed
+from vehicle.sim.plant import Noise, make_plant
 
 
 @dataclass(frozen=True)

@@ -2,12 +2,12 @@
 
 Issue 6 asks of a fit to steps flown on the nonlinear vehicle that it track them better than the
 analytic linearisation *at the steps' speed*. :func:`analytic_set` builds that model with
-:func:`vehicle.linear_buildup.analytic_buildup` (T5.3/T5.4, crossflow linearised at
+:func:`vehicle.linear.buildup.analytic_buildup` (T5.3/T5.4, crossflow linearised at
 c_v = 0.12 m/s, c_r = 0.06 rad/s, as ``auv model linearize``) at the fit's speed U — the mean
 logged forward speed of the windows, *not* the cruise speed before them: a rudder step at full
 deflection slows the vehicle from 1.43 to about 0.94 m/s. The thrust T_p of the control
 derivatives (the duct turns the propeller's thrust) is the propeller's at the logged thrust
-setting and that speed (:func:`vehicle.linear_buildup.propeller_thrust`): a vehicle slowed by a
+setting and that speed (:func:`vehicle.linear.buildup.propeller_thrust`): a vehicle slowed by a
 turn still runs its propeller at the commanded setting, so the trim thrust at U (surge drag
 balance) would understate it; without a logged thrust setting the trim thrust is used.
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle import linear_buildup as lb
+from vehicle.linear import buildup as lb
 from vehicle.sysid import model as pm
 from vehicle.sysid.fit import Problem
 
@@ -44,7 +44,7 @@ class AnalyticComparison:
         T_p in the control derivatives, N.
     thrust_source : str
         ``"propeller at the logged setting"`` or ``"trim (surge drag at U)"``.
-    linear_set : vehicle.params.LinearSet
+    linear_set : vehicle.model.params.LinearSet
         The analytic set.
     params : dict
         Its plane parameters (SI).
@@ -98,7 +98,7 @@ def compare_analytic(problem: Problem, vehicle, offset: float, delay: float = 0.
     ----------
     problem : Problem
         The identification's problem (data, plane, speed, mass).
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
     offset : float
         Deflection zero offset to drive it with, rad (the fit's).
     delay : float

@@ -29,7 +29,7 @@ def _best(fn, repeat: int) -> float:
 
 def run_bench(say=print, repeat: int = 3) -> dict:
     """Run the benchmark; ``say(text)`` receives the lines. Returns the figures (s)."""
-    from vehicle.params import load_vehicle
+    from vehicle.model.files import load_vehicle
     from vehicle.sysid import data as D
     from vehicle.sysid import model as pm
     from vehicle.sysid.fit import DEFAULT_FREE, Problem, fit

@@ -7,7 +7,7 @@ For every accepted window:
 - the measured rate (and, when logged, the DVL body velocity) in bus units, interpolated onto
   the grid (exact when the samples sit on it);
 - the duct angle the actuator model makes of the logged command: ``DESIRED_*`` held between
-  posts, through :class:`vehicle.actuator.Tailcone` (clip, rate limit, 4th-order §7 model) at a
+  posts, through :class:`vehicle.sim.actuator.Tailcone` (clip, rate limit, 4th-order §7 model) at a
   fine step, starting ``warmup_s`` before the window from the steady state of the command then.
   The rudder zero offset is *not* included (the fit adds it: it may be a free parameter).
   ``input="actual"`` uses the logged ``ACTUAL_*`` angles instead;
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle.actuator import Tailcone
+from vehicle.sim.actuator import Tailcone
 from vehicle.sysid.signals import (
     ACTUAL_VAR,
     DESIRED_VAR,
@@ -130,7 +130,7 @@ def actuator_response(actuator, plane: str, cmd_times: np.ndarray, cmd_values_ra
 
     Parameters
     ----------
-    actuator : vehicle.params.ActuatorParams
+    actuator : vehicle.model.params.ActuatorParams
     plane : {"yaw", "pitch"}
         Rudder or elevator channel.
     cmd_times, cmd_values_rad : numpy.ndarray
@@ -197,7 +197,7 @@ def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: floa
     signals : dict of str to Signal
         The log the window came from.
     window : Window
-    actuator : vehicle.params.ActuatorParams
+    actuator : vehicle.model.params.ActuatorParams
     h : float
         Grid step, s.
     warmup_s : float

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle.linear import plane_summary
+from vehicle.linear.plane import plane_summary
 from vehicle.sysid import model as pm
 from vehicle.sysid import speeds as sp
 from vehicle.sysid.accel import AccelSummary, initial_acceleration
@@ -128,9 +128,9 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
     ----------
     logs : list of (label, signals)
         Each log's variables as :class:`vehicle.sysid.signals.Signal`.
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
         Mass, actuator and nominal model.
-    initial_set : vehicle.params.LinearSet
+    initial_set : vehicle.model.params.LinearSet
         Starting parameters (e.g. T9.3 set A).
     options : Options, optional
         Default: ``Options()``.

@@ -1,6 +1,6 @@
 """Batched linear plane models for identification: matrices, discretisation, simulation.
 
-The equations are those of :mod:`vehicle.linear` (eq. 5.62 and 5.104), written for *batches*
+The equations are those of :mod:`vehicle.linear.plane` (eq. 5.62 and 5.104), written for *batches*
 of parameter sets so that a residual vector and its finite-difference Jacobian cost one call:
 
 - yaw, states ``[v, r]`` (ψ is left out: it does not feed back into v or r)::
@@ -20,8 +20,8 @@ exponentials come from a batched Taylor series with scaling and squaring (h‖A�
 is ~50× faster than ``scipy.linalg.expm`` on a stack of 5×5 matrices.
 
 Parameter sets are dicts ``{name: array of shape (P,)}`` with the names of
-:class:`vehicle.params.YawParams` / :class:`vehicle.params.PitchParams`; ``mass`` is a
-:class:`vehicle.params.LinearMass`-like object (``m, xcm, Yrdot, Nvdot, Zqdot, Mwdot, g``).
+:class:`vehicle.model.params.YawParams` / :class:`vehicle.model.params.PitchParams`; ``mass`` is a
+:class:`vehicle.model.params.LinearMass`-like object (``m, xcm, Yrdot, Nvdot, Zqdot, Mwdot, g``).
 """
 
 from __future__ import annotations

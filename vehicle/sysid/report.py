@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from vehicle.linear_tf import format_poly
+from vehicle.linear.tf import format_poly
 from vehicle.sysid import model as pm
 from vehicle.sysid.fit import DELAY, OFFSET, Problem, is_input, is_nuisance
 

@@ -3,7 +3,7 @@
 A log reaches :mod:`vehicle.sysid` as a ``dict`` of variable name → :class:`Signal` (times in
 s, values, and optionally the posting app of each sample); nothing here knows about the bus.
 
-Sign mapping (the array versions of :mod:`vehicle.frames`, whose table is the reference):
+Sign mapping (the array versions of :mod:`vehicle.model.frames`, whose table is the reference):
 
 ============== ============================== ===========================
 bus variable   bus meaning                    model quantity
@@ -16,8 +16,8 @@ NAV_V, NAV_W   m/s, starboard / down          v = −NAV_V, w = −NAV_W
 *_ELEVATOR     deg                            δe = +rad(…)
 ============== ============================== ===========================
 
-(:mod:`vehicle.frames` has these as scalar functions and as whole-state conversions; the
-vectorised forms live here and are tested against :func:`vehicle.frames.nav_to_state`.)
+(:mod:`vehicle.model.frames` has these as scalar functions and as whole-state conversions; the
+vectorised forms live here and are tested against :func:`vehicle.model.frames.nav_to_state`.)
 """
 
 from __future__ import annotations

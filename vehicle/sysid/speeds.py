@@ -8,7 +8,7 @@ The rule, worked out from T9.3 (C1_3 was identified at 1.3 m/s; C1_0, C1_5, C2_0
    ``p(U) = p_fit(U0) · p_nom(U) / p_nom(U0)``. E.g. N_v: −159 · (−4 − 180.3·1.0)/(−4 − 180.3·1.3)
    = −123 (T9.3: −123), while adding the nominal change instead would give −105.
 2. **The nominal speed law is affine in U.** The linear coefficients are built up (T5.3/T5.4,
-   :mod:`vehicle.linear_buildup`) from parts that do not depend on U — the crossflow drag
+   :mod:`vehicle.linear.buildup`) from parts that do not depend on U — the crossflow drag
    linearised at fixed characteristic speeds and the propeller thrust T_p — and parts
    proportional to U (body lift Y_uv U, the added-mass u-terms Y_ur U, the duct's lift
    slope terms). T9.3 treats the duct's *control* terms (k U² in Y_δr, x_R k U² in N_δr) the
@@ -26,14 +26,14 @@ each speed — duct control forces ∝ U² and the trim thrust of that speed —
 faithful for the control derivatives, but not what T9.3 did.
 
 The thrust setting of a carried set is the trim thrust % of the propeller model at U
-(:func:`vehicle.linear_buildup.trim_thrust`).
+(:func:`vehicle.linear.buildup.trim_thrust`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 
-from vehicle import linear_buildup as lb
+from vehicle.linear import buildup as lb
 
 __all__ = ["SPEED_DEPENDENT", "CONSTANT_PARTS", "LAWS", "nominal", "speed_ratios", "carry"]
 
@@ -50,7 +50,7 @@ def nominal(vehicle, U: float, U0: float, law: str = "thesis") -> dict[str, floa
 
     Parameters
     ----------
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
     U : float
         Speed, m/s.
     U0 : float
@@ -89,8 +89,8 @@ def carry(lin, vehicle, U: float, law: str = "thesis", thrust_pct: float | None 
 
     Parameters
     ----------
-    lin : vehicle.params.LinearSet
-    vehicle : vehicle.params.Vehicle
+    lin : vehicle.model.params.LinearSet
+    vehicle : vehicle.model.params.Vehicle
         Supplies the nominal model.
     U : float
         Target speed, m/s.
@@ -100,7 +100,7 @@ def carry(lin, vehicle, U: float, law: str = "thesis", thrust_pct: float | None 
 
     Returns
     -------
-    vehicle.params.LinearSet
+    vehicle.model.params.LinearSet
     """
     ratio = speed_ratios(vehicle, U, lin.U, law)
     yaw = dataclasses.replace(lin.yaw, **{k: getattr(lin.yaw, k) * ratio[k]

@@ -2,7 +2,7 @@
 
 A known "truth" linear set (e.g. T9.3 C1_3) is flown through the §9 step procedure:
 
-- yaw and pitch planes as in :mod:`vehicle.linear` (``[v, r, ψ]``; ``[w, q, θ, depth]`` with
+- yaw and pitch planes as in :mod:`vehicle.linear.plane` (``[v, r, ψ]``; ``[w, q, θ, depth]`` with
   depth rate ``U θ``), integrated exactly (zero-order hold of the duct angle) at ``dt``;
 - the tailcone of :class:`vehicle.actuator.Tailcone` (clip, 15 °/s, 4th-order duct models) with
   the field's −6° rudder zero offset, stepped at ``dt``;
@@ -12,7 +12,7 @@ A known "truth" linear set (e.g. T9.3 C1_3) is flown through the §9 step proced
 - a yaw step: heading loop off, the rudder held at δ for ``duration_s`` (pitch/depth loops on);
   a pitch step: pitch and depth loops off, the elevator held (heading loop on); then
   ``hold_s`` back under control;
-- bus variables at ``sample_dt`` in MOOS units (:mod:`vehicle.frames` signs) with Gaussian
+- bus variables at ``sample_dt`` in MOOS units (:mod:`vehicle.model.frames` signs) with Gaussian
   noise on rates, velocities and angles from a seeded generator, the control flags, the
   commands (posted by the controller, or by the helm during a step) and the helm's
   ``SYSID_STEP`` markers.
@@ -31,10 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from vehicle.actuator import Tailcone
 from vehicle.control import DepthPI, HeadingPID, PitchPD
-from vehicle.frames import wrap_360_deg
-from vehicle.linear import depth_state_space, yaw_state_space
+from vehicle.linear.plane import depth_state_space, yaw_state_space
+from vehicle.model.frames import wrap_360_deg
+from vehicle.sim.actuator import Tailcone
 from vehicle.sysid.signals import Signal
 
 __all__ = ["Step", "Disturbance", "simulate_mission", "messages", "RUDDER_STEPS",
@@ -86,9 +86,9 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
 
     Parameters
     ----------
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
         Supplies ``linear_mass``, the actuator and the gain sets.
-    truth : vehicle.params.LinearSet
+    truth : vehicle.model.params.LinearSet
         The "true" plane coefficients (``truth.U`` is the speed flown).
     steps : sequence of Step
         In order; each followed by ``hold_s`` under control.

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle.linear_tf import TransferFunction
+from vehicle.linear.tf import TransferFunction
 from vehicle.sysid import model as pm
 from vehicle.sysid.fit import OFFSET, Problem, is_input, is_nuisance
 

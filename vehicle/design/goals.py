@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from vehicle import design_tune_metrics as tm
+from vehicle.design import polys as tm
 
 __all__ = ["LOOP_ORDER", "BOUNDS", "OBJECTIVES", "DEFAULT_OBJECTIVE", "DEFAULT_OVERSHOOT",
            "TuneGoals", "integral_limits", "deflection_noise", "depth_saturation",
@@ -99,7 +99,7 @@ class TuneGoals:
         Model the sampled loop's delays (one tick of transport plus the hold: 1.5 ticks from
         a measurement to the deflection; the depth loop's desired pitch a further
         ``(depth_tick + tick)/2``) as first-order Padé factors
-        (:func:`vehicle.design_sampled.loop_delays`). False: the continuous loop of the thesis.
+        (:func:`vehicle.design.sampled.loop_delays`). False: the continuous loop of the thesis.
     desired_rate_tau_s : float
         Time constant (s) of the pitch app's low-pass on the desired-pitch rate the gains are
         flown with (apps/pitch ``desired_rate_tau_s``; 0 = none, the thesis's structure).

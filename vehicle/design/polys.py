@@ -1,12 +1,13 @@
 """Fast closed-loop figures for gain tuning (issue 7 item 2): loop polynomials, poles, grid
 margins, step and disturbance responses, and the integral terms a trim needs.
 
-:mod:`vehicle.design` analyses one gain set exactly (root finding on a fine grid, Brent
+:mod:`vehicle.design.analysis` analyses one gain set exactly (root finding on a fine grid, Brent
 refinement). A search evaluates thousands of candidates, so this module works directly on
 coefficient arrays with the same loop structure:
 
 - heading ``L = −C G_r P_ψ``, pitch ``L = −C G_e P_θ`` with ``C = (Kd s² + Kp s + Ki)/s``;
-- depth ``L_d = C_d T_θ U/s`` around the closed pitch loop ``T_θ`` (see :mod:`vehicle.design`).
+- depth ``L_d = C_d T_θ U/s`` around the closed pitch loop ``T_θ``
+  (see :mod:`vehicle.design.analysis`).
 
 Reference paths (``"error"``: the whole PID acts on the error; ``"measurement"``: the
 derivative acts on the measured rate only, the reference enters through ``Kp s + Ki``):
@@ -22,12 +23,12 @@ derivative acts on the measured rate only, the reference enters through ``Kp s +
   linear set A reproduce these step figures (1.6 % vs 1.9 % overshoot on a 0.2 m step).
 
 Disturbances (for the trim figures): a constant rudder bias enters after the rudder actuator
-(the stepper's zero offset, :mod:`vehicle.actuator`), ``ψ = P_ψ/(1 + L) · d``; the depth trim
+(the stepper's zero offset, :mod:`vehicle.sim.actuator`), ``ψ = P_ψ/(1 + L) · d``; the depth trim
 is modelled as a constant elevator bias ``d`` after the elevator actuator, depth
 ``= (U/s) P_θ/(1 + L_θ) / (1 + L_d) · d``.
 
 Integral needs (the integral term a trim must hold) and the steady error left when it is
-clamped: :mod:`vehicle.design_tune_trim` (re-exported here).
+clamped: :mod:`vehicle.design.trim` (re-exported here).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import tf2ss
 
-from vehicle.design_tune_trim import (  # noqa: F401  (re-exported)
+from vehicle.design.trim import (  # noqa: F401  (re-exported)
     depth_integral_need,
     heading_integral_need,
     steady_error,
@@ -91,7 +92,7 @@ class PlantPolys:
 
     @classmethod
     def build(cls, plane_tf, actuator_tf, U: float) -> PlantPolys:
-        """From :class:`vehicle.linear_tf.TransferFunction` objects of the plane and actuator."""
+        """From :class:`vehicle.linear.tf.TransferFunction` objects of the plane and actuator."""
         g_num = _mul(plane_tf.num, actuator_tf.num)
         g_den = _mul(plane_tf.den, actuator_tf.den)
         return cls(plane_tf.num, plane_tf.den, actuator_tf.num, actuator_tf.den,
@@ -166,7 +167,7 @@ def depth_loop(plant: PlantPolys, pitch: tuple[float, float], kp: float, ki: flo
         How the pitch PD sees the desired pitch that the depth PI feeds back (:func:`inner_loop`).
         It changes ``T_θ`` and so, unlike the heading and pitch loops, the depth loop's
         *poles*: ``"error"`` (derivative of θ_d − θ, apps/pitch) reproduces the thesis's
-        published A1 depth poles (``vehicle.design.depth_loop(..., reference_path=path)``).
+        published A1 depth poles (``vehicle.design.analysis.depth_loop(..., reference_path=path)``).
     ref_path : {"error", "measurement"}, optional
         The same for the depth *reference*; default ``path``. ``"measurement"`` with
         ``path="error"`` is the flown depth step: the stepped θ_d = Kp_d·Δd would need an
@@ -174,7 +175,7 @@ def depth_loop(plant: PlantPolys, pitch: tuple[float, float], kp: float, ki: flo
         reference reaches the elevator through Kp_θ only while the feedback keeps the whole PD.
     delay : (num, den), optional
         Extra delay of the desired pitch at the pitch app as a rational approximation
-        (:func:`vehicle.design_sampled.pade`), in the outer loop only.
+        (:func:`vehicle.design.sampled.pade`), in the outer loop only.
     rate_tau : float
         Time constant (s) of the pitch app's low-pass on the desired-pitch rate
         (``desired_rate_tau_s``; ``path="error"`` only): the desired pitch reaches the PD
@@ -263,10 +264,10 @@ def grid_margins(l_num: np.ndarray, l_den: np.ndarray, w: np.ndarray = W_GRID
                  ) -> tuple[float, float]:
     """Gain margin (ratio) and phase margin (deg) of ``L`` on a grid, linear interpolation.
 
-    The crossing nearest to instability is taken (as :func:`vehicle.design.margins`);
+    The crossing nearest to instability is taken (as :func:`vehicle.design.analysis.margins`);
     ``inf`` / ``180`` when there is no phase / gain crossover. Accurate to the grid (500
     points per 5 decades: ~1 % in gain, ~1° in phase) — good enough for a search; reports use
-    :func:`vehicle.design.margins`.
+    :func:`vehicle.design.analysis.margins`.
     """
     s = 1j * w
     L = np.polyval(l_num, s) / np.polyval(l_den, s)

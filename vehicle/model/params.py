@@ -1,9 +1,7 @@
-"""Typed vehicle description: frozen dataclasses loaded from ``vehicle/models/<name>.yaml``.
+"""Typed vehicle description: the frozen dataclasses a vehicle file (``vehicles/NAME.yaml``) is.
 
-``load_vehicle("caribou_extended")`` resolves a bare name to the packaged file; anything else
-is a path. Every key is checked: unknown, missing, mistyped or out-of-range entries raise
-:class:`VehicleFileError` (a ``ValueError``) naming ``file:line``, the dotted key path and what
-was expected.
+The loading, validation and editing of the files is :mod:`vehicle.model.files`; the YAML
+machinery is :mod:`vehicle.model.yamlfile`.
 
 Units convention of the files: physical scalars carry their unit in the key name (``_m``,
 ``_kg``, ``_kgm2``, ``_mps``, ``_pct``, ``_deg``, ``_dps`` = deg/s, ``_s``, ``_rpm``, ``_kgpm3``,
@@ -12,10 +10,6 @@ the thesis symbol as their name (``Xuu`` is X_u|u|, ``Yvdot`` is Y_v̇, ``Muw`` 
 are in SI with radians (kg/m, kg, kg·m, kg·m², kg/s, ...; gains in rad per rad, depth loop rad
 of pitch per metre). Degrees appear only in ``_deg`` / ``_dps`` keys; the dataclasses hold SI
 and radians (names without suffix), converting on load.
-
-Editing: :func:`with_linear_set` and :func:`with_gain_set` write a copy of a vehicle file with
-one parameter set replaced or added, keeping every other line (and comment) of the file;
-:func:`dump_vehicle` renders a whole vehicle as YAML (no comments).
 """
 
 from __future__ import annotations
@@ -23,33 +17,22 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
-import yaml
-
-from vehicle.paramfile import (
-    Context,
+from vehicle.model.yamlfile import (
     VehicleFileError,
-    build,
-    compose_file,
     flag,
     floats,
     num,
-    replace_entry,
     sub,
     table,
-    to_plain,
     word,
 )
 
 __all__ = [
     "VehicleFileError", "Vehicle", "LinearSet", "YawParams", "PitchParams", "LinearMass",
-    "GainSet", "PIDGains", "load_vehicle", "vehicle_path", "with_linear_set", "with_gain_set",
-    "dump_vehicle", "MODELS_DIR", "COEFFICIENT_NAMES",
+    "GainSet", "PIDGains", "COEFFICIENT_NAMES",
 ]
 
-#: Folder of the packaged vehicle files.
-MODELS_DIR = Path(__file__).resolve().parent / "models"
 _INF = math.inf
 
 
@@ -113,7 +96,7 @@ Coefficients.__doc__ = (
     "Nonlinear hydrodynamic coefficients as published (T4.2–T4.5), SI units.\n\n"
     "``Xuu`` = X_u|u| (kg/m), ``Yvdot`` = Y_v̇ (kg), ``Muw`` = M_uw (kg), ``Nrr`` = N_r|r| "
     "(kg·m²/rad²) ... The added-mass cross terms (Xwq ... Npq) are kept for reference; the model "
-    "builds them from the added-mass matrix instead (see :mod:`vehicle.dynamics`)."
+    "builds them from the added-mass matrix instead (see :mod:`vehicle.model.dynamics`)."
 )
 
 
@@ -160,7 +143,7 @@ class PositionCheck:
     """Stepper position check (§9.2): a ``swing_deg`` excursion every ``period`` s.
 
     The excursion lasts ``duration`` s (then the stepper corrects it); skipped while the command
-    is held constant (see :mod:`vehicle.actuator`).
+    is held constant (see :mod:`vehicle.sim.actuator`).
     """
 
     enabled: bool = flag("enabled")
@@ -207,7 +190,7 @@ class ActuatorParams:
 
 @dataclass(frozen=True)
 class ModelOptions:
-    """Switches of the nonlinear model (see :mod:`vehicle.dynamics`)."""
+    """Switches of the nonlinear model (see :mod:`vehicle.model.dynamics`)."""
 
     roll_compensation: bool = flag("roll_compensation")
     cos_theta_min: float = num("cos_theta_min", 1e-6, 0.5)
@@ -324,93 +307,3 @@ class Vehicle:
             return (f"geometry.volume_m3 × water.rho_kgpm3 = {displaced:.1f} kg must equal "
                     f"mass.mass_kg + hydrostatics.net_buoyancy_kg = {carried:.1f} kg (±0.5 %)")
         return ""
-
-
-def vehicle_path(name_or_path: str | Path) -> Path:
-    """Resolve a bare name (``caribou_extended``) to its packaged file; anything else is a path."""
-    text = str(name_or_path)
-    if isinstance(name_or_path, str) and "/" not in text and not text.endswith((".yaml", ".yml")):
-        return MODELS_DIR / f"{text}.yaml"
-    return Path(name_or_path)
-
-
-def load_vehicle(name_or_path: str | Path) -> Vehicle:
-    """Load and validate a vehicle file.
-
-    Parameters
-    ----------
-    name_or_path : str or Path
-        ``caribou_extended`` / ``caribou_short`` (packaged files) or a path to a YAML file.
-
-    Returns
-    -------
-    Vehicle
-        Frozen description with SI units; ``Vehicle.path`` records the file.
-
-    Raises
-    ------
-    VehicleFileError
-        Naming ``file:line``, the key path and what was expected.
-    """
-    path = vehicle_path(name_or_path)
-    if not path.is_file():
-        known = ", ".join(sorted(p.stem for p in MODELS_DIR.glob("*.yaml")))
-        raise VehicleFileError(f"{path}: no such vehicle file (packaged vehicles: {known})")
-    root, _ = compose_file(path)
-    veh = build(Vehicle, Context(str(path)), root, "")
-    return dataclasses.replace(veh, path=str(path))
-
-
-def _edit(path_in: str | Path, section: str, name: str, plain: dict,
-          path_out: str | Path) -> Vehicle:
-    src = vehicle_path(path_in)
-    root, text = compose_file(src)
-    new_text = replace_entry(text, root, section, name, plain, str(src))
-    out = Path(path_out)
-    # Validate before writing: never leave a broken vehicle file behind.
-    check_root = yaml.compose(new_text, Loader=yaml.SafeLoader)
-    build(Vehicle, Context(f"{out} (edited)"), check_root, "")
-    out.write_text(new_text, encoding="utf-8")
-    return load_vehicle(out)
-
-
-def with_linear_set(path_in: str | Path, name: str, lin: LinearSet,
-                    path_out: str | Path) -> Vehicle:
-    """Write a copy of a vehicle file with linear set ``name`` replaced (or added).
-
-    Parameters
-    ----------
-    path_in : str or Path
-        Source vehicle (bare name or path).
-    name : str
-        Set name under ``linear_sets`` (e.g. ``B`` or ``my_fit``).
-    lin : LinearSet
-        The parameters to write.
-    path_out : str or Path
-        Destination file (may equal the source path).
-
-    Returns
-    -------
-    Vehicle
-        The written file, loaded back.
-    """
-    _check_name(name)
-    return _edit(path_in, "linear_sets", name, to_plain(lin), path_out)
-
-
-def with_gain_set(path_in: str | Path, name: str, gains: GainSet,
-                  path_out: str | Path) -> Vehicle:
-    """Write a copy of a vehicle file with gain set ``name`` replaced (or added); see above."""
-    _check_name(name)
-    return _edit(path_in, "gain_sets", name, to_plain(gains), path_out)
-
-
-def _check_name(name: str) -> None:
-    if not name or not all(ch.isalnum() or ch == "_" for ch in name):
-        raise VehicleFileError(f"set name {name!r}: expected letters, digits and underscores")
-
-
-def dump_vehicle(veh: Vehicle) -> str:
-    """Render a vehicle as YAML text (no comments); :func:`load_vehicle` reads it back equal."""
-    plain = to_plain(veh)
-    return yaml.safe_dump(plain, sort_keys=False, default_flow_style=None, width=100)

@@ -1,8 +1,9 @@
 """Numerical steps of the forward design loop (issue 7 item 3, ``auv forward-design``).
 
 The command (:mod:`apps.commands.forward_design`) flies the step missions, identifies the planes
-with :mod:`vehicle.sysid`, tunes gains with :mod:`vehicle.design_tune` and compares them in
-closed loop (:mod:`vehicle.metrics`). What it needs between those steps, as pure functions:
+with :mod:`vehicle.sysid`, tunes gains with :mod:`vehicle.design.objective` and compares them in
+closed loop (:mod:`vehicle.design.performance`). What it needs between those steps, as pure
+functions:
 
 - :func:`rescale_moment`: the fitted set moved along the one direction rate data cannot see.
   Scaling a plane's whole moment equation by ``k`` — the sway/heave-to-moment coefficient
@@ -30,7 +31,7 @@ import math
 
 import numpy as np
 
-from vehicle.linear import plane_summary
+from vehicle.linear.plane import plane_summary
 from vehicle.sysid import speeds as sp
 
 __all__ = ["MOMENT_TERMS", "rescale_moment", "needs_rescale", "tuning_sets", "robustness_set",
@@ -63,15 +64,15 @@ def rescale_moment(lin, plane: str, mass, inertia: float):
 
     Parameters
     ----------
-    lin : vehicle.params.LinearSet
+    lin : vehicle.model.params.LinearSet
     plane : {"yaw", "pitch"}
-    mass : vehicle.params.LinearMass
+    mass : vehicle.model.params.LinearMass
     inertia : float
         Target inertia (kg·m²) with ``inertia − I_added > 0``.
 
     Returns
     -------
-    vehicle.params.LinearSet
+    vehicle.model.params.LinearSet
 
     Raises
     ------
@@ -107,9 +108,9 @@ def tuning_sets(fitted, vehicle, mission_speed: float, speeds=(1.0, 2.0), base: 
 
     Parameters
     ----------
-    fitted : vehicle.params.LinearSet
+    fitted : vehicle.model.params.LinearSet
         The identified set (at its fit speed).
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
         For the nominal speed law.
     mission_speed : float
         Speed of the closed-loop missions (m/s): the nominal set is the fit carried there.
@@ -175,8 +176,8 @@ def robustness_set(fitted, start, vehicle, U: float, planes, law: str = "thesis"
 
     Parameters
     ----------
-    fitted, start : vehicle.params.LinearSet
-    vehicle : vehicle.params.Vehicle
+    fitted, start : vehicle.model.params.LinearSet
+    vehicle : vehicle.model.params.Vehicle
     U : float
         m/s.
     planes : sequence of {"yaw", "pitch"}
@@ -195,7 +196,7 @@ def speed_robustness(vehicle, sets: dict, gains: dict, goals: dict) -> list[dict
 
     Parameters
     ----------
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
         Mass and actuator.
     sets : dict of str to LinearSet
     gains : dict of str to GainSet
@@ -210,7 +211,7 @@ def speed_robustness(vehicle, sets: dict, gains: dict, goals: dict) -> list[dict
         loops; None where undefined), ``overshoot_heading`` and ``overshoot_depth`` (reference
         steps through the flown path, fractions).
     """
-    from vehicle.design_tune_robust import robustness
+    from vehicle.design.robust import robustness
 
     out = []
     for name, g in gains.items():

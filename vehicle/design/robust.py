@@ -11,9 +11,9 @@ Speed sets (``--speeds`` tokens):
 
 Robustness (per gain set, per speed set, per loop): closed-loop poles, dominant pair with
 damping and natural frequency, slowest mode, −3 dB bandwidth and gain/phase margins from the
-exact analysis of :mod:`vehicle.design` (the pitch PD's feedback structure
+exact analysis of :mod:`vehicle.design.analysis` (the pitch PD's feedback structure
 ``goals.pitch_path``; heading's reference as flown), plus the step figures of the flown
-reference path and the trim figures of :mod:`vehicle.design_tune_metrics`: the steady error
+reference path and the trim figures of :mod:`vehicle.design.polys`: the steady error
 left by a clamped integral and the time to take up the stated bias into the §8 band.
 """
 
@@ -22,16 +22,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from vehicle import design
-from vehicle import design_tune_metrics as tm
-from vehicle.design_tune import LOOP_ORDER, TuneGoals, goal_delays, loop_polys, plant_polys
+from vehicle.design import analysis as design
+from vehicle.design import polys as tm
+from vehicle.design.objective import LOOP_ORDER, TuneGoals, goal_delays, loop_polys, plant_polys
 
 __all__ = ["resolve_sets", "buildup_set", "Robust", "robustness", "unstable"]
 
 
 def buildup_set(vehicle, U: float):
     """The vehicle's analytic build-up linear set at U (m/s) and its trim thrust."""
-    from vehicle import linear_buildup as lb
+    from vehicle.linear import buildup as lb
 
     T, pct = lb.trim_thrust(vehicle, U)
     b = lb.analytic_buildup(lb.inputs_from_vehicle(vehicle), U, T)
@@ -91,7 +91,7 @@ class Robust:
     gains, set_name, loop : str
     U : float
         m/s.
-    analysis : vehicle.design.LoopAnalysis
+    analysis : vehicle.design.analysis.LoopAnalysis
         Exact poles, dominant pair, bandwidth, margins (flown reference path).
     sigma : float
         Decay rate of the slowest mode, rad/s (structural origin roots excluded).
@@ -205,7 +205,7 @@ def robustness(vehicle, gains: dict, sets: dict, goals: TuneGoals | None = None
 
     Parameters
     ----------
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
         Supplies ``linear_mass`` and ``actuator``.
     gains : dict of str to GainSet
     sets : dict of str to LinearSet

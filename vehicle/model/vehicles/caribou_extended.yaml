@@ -8,7 +8,7 @@
 # (Xuu = X_u|u| in kg/m, Yvdot = Y_v̇ in kg, Muw = M_uw in kg, Nrr = N_r|r| in kg·m²/rad² ...).
 #
 # Frame (§2.4, §3.2): body x forward, y to PORT, z UP, origin at hull mid-length. Positive theta
-# is nose DOWN, positive psi turns the nose to port. vehicle/frames.py converts to the bus.
+# is nose DOWN, positive psi turns the nose to port. vehicle/model/frames.py converts to the bus.
 schema: 1                  # vehicle file format version
 name: caribou_extended
 description: "Odyssey III 'Caribou', extended (field-test) configuration, Rentschler 2003"
@@ -47,7 +47,7 @@ coefficients:              # T4.4 / T4.5, extended configuration
   Xuu: -15.0
   Xudot: -26.2
   # Added-mass cross terms: kept as published for reference, but NOT used by the model.
-  # vehicle/dynamics.py builds the added-mass Coriolis–centripetal terms from the added-mass
+  # vehicle/model/dynamics.py builds the added-mass Coriolis–centripetal terms from the added-mass
   # matrix (Fossen's C_A(nu), energy conserving), which gives the §4.3.4 relations
   # X_wq = Z_wdot, X_qq = Z_qdot, X_vr = -Y_vdot, X_rr = -Y_rdot, Y_ur = X_udot, Y_wp = -Z_wdot,
   # Y_pq = -Z_qdot, Z_uq = -X_udot, Z_vp = Y_vdot, Z_rp = Y_rdot, M_uq = -Z_qdot, M_vp = -Y_rdot,
@@ -99,7 +99,7 @@ coefficients:              # T4.4 / T4.5, extended configuration
 
 model:
   # Desired deflections are turned into gimbal commands with eq. 3.40 (roll compensation)
-  # before the actuator when true (vehicle.propulsion.gimbal_commands). Off as in the field.
+  # before the actuator when true (vehicle.model.propulsion.gimbal_commands). Off as in the field.
   roll_compensation: false
   # Euler kinematics are singular at theta = ±90°: |cos theta| is floored at this value in
   # tan(theta) and 1/cos(theta) (≈ 89.4°), so rates stay finite and no NaN can appear.
@@ -120,7 +120,7 @@ propeller:                 # §4.5.2: T = K_T rho n² D⁴, K_T = p1 - p2 J, J =
   n_max_rpm: 500.0
   wake_fraction: 0.1
   # The thesis's p1, p2 = 0.035, 0.3 give K_T < 0 at the steady advance ratio, so they are
-  # recalibrated (vehicle.propulsion.calibrate_propeller) against this file's surge drag
+  # recalibrated (vehicle.model.propulsion.calibrate_propeller) against this file's surge drag
   # (Xuu and the duct's Cd0) to: steady 1.5 m/s at 60 % thrust and a 10 s 10–90 % rise time
   # from rest. With purely quadratic drag the steady speed is then exactly proportional to n,
   # so 40 % -> 1.0 and 80 % -> 2.0 m/s follow (T9.3 field speeds).

@@ -60,7 +60,7 @@ def thrust_terms(thrust: float, vehicle) -> tuple[float, float]:
     ----------
     thrust : float
         Thrust fraction of n_max (clipped to [0, 1]).
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
 
     Returns
     -------
@@ -96,7 +96,7 @@ def duct_forces(nu, rudder: float, elevator: float, vehicle) -> np.ndarray:
         Body velocities u, v, w (m/s), p, q, r (rad/s).
     rudder, elevator : float
         Actual duct angles (rad).
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
 
     Returns
     -------

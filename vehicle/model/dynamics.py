@@ -1,6 +1,6 @@
 """Six-degree-of-freedom nonlinear Caribou model (§6.1, eq. 6.7–6.18): ``derivative(state, ...)``.
 
-State (12,): x, y, z, φ, θ, ψ, u, v, w, p, q, r in the frames of :mod:`vehicle.frames`
+State (12,): x, y, z, φ, θ, ψ, u, v, w, p, q, r in the frames of :mod:`vehicle.model.frames`
 (body x forward, y port, z up; world ENU). Inputs: thrust fraction in [0, 1] (of n_max), actual
 rudder δr and elevator δe duct angles (rad).
 
@@ -15,7 +15,8 @@ Equations
       Y_uv uv, Z_uw uw, M_uw uw, N_uv uv (T4.5).
     * τ_coriolis = −[ω × P ; ω × H + v × (P − A v)] with [P; H] = M ν (Kirchhoff's equations;
       Fossen's C_RB(ν) + C_A(ν) in this right-handed frame), A = diag(−X_u̇, −Y_v̇, −Z_ẇ).
-    * τ_duct, τ_thrust: :mod:`vehicle.propulsion` (ring-wing duct at its local angle of attack,
+    * τ_duct, τ_thrust: :mod:`vehicle.model.propulsion` (ring-wing duct at its local angle of
+      attack,
       vectored propeller thrust).
 
 Added-mass Coriolis decision (caribou.md §3)
@@ -52,7 +53,7 @@ from typing import Any
 
 import numpy as np
 
-from vehicle.frames import guard_cos
+from vehicle.model.frames import guard_cos
 
 __all__ = ["Model", "build_model", "derivative", "mass_matrix", "prepare_inputs",
            "kinetic_energy", "added_mass_matrix", "compile_function"]
@@ -198,7 +199,7 @@ class Model:
         ``prepare(thrust, rudder, elevator) -> prepared_inputs`` (see :func:`prepare_inputs`).
     body_float, prep_float : str
         Source of the float right-hand side's body and input terms (used by
-        :mod:`vehicle.integrate`).
+        :mod:`vehicle.model.integrate`).
     consts : dict
         The model constants substituted into the source (for inspection).
     """

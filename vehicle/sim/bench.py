@@ -20,11 +20,11 @@ import time
 
 import numpy as np
 
-from vehicle.actuator import Tailcone
-from vehicle.dynamics import build_model, prepare_inputs
-from vehicle.frames import initial_state
-from vehicle.integrate import make_stepper, simulate_batch
-from vehicle.params import load_vehicle
+from vehicle.model.dynamics import build_model, prepare_inputs
+from vehicle.model.files import load_vehicle
+from vehicle.model.frames import initial_state
+from vehicle.model.integrate import make_stepper, simulate_batch
+from vehicle.sim.actuator import Tailcone
 
 __all__ = ["run_bench"]
 

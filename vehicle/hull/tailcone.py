@@ -25,7 +25,7 @@ Duct terms of the hull coefficients:
   of the ring at angle φ moves normal to itself with sin φ of the velocity, like a flat plate
   of chord c (2-D added mass ρ π c²/4 per unit span), so over the circumference
   m_duct = ∫ ρ π c²/4 · sin² φ · (d/2) dφ = ρ π² (d/2) c² / 4 (≈ 7.6 kg), spread over the chord.
-  The thesis's tables do not contain it (see :mod:`vehicle.hull_added_mass`), so the derived
+  The thesis's tables do not contain it (see :mod:`vehicle.hull.added_mass`), so the derived
   coefficients leave it out unless asked (``duct_added_mass=True``); it is reported as a part.
 """
 
@@ -81,7 +81,7 @@ class Tailcone:
         return math.sqrt(self.duct_area / self.duct_aspect_ratio)
 
     def x_duct(self, hull) -> float:
-        """Duct force point x_R (mid-chord) behind ``hull`` (a :class:`vehicle.hull.Hull`), m."""
+        """Duct force point x_R (mid-chord), m, behind a :class:`vehicle.hull.geometry.Hull`."""
         return hull.x_tail - self.overhang + 0.5 * self.duct_chord
 
     def x_prop(self, hull) -> float:

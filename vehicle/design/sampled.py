@@ -1,7 +1,7 @@
 """The sampled loop the apps fly (issue 7): tick delays for the tuner, and an exact emulation.
 
 What runs (``clock: lockstep``, :mod:`bus.clock`; apps/control_base.py, apps/heading, apps/pitch,
-apps/depth; :mod:`vehicle.sim`): at tick ``k`` (``t_k = k T``, ``T`` = 0.1 s) every app sees
+apps/depth; :mod:`vehicle.sim.plant`): at tick ``k`` (``t_k = k T``, ``T`` = 0.1 s) every app sees
 only the mail posted at ``t_{k−1}`` or before, runs, and posts at ``t_k``; the simulator holds
 the commands it received over ``[t_k, t_{k+1}]`` (its physics steps inside the tick, actuator
 clip, rate limit and duct dynamics included). So
@@ -15,7 +15,7 @@ clip, rate limit and duct dynamics included). So
 
 The tuner models these delays with a first-order Padé approximation (:func:`pade`) in the loop
 polynomials; :func:`fly` emulates the community exactly on a linear set (the simulator's own
-:class:`vehicle.sim.LinearPlant` and the apps' control laws, :mod:`vehicle.control`) so that
+:class:`vehicle.sim.plant.LinearPlant` and the apps' control laws, :mod:`vehicle.control`) so that
 the designed figures can be checked against what the missions will do: :func:`step_overshoot`.
 On the nonlinear truth the same emulation (``model="nonlinear"``) reproduces the flown
 heading-change overshoots of ``auv forward-design`` to 0.01° (A1 9.33° vs 9.32° flown).
@@ -28,9 +28,9 @@ import math
 
 import numpy as np
 
-from vehicle import frames
 from vehicle.control import DepthPI, HeadingPID, PitchPD, lowpass_step
-from vehicle.sim import Noise, make_plant
+from vehicle.model import frames
+from vehicle.sim.plant import Noise, make_plant
 
 __all__ = ["pade", "loop_delays", "Leg", "fly", "step_overshoot", "plan_overshoot"]
 
@@ -89,9 +89,9 @@ def fly(vehicle, lin, gains, legs, *, model: str = "linear", tick: float = 0.1,
 
     Parameters
     ----------
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
         Actuator, mass and (``model="nonlinear"``) the vehicle flown.
-    lin : vehicle.params.LinearSet or None
+    lin : vehicle.model.params.LinearSet or None
         The linear set flown (``model="linear"``).
     gains : GainSet-like
     legs : sequence of Leg
@@ -102,7 +102,7 @@ def fly(vehicle, lin, gains, legs, *, model: str = "linear", tick: float = 0.1,
     noise, seed : Noise, int
         Sensor noise (None: none) and its seed.
     preset, position_check : str or None, bool
-        Actuator faults (:class:`vehicle.actuator.Tailcone`).
+        Actuator faults (:class:`vehicle.sim.actuator.Tailcone`).
     thrust : float
         Thrust fraction (nonlinear model; the linear set fixes its speed).
     max_deflection_deg, max_pitch_deg : float
@@ -126,7 +126,7 @@ def fly(vehicle, lin, gains, legs, *, model: str = "linear", tick: float = 0.1,
         veh = dataclasses.replace(vehicle, linear_sets={"_emulated": lin})
         speed = lin.U
     elif model == "nonlinear":
-        from vehicle.propulsion import steady_speed
+        from vehicle.model.propulsion import steady_speed
 
         veh = vehicle
         speed = steady_speed(thrust, vehicle) if start_speed is None else start_speed
@@ -194,7 +194,7 @@ def step_overshoot(vehicle, lin, gains, loop: str, step: float, *, hold_s: float
     """Overshoot (fraction of ``step``) of a heading or depth step flown by :func:`fly`.
 
     Noise-free, no faults, from the trimmed start of the linear set: the sampled counterpart of
-    :func:`vehicle.design_tune_metrics.step_figures` (clip, rate limit and tick delays included).
+    :func:`vehicle.design.polys.step_figures` (clip, rate limit and tick delays included).
 
     Parameters
     ----------
@@ -226,9 +226,10 @@ def step_overshoot(vehicle, lin, gains, loop: str, step: float, *, hold_s: float
 
 def plan_overshoot(vehicle, lin, gains, legs, loop: str, **kw) -> float:
     """Largest overshoot past a changed goal of ``loop`` over a whole plan flown by :func:`fly`
-    (deg of heading or m of depth, the figure of :func:`vehicle.metrics.step_figures`; noise,
+    (deg of heading or m of depth, the figure of
+    :func:`vehicle.design.performance.step_figures`; noise,
     faults and seed as given in ``kw``): the emulated counterpart of a flown mission."""
-    from vehicle.metrics import step_figures
+    from vehicle.design.performance import step_figures
 
     legs = [Leg(*leg) if not isinstance(leg, Leg) else leg for leg in legs]
     if loop not in ("heading", "depth"):

@@ -5,7 +5,7 @@ Two plants behind one interface (:class:`NonlinearPlant`, :class:`LinearPlant`):
 - ``step(dt, thrust, rudder_cmd, elevator_cmd)`` advances ``dt`` seconds in fixed physics
   steps ``h`` (the actuator and the integrator both run at ``h``; commands are held over
   ``dt``) — inputs in model units: thrust fraction [0, 1], commanded duct angles (rad);
-- ``nav(rng)`` returns the bus NAV_* values (MOOS units, :func:`vehicle.frames.state_to_nav`)
+- ``nav(rng)`` returns the bus NAV_* values (MOOS units, :func:`vehicle.model.frames.state_to_nav`)
   with seeded Gaussian sensor noise, plus ACTUAL_RUDDER/ELEVATOR (deg) and ACTUAL_THRUST (%).
 
 The surface: depth never goes negative. When the vehicle reaches it, the upward component of
@@ -24,12 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle import frames
-from vehicle.actuator import Tailcone
-from vehicle.dynamics import build_model
-from vehicle.integrate import make_stepper
-from vehicle.linear import pitch_state_space, yaw_state_space
-from vehicle.lti import zoh
+from vehicle.linear.lti import zoh
+from vehicle.linear.plane import pitch_state_space, yaw_state_space
+from vehicle.model import frames
+from vehicle.model.dynamics import build_model
+from vehicle.model.integrate import make_stepper
+from vehicle.sim.actuator import Tailcone
 
 
 @dataclass(frozen=True)
@@ -117,13 +117,13 @@ class _Plant:
 
 
 class NonlinearPlant(_Plant):
-    """The 6-DOF nonlinear vehicle (:mod:`vehicle.dynamics`) with RK4 at step ``h``.
+    """The 6-DOF nonlinear vehicle (:mod:`vehicle.model.dynamics`) with RK4 at step ``h``.
 
     Parameters
     ----------
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
     state0 : array_like, shape (12,)
-        Initial model state (see :func:`vehicle.frames.initial_state`).
+        Initial model state (see :func:`vehicle.model.frames.initial_state`).
     h : float
         Physics step (s).
     preset, rudder_offset_deg, position_check :
@@ -144,7 +144,7 @@ class NonlinearPlant(_Plant):
 
     def step(self, dt: float, thrust: float, rudder_cmd: float, elevator_cmd: float) -> None:
         """Advance ``dt`` s with thrust fraction and commanded duct angles (rad) held."""
-        from vehicle.propulsion import roll_compensate
+        from vehicle.model.propulsion import roll_compensate
 
         n = self._substeps(dt)
         self.thrust = min(max(float(thrust), 0.0), 1.0)
@@ -172,7 +172,7 @@ class LinearPlant(_Plant):
 
     Parameters
     ----------
-    vehicle : vehicle.params.Vehicle
+    vehicle : vehicle.model.params.Vehicle
     set_name : str
         A key of ``vehicle.linear_sets``.
     state0 : array_like, shape (12,)

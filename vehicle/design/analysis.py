@@ -28,7 +28,7 @@ Loop structure (found by reproducing the thesis's published A1 poles and bandwid
   ``stability_margins``.
 
 Gain tuning (issue 7 item 2, ``auv design --tune``) is meant to sit on top of
-:func:`analyse_loops`: it varies a :class:`vehicle.params.GainSet` and scores the returned
+:func:`analyse_loops`: it varies a :class:`vehicle.model.params.GainSet` and scores the returned
 :class:`LoopAnalysis` objects (damping, bandwidth, margins) against design goals; nothing here
 needs to change for it.
 """
@@ -40,8 +40,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from vehicle.linear import pitch_state_space, yaw_state_space
-from vehicle.linear_tf import TransferFunction, roots_as_pairs
+from vehicle.linear.plane import pitch_state_space, yaw_state_space
+from vehicle.linear.tf import TransferFunction, roots_as_pairs
 
 LOOPS = ("heading", "pitch", "depth")
 REFERENCE_PATHS = ("error", "measurement", "integral")

@@ -1,5 +1,5 @@
 """The gain search of ``auv design --tune`` (issue 7 item 2): stages, differential evolution,
-Nelder–Mead polish. Objective and constraints: :mod:`vehicle.design_tune`.
+Nelder–Mead polish. Objective and constraints: :mod:`vehicle.design.objective`.
 
 Stages (``cascade``):
 
@@ -13,7 +13,7 @@ Stages (``cascade``):
   goals (reported as a positive penalty).
 
 Each stage: ``scipy.optimize.differential_evolution`` (Sobol initial population, fixed seed —
-the same gains on every run) over :data:`vehicle.design_tune.BOUNDS`, Ki in log10, then a
+the same gains on every run) over :data:`vehicle.design.objective.BOUNDS`, Ki in log10, then a
 bounded Nelder–Mead polish from the best point.
 """
 
@@ -27,9 +27,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import differential_evolution, minimize
 
-from vehicle.design_tune import PENALTY, LoopScore, goal_delays, loop_score, plant_polys
-from vehicle.design_tune_goals import BOUNDS, LOOP_ORDER, TuneGoals, integral_limits
-from vehicle.params import GainSet, PIDGains
+from vehicle.design.goals import BOUNDS, LOOP_ORDER, TuneGoals, integral_limits
+from vehicle.design.objective import PENALTY, LoopScore, goal_delays, loop_score, plant_polys
+from vehicle.model.params import GainSet, PIDGains
 
 __all__ = ["CASCADES", "StageResult", "TuneResult", "tune", "tune_stage", "with_values",
            "START", "sampled_overshoots"]
@@ -108,7 +108,7 @@ def tune_stage(loops: tuple, base: GainSet, plants: list[dict], goals: TuneGoals
         E.g. ``("heading",)`` or ``("pitch", "depth")``.
     base : GainSet
     plants : list of dict
-        :func:`vehicle.design_tune.plant_polys` per set, nominal first.
+        :func:`vehicle.design.objective.plant_polys` per set, nominal first.
     goals : TuneGoals
     seed, maxiter, popsize : int
         ``differential_evolution`` settings (population ``popsize × parameters``).
@@ -164,7 +164,7 @@ class TuneResult:
     ----------
     gains : GainSet
         Pitch ``ki = 0``, depth ``kd = 0``; integral limits from
-        :func:`vehicle.design_tune.integral_limits`.
+        :func:`vehicle.design.objective.integral_limits`.
     stages : tuple of StageResult
     set_names : tuple of str
         Sets the goals were checked at (nominal first).
@@ -208,9 +208,9 @@ def _finish(base: GainSet, goals: TuneGoals, sets: dict) -> GainSet:
 
 def sampled_overshoots(vehicle, sets: dict, gains: GainSet, goals: TuneGoals) -> dict:
     """Overshoot (fraction) of the goals' heading and depth steps flown by the sampled-loop
-    emulation (:func:`vehicle.design_sampled.step_overshoot`: ticks, clip, rate limit), the
+    emulation (:func:`vehicle.design.sampled.step_overshoot`: ticks, clip, rate limit), the
     largest over ``sets``: ``{"heading": ..., "depth": ...}``."""
-    from vehicle.design_sampled import step_overshoot
+    from vehicle.design.sampled import step_overshoot
 
     period = max(1, round(goals.depth_tick / goals.tick))
     steps = {"heading": goals.heading_step_deg, "depth": goals.depth_step}
@@ -294,7 +294,7 @@ def tune(sets: dict, mass, actuator, goals: TuneGoals | None = None, cascade: st
         Search settings (:func:`tune_stage`).
     progress : callable, optional
         Receives progress lines.
-    sampled : vehicle.params.Vehicle, optional
+    sampled : vehicle.model.params.Vehicle, optional
         Check the overshoot goals on the sampled loop the apps fly
         (:func:`sampled_overshoots`; the vehicle supplies the actuator and mass): where a
         loop's emulated step overshoots its goal, its stage is searched again with the

@@ -1,28 +1,31 @@
 """A complete vehicle description derived from the hull geometry (thesis Ch. 4), and its file.
 
-:func:`derive_vehicle` turns a payload (mid-body) length into a :class:`vehicle.params.Vehicle`:
+:func:`derive_vehicle` turns a payload (mid-body) length into a
+:class:`vehicle.model.params.Vehicle`:
 
 - geometry, displaced volume, centre of buoyancy and the homogeneous-body inertia from
-  :class:`vehicle.hull.Hull` (eq. 3.20–3.21);
+  :class:`vehicle.hull.geometry.Hull` (eq. 3.20–3.21);
 - mass ρ V − 2.2 kg (the 2.2 kg net buoyancy of §2) unless given; with a given mass the hull
   still displaces ρ V, so the net buoyancy becomes ρ V − m; x_CM = x_CV unless given (T2.2 has
   them equal), z_CM = −0.021 m unless given (T2.2; ballast, not a property of the hull shape);
   the inertia is the homogeneous body's about its centre, scaled by m / (ρ V) and moved to the
   origin with the parallel-axis terms of x_CM, z_CM;
-- every coefficient of T4.2–T4.5 from :func:`vehicle.hull_coeffs.derive_coefficients`;
-- the tailcone (:class:`vehicle.hull_tailcone.Tailcone`) placed behind the hull: duct x_R,
+- every coefficient of T4.2–T4.5 from :func:`vehicle.hull.coeffs.derive_coefficients`;
+- the tailcone (:class:`vehicle.hull.tailcone.Tailcone`) placed behind the hull: duct x_R,
   propeller x_p; the ring-wing data of §4.5.1;
 - the propeller: the template's hardware (diameter, n_max, wake) with p1, p2 calibrated
-  (:func:`vehicle.propulsion.calibrate_propeller`) on the *extended* hull derived the same way —
+  (:func:`vehicle.model.propulsion.calibrate_propeller`) on the *extended* hull derived the same
+  way —
   the configuration in which the field speeds were measured — so every payload length uses the
   same propeller, and a lighter, shorter hull goes a little faster at the same thrust;
 - one linear parameter set ``derived`` built up at ``speed`` (T5.3/T5.4 method,
-  :mod:`vehicle.linear_buildup`) at trim thrust, and the matching ``linear_mass``;
+  :mod:`vehicle.linear.buildup`) at trim thrust, and the matching ``linear_mass``;
 - water, model switches, actuator and gain sets copied from the template file (the gains are
   the thesis's T10.1 sets for the extended vehicle: placeholders until a design for this
   vehicle exists).
 
-:func:`render_vehicle_file` writes it in the schema of ``vehicle/models/caribou_extended.yaml``
+:func:`render_vehicle_file` writes it in the schema of
+``vehicle/model/vehicles/caribou_extended.yaml``
 with the formula and parts of every derived number as a comment; ``load_vehicle`` reads it back.
 """
 
@@ -34,9 +37,8 @@ from dataclasses import dataclass
 
 import yaml
 
-from vehicle.hull import EXTENDED_MIDBODY, Hull
-from vehicle.hull_added_mass import THESIS_TABLE_FLIPS
-from vehicle.hull_coeffs import (
+from vehicle.hull.added_mass import THESIS_TABLE_FLIPS
+from vehicle.hull.coeffs import (
     COEFF_ORDER,
     CSF_THESIS,
     INFERRED_DATA,
@@ -45,8 +47,9 @@ from vehicle.hull_coeffs import (
     derive_coefficients,
     thesis_basis,
 )
-from vehicle.hull_tailcone import Tailcone
-from vehicle.paramfile import render_entry, to_plain
+from vehicle.hull.geometry import EXTENDED_MIDBODY, Hull
+from vehicle.hull.tailcone import Tailcone
+from vehicle.model.yamlfile import render_entry, to_plain
 
 __all__ = ["DerivedVehicle", "derive_vehicle", "render_vehicle_file", "thesis_table_convention",
            "NET_BUOYANCY_KG", "Z_CM_DEFAULT", "LINEAR_SET_NAME", "FIRST_MOMENT_KEYS"]
@@ -63,7 +66,7 @@ FIRST_MOMENT_KEYS = ("Yrdot", "Nvdot", "Zqdot", "Mwdot")
 
 @dataclass(frozen=True)
 class DerivedVehicle:
-    """The derived :class:`vehicle.params.Vehicle` and how it was obtained."""
+    """The derived :class:`vehicle.model.params.Vehicle` and how it was obtained."""
 
     vehicle: object
     hull: Hull
@@ -74,7 +77,7 @@ class DerivedVehicle:
 
 
 def _mass_props(hull: Hull, rho: float, mass, x_cm, z_cm):
-    from vehicle.params import MassProps
+    from vehicle.model.params import MassProps
 
     inert = hull.inertia(rho)
     m = inert.mass - NET_BUOYANCY_KG if mass is None else float(mass)
@@ -90,7 +93,7 @@ def _mass_props(hull: Hull, rho: float, mass, x_cm, z_cm):
 
 def _assemble(template, hull, tailcone, deriv, mass, x_cm, z_cm, name):
     """An in-memory Vehicle from a derivation (propeller not yet calibrated)."""
-    from vehicle import params as P
+    from vehicle.model import params as P
 
     rho = template.water.rho
     mp, inert = _mass_props(hull, rho, mass, x_cm, z_cm)
@@ -144,15 +147,15 @@ def derive_vehicle(midbody: float, *, mass: float | None = None, x_cm: float | N
         Schoenherr's at the reference speed).
     tail_cut : float
         Aft limit of the strip integrals, m forward of the Gertler tip
-        (:data:`vehicle.hull_coeffs.TAIL_CUT`).
+        (:data:`vehicle.hull.coeffs.TAIL_CUT`).
 
     Returns
     -------
     DerivedVehicle
     """
-    from vehicle import linear_buildup as lb
-    from vehicle.params import load_vehicle
-    from vehicle.propulsion import calibrate_propeller
+    from vehicle.linear import buildup as lb
+    from vehicle.model.files import load_vehicle
+    from vehicle.model.propulsion import calibrate_propeller
 
     if not (math.isfinite(speed) and 0.0 < speed <= 10.0):
         raise ValueError(f"speed must be in (0, 10] m/s, got {speed}")
@@ -192,11 +195,11 @@ def thesis_table_convention(coeffs: dict) -> dict:
 
     The tables (i) give the ∫ x m_a terms (Y_ṙ, N_v̇, Z_q̇, M_ẇ) the sign of an added-mass centroid
     *aft* of the origin, although the hull's is forward (x_CV > 0), and (ii) print the
-    entries of :data:`vehicle.hull_added_mass.THESIS_TABLE_FLIPS` with the opposite sign of their
+    entries of :data:`vehicle.hull.added_mass.THESIS_TABLE_FLIPS` with the opposite sign of their
     relation. Re-deriving the cross terms from (i) and then applying (ii) gives every sign of the
     tables.
     """
-    from vehicle.hull_added_mass import cross_terms
+    from vehicle.hull.added_mass import cross_terms
 
     out = dict(coeffs)
     for k in FIRST_MOMENT_KEYS:
@@ -227,8 +230,8 @@ def render_vehicle_file(dv: DerivedVehicle, command: str = "") -> str:
     xuu = d.terms["Xuu"].parts
     lines = [
         f"# {v.name}: Caribou (Odyssey III) with a {dv.hull.midbody:g} m cylindrical mid-body,",
-        "# DERIVED from the hull geometry by vehicle/hull_vehicle.py (thesis Ch. 4 / Prestero 2001",
-        "# formulas; see vehicle/hull_coeffs.py and vehicle/hull_added_mass.py).",
+        "# DERIVED from the hull geometry by vehicle/hull/derive.py (thesis Ch. 4 / Prestero 2001",
+        "# formulas; see vehicle/hull/coeffs.py and vehicle/hull/added_mass.py).",
         *([f"# Command: {command}"] if command else []),
         f"# Hull: Series 58 Gertler 4154, L = {dv.hull.base_length:g} m + mid-body "
         f"{dv.hull.midbody:g} m = {g['length_m']:.4g} m streamlined, D = {g['diameter_m']:g} m,",
@@ -283,7 +286,7 @@ def render_vehicle_file(dv: DerivedVehicle, command: str = "") -> str:
         "  z_cv_m: 0.0",
         "",
         "coefficients:",
-        "  # Derived (see vehicle/hull_coeffs.py); [source; thesis basis]: 'from formula' ones",
+        "  # Derived (see vehicle/hull/coeffs.py); [source; thesis basis]: 'from formula' ones",
         "  # reproduce T4.2-T4.5 within 10 %, 'thesis gives as data' ones are not obtainable from",
         "  # the thesis's stated formulas. The added-mass cross terms follow the §4.3.4",
         "  # relations with N_pq = M_qdot - K_pdot; the thesis tables print",
@@ -309,7 +312,7 @@ def render_vehicle_file(dv: DerivedVehicle, command: str = "") -> str:
     lines += ["", yaml.safe_dump({"actuator": to_plain(v.actuator)}, sort_keys=False,
                                  default_flow_style=None, width=100).rstrip(), ""]
     lines.append(f"linear_sets:                # built up at U = {dv.notes['speed_mps']:g} m/s, "
-                 f"trim thrust {dv.notes['trim_thrust_N']:.4g} N (vehicle.linear_buildup)")
+                 f"trim thrust {dv.notes['trim_thrust_N']:.4g} N (vehicle.linear.buildup)")
     for nm, lin in v.linear_sets.items():
         lines.append("  " + render_entry(nm, to_plain(lin), 2))
     lines.append("")

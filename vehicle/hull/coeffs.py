@@ -23,7 +23,7 @@ Formulas
   differences of a forward-heavy hull part and the aft ring fin's part (each 2–5 × the total),
   so they hinge on x_t: with the strips run to the very tip they come out −6.6 / −16.4 and
   +3.0 / −9.1 (T4.2/T4.4: −16 / −33 and −8 / −34).
-- **Added mass**: :mod:`vehicle.hull_added_mass`.
+- **Added mass**: :mod:`vehicle.hull.added_mass`.
 - **Body lift** (eq. 4.29–4.32, Hoerner): Y_uv = Z_uw = −½ ρ A_f c_ydβ with
   c_ydβ = 0.003 (l/d) per degree (Hoerner's coefficient is on the frontal area π d²/4).
 - **Body moment** (eq. 4.33–4.37; "includes the Munk moment"): the thesis reads a Hoerner moment
@@ -44,14 +44,14 @@ from dataclasses import dataclass, field
 
 from scipy.optimize import brentq
 
-from vehicle.hull_added_mass import (
+from vehicle.hull.added_mass import (
     CROSS_TERM_RELATIONS,
     cross_terms,
     lamb_coefficients,
     spheroid_axial_added_mass,
     strip_added_mass,
 )
-from vehicle.params import COEFFICIENT_NAMES
+from vehicle.model.params import COEFFICIENT_NAMES
 
 __all__ = ["Term", "HullDerivation", "schoenherr_cf", "axial_drag", "crossflow_drag",
            "body_lift", "body_moment", "derive_coefficients", "CDC_CYLINDER",
@@ -145,7 +145,7 @@ def axial_drag(hull, rho: float, nu: float, speed: float,
 
     Parameters
     ----------
-    hull : vehicle.hull.Hull
+    hull : vehicle.hull.geometry.Hull
     rho, nu : float
         Water density (kg/m³) and kinematic viscosity (m²/s).
     speed : float
@@ -243,8 +243,8 @@ def derive_coefficients(hull, tailcone, rho: float, nu: float, speed: float = 1.
 
     Parameters
     ----------
-    hull : vehicle.hull.Hull
-    tailcone : vehicle.hull_tailcone.Tailcone or None
+    hull : vehicle.hull.geometry.Hull
+    tailcone : vehicle.hull.tailcone.Tailcone or None
     rho, nu : float
         Water density (kg/m³) and kinematic viscosity (m²/s).
     speed : float

@@ -25,7 +25,7 @@ Depth plane: the pitch states plus depth ``d = -z`` (m, positive down) with ``á¸
 
 Parameter objects are duck-typed: a linear set needs ``.U``, ``.yaw`` (``Yv, Nv, Yr, Nr, Ydr,
 Ndr, Yvdot, Izz, Nrdot``) and ``.pitch`` (``Zw, Mw, Zq, Mq, Zde, Mde, Zwdot, zcm, Iyy, Mqdot``);
-the mass object needs ``m, xcm, Yrdot, Nvdot, Zqdot, Mwdot, g`` (see :mod:`vehicle.params`).
+the mass object needs ``m, xcm, Yrdot, Nvdot, Zqdot, Mwdot, g`` (see :mod:`vehicle.model.params`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle.linear_tf import TransferFunction
+from vehicle.linear.tf import TransferFunction
 
 PLANES = ("yaw", "pitch", "depth")
 

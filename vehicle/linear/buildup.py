@@ -28,11 +28,11 @@ lift along −z (pitch); the thrust terms from ``F = T_p [1, δr, −δe]`` at `
 Crossflow drag ``Y_v|v| v|v|`` has **no slope at v = 0**; the thesis tables linearise it at
 characteristic speeds ``c_v ≈ 0.12 m/s`` (sway, heave) and ``c_r ≈ 0.06 rad/s`` (yaw, pitch
 rates), i.e. ``Y_v|v| v|v| ≈ (Y_v|v| c_v) v``. A numerical linearisation of the nonlinear model
-about v = r = 0 has none of these parts (see :mod:`vehicle.linear_numeric`).
+about v = r = 0 has none of these parts (see :mod:`vehicle.linear.numeric`).
 
 The "added mass" parts are the u-terms of the added-mass Coriolis matrix (Y_ur = X_u̇,
 N_ur = Y_ṙ, Z_uq = −X_u̇, M_uq = −Z_q̇); the Munk moment is inside the body-lift moments
-N_uv, M_uw (Hoerner), as in :mod:`vehicle.dynamics`.
+N_uv, M_uw (Hoerner), as in :mod:`vehicle.model.dynamics`.
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ _NEEDED = ("Yvv", "Yrr", "Yuv", "Yur", "Nvv", "Nrr", "Nuv", "Nur",
 
 
 def inputs_from_vehicle(veh) -> BuildupInputs:
-    """Collect :class:`BuildupInputs` from a :class:`vehicle.params.Vehicle`."""
+    """Collect :class:`BuildupInputs` from a :class:`vehicle.model.params.Vehicle`."""
     c = veh.coefficients
     return BuildupInputs(
         coeffs={k: float(getattr(c, k)) for k in _NEEDED},
@@ -186,16 +186,16 @@ def quadratic_drag_thrust(veh, U: float) -> float:
     """Thrust that balances the straight-line surge drag at U (N).
 
     ``c U|U|`` with ``c = −X_u|u| + ½ ρ A_eff C_d0`` (hull plus duct profile drag), the surge
-    drag of :mod:`vehicle.dynamics` (:func:`vehicle.propulsion.surge_drag_coefficient`).
+    drag of :mod:`vehicle.model.dynamics` (:func:`vehicle.model.propulsion.surge_drag_coefficient`).
     """
-    from vehicle.propulsion import surge_drag_coefficient
+    from vehicle.model.propulsion import surge_drag_coefficient
 
     return float(surge_drag_coefficient(veh) * U * abs(U))
 
 
 def propeller_thrust(veh, thrust_pct: float, U: float) -> float:
     """Propeller thrust (N) at ``thrust_pct`` % of n_max and forward speed U (m/s), §4.5.2."""
-    from vehicle.propulsion import propeller_thrust as thrust_at
+    from vehicle.model.propulsion import propeller_thrust as thrust_at
 
     return float(thrust_at(U, thrust_pct / 100.0, veh))
 
@@ -204,9 +204,9 @@ def trim_thrust(veh, U: float) -> tuple[float, float]:
     """Thrust (N) and thrust % for straight and level flight at U: thrust = surge drag.
 
     Solves ``a_T(n) − b_T(n) U = c U²`` (``a_T ∝ n²``, ``b_T ∝ n``, see
-    :func:`vehicle.propulsion.thrust_terms`) for the shaft speed fraction.
+    :func:`vehicle.model.propulsion.thrust_terms`) for the shaft speed fraction.
     """
-    from vehicle.propulsion import thrust_terms
+    from vehicle.model.propulsion import thrust_terms
 
     T = quadratic_drag_thrust(veh, U)
     a1, b1 = thrust_terms(1.0, veh)  # at 100 %: a_T = a1 f², b_T = b1 f
@@ -215,13 +215,13 @@ def trim_thrust(veh, U: float) -> tuple[float, float]:
 
 
 def linear_set_from_buildup(b: Buildup, veh, thrust_pct: float, crossflow: bool = True):
-    """A :class:`vehicle.params.LinearSet` from a build-up and the vehicle's added masses.
+    """A :class:`vehicle.model.params.LinearSet` from a build-up and the vehicle's added masses.
 
     Yaw: ``Yvdot``, ``Nrdot`` from the coefficients, ``Izz`` from the mass properties; pitch:
     ``Zwdot``, ``Mqdot``, ``Iyy`` and ``zcm = z_CM`` likewise (the hydrostatic restoring of
     eq. 5.104 with z_CV = 0).
     """
-    from vehicle.params import LinearSet, PitchParams, YawParams
+    from vehicle.model.params import LinearSet, PitchParams, YawParams
 
     t = b.totals(crossflow)
     c, mp = veh.coefficients, veh.mass

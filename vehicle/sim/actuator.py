@@ -12,7 +12,7 @@ Each axis (rudder, elevator) runs, once per simulation step ``h``::
 * G(s) = 1/(a s² + b s + 1) · (1 − a1 T s + a2 (Ts)²)/(1 + a1 T s + a2 (Ts)²): a lag times a
   2nd-order all-pass standing for the 0.3 s delay. Rudder a, b = 1/25, 0.3, a1 = 9/14,
   a2 = 9/50; elevator a, b = 0.03, 0.4, a1 = 1/2, a2 = 9/40 (T = 0.3 s). Discretised once with
-  zero-order hold (:func:`vehicle.lti.zoh`), which is exact for the held command.
+  zero-order hold (:func:`vehicle.linear.lti.zoh`), which is exact for the held command.
 * The deflection limit is applied to the command in the actuator's own frame: a mis-zeroed
   stepper (rudder zero offset −6° in the ``field_faults`` preset, §9.2) then spans −21…+9°.
   G's small overshoot is not clipped.
@@ -30,8 +30,8 @@ import math
 
 import numpy as np
 
-from vehicle.dynamics import compile_function
-from vehicle.lti import tf2ss, zoh
+from vehicle.linear.lti import tf2ss, zoh
+from vehicle.model.dynamics import compile_function
 
 __all__ = ["channel_tf", "rudder_tf", "elevator_tf", "Tailcone", "clip", "rate_limit"]
 
@@ -110,7 +110,7 @@ class Tailcone:
 
     Parameters
     ----------
-    params : vehicle.params.ActuatorParams
+    params : vehicle.model.params.ActuatorParams
         ``vehicle.actuator``.
     h : float
         Step (s), the simulation step.

@@ -1,4 +1,4 @@
-"""YAML machinery behind :mod:`vehicle.params`: line-aware loading, validation, text edits.
+"""YAML machinery behind :mod:`vehicle.model.params`: line-aware loading, validation, text edits.
 
 A vehicle file is *composed* (not just loaded) with PyYAML so that every key keeps the line it
 was written on; :func:`build` then turns a mapping node into a frozen dataclass whose fields

@@ -2,9 +2,9 @@
 
 Structure kept (§8, T10.1): heading PID (Kp, Kd, Ki); pitch PD (Kp, Kd, no integral); depth
 PI (Kp, Ki, no derivative) closed around the pitch loop with depth ≈ U/s·θ. Loops as in
-:mod:`vehicle.design`; fast polynomial versions in :mod:`vehicle.design_tune_metrics`; goals
-and requirements in :mod:`vehicle.design_tune_goals`; the search in
-:mod:`vehicle.design_tune_search`; the robustness report in :mod:`vehicle.design_tune_robust`.
+:mod:`vehicle.design.analysis`; fast polynomial versions in :mod:`vehicle.design.polys`; goals
+and requirements in :mod:`vehicle.design.goals`; the search in
+:mod:`vehicle.design.search`; the robustness report in :mod:`vehicle.design.robust`.
 
 Score of one loop of a gain set over a list of linear sets (nominal first, then the speed
 sets; default C1_0, C1_5, C2_0 and the nominal set carried to 1.0 and 2.0 m/s):
@@ -21,9 +21,9 @@ sets; default C1_0, C1_5, C2_0 and the nominal set carried to 1.0 and 2.0 m/s):
 - **cost** = merit + 100 · penalty. A design meeting every goal has penalty 0.
 
 Loop model: the thesis's continuous loops with the apps' tick delays as first-order Padé
-factors (``TuneGoals.model_delay``, :mod:`vehicle.design_sampled`); the figures quoted below
+factors (``TuneGoals.model_delay``, :mod:`vehicle.design.sampled`); the figures quoted below
 were computed without them (the delays move them by well under 1 %).
-:func:`vehicle.design_tune_search.tune` can further check the overshoot goals on the
+:func:`vehicle.design.search.tune` can further check the overshoot goals on the
 emulated sampled loop (``sampled=vehicle``), which adds the ±15° clip and 15°/s rate limit
 of the §9 steps and the pitch app's finite-difference desired-pitch rate.
 
@@ -46,10 +46,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle import design_tune_metrics as tm
-from vehicle.design import actuator_tf
-from vehicle.design_sampled import loop_delays, pade
-from vehicle.design_tune_goals import (
+from vehicle.design import polys as tm
+from vehicle.design.analysis import actuator_tf
+from vehicle.design.goals import (
     BOUNDS,
     LOOP_ORDER,
     TuneGoals,
@@ -57,7 +56,8 @@ from vehicle.design_tune_goals import (
     depth_saturation,
     integral_limits,
 )
-from vehicle.linear import pitch_state_space, yaw_state_space
+from vehicle.design.sampled import loop_delays, pade
+from vehicle.linear.plane import pitch_state_space, yaw_state_space
 
 __all__ = ["TuneGoals", "BOUNDS", "LOOP_ORDER", "plant_polys", "loop_polys", "SetFigures",
            "goal_delays",
@@ -81,7 +81,7 @@ def _delayed(tf, delay: float) -> _TF:
 
 def goal_delays(goals: TuneGoals) -> tuple[float, float]:
     """(inner, depth) delays (s) the loops are modelled with: the sampled loop's averages
-    (:func:`vehicle.design_sampled.loop_delays`) when ``goals.model_delay``, else (0, 0)."""
+    (:func:`vehicle.design.sampled.loop_delays`) when ``goals.model_delay``, else (0, 0)."""
     return loop_delays(goals.tick, goals.depth_tick) if goals.model_delay else (0.0, 0.0)
 
 

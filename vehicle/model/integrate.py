@@ -6,7 +6,7 @@
   so a 10 ms step costs a few µs of wall time (``auv bench sim``). Inputs are held constant over
   the ``n_steps`` (zero-order hold, as a 100 Hz simulator tick does).
 * :func:`rk4_step` advances a state (12,) or a batch (N, 12) by one step through
-  :func:`vehicle.dynamics.derivative` (numpy-vectorised over the batch).
+  :func:`vehicle.model.dynamics.derivative` (numpy-vectorised over the batch).
 * :func:`simulate` and :func:`simulate_batch` run a fixed input schedule and return the
   trajectory.
 
@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from vehicle.dynamics import _DERIVS, _STATE, Model, compile_function, derivative
+from vehicle.model.dynamics import _DERIVS, _STATE, Model, compile_function, derivative
 
 __all__ = ["make_stepper", "rk4_step", "simulate", "simulate_batch"]
 

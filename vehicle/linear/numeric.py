@@ -1,4 +1,4 @@
-"""Numerical linearisation of the nonlinear model (:mod:`vehicle.dynamics`) about straight and
+"""Numerical linearisation of the nonlinear model (:mod:`vehicle.model.dynamics`) about straight and
 level flight at speed U, in the form of the linear plane models (eq. 5.62, 5.104).
 
 With ``F(ν, δ) = M ν̇`` the generalised force of the nonlinear model (M its constant mass
@@ -16,14 +16,14 @@ and the trim thrust (thrust = surge drag at U) or a given thrust fraction.
 
 Quadratic crossflow drag (``Y_v|v| v|v|`` ...) has zero slope at v = 0: these coefficients hold
 no crossflow part, unlike T5.3/T5.4, which linearise it at c_v ≈ 0.12 m/s, c_r ≈ 0.06 rad/s.
-Compare with :meth:`vehicle.linear_buildup.Buildup.total` ``(crossflow=False)``.
+Compare with :meth:`vehicle.linear.buildup.Buildup.total` ``(crossflow=False)``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from vehicle.linear_buildup import KEYS, trim_thrust
+from vehicle.linear.buildup import KEYS, trim_thrust
 
 #: Central-difference steps: velocities (m/s), rates (rad/s), deflections (rad).
 STEP_V = 1e-4
@@ -41,7 +41,7 @@ def trim_state(U: float) -> np.ndarray:
 
 def generalised_force(model, state, thrust: float, rudder: float, elevator: float) -> np.ndarray:
     """``F = M ν̇`` (6,): X, Y, Z (N), K, M, N (N·m) of the nonlinear model."""
-    from vehicle.dynamics import derivative
+    from vehicle.model.dynamics import derivative
 
     nu_dot = derivative(state, (thrust, rudder, elevator), model)[6:12]
     return model.M @ nu_dot
@@ -52,7 +52,7 @@ def force_jacobian(model, U: float, thrust: float) -> tuple[np.ndarray, np.ndarr
 
     Parameters
     ----------
-    model : vehicle.dynamics.Model
+    model : vehicle.model.dynamics.Model
     U : float
         Forward speed, m/s.
     thrust : float
@@ -84,20 +84,20 @@ def numeric_coefficients(veh, U: float, thrust_pct: float | None = None,
 
     Parameters
     ----------
-    veh : vehicle.params.Vehicle
+    veh : vehicle.model.params.Vehicle
     U : float
         Forward speed, m/s (> 0).
     thrust_pct : float, optional
         Thrust % of n_max; default: the trim thrust at U (thrust = surge drag).
-    model : vehicle.dynamics.Model, optional
+    model : vehicle.model.dynamics.Model, optional
         A prebuilt model of ``veh`` (built here otherwise).
 
     Returns
     -------
     dict
-        ``{"Yv": ..., "Mde": ...}`` (keys :data:`vehicle.linear_buildup.KEYS`), SI units.
+        ``{"Yv": ..., "Mde": ...}`` (keys :data:`vehicle.linear.buildup.KEYS`), SI units.
     """
-    from vehicle.dynamics import build_model
+    from vehicle.model.dynamics import build_model
 
     if not U > 0.0:
         raise ValueError(f"speed U must be positive, got {U}")

@@ -12,10 +12,10 @@
   longer.)
 - **Crossflow** (eq. 4.18–4.19): strip theory, m_a(x) = π ρ R(x)² (2-D added mass of a circle),
   integrated over the hull from its aft end x_t to the nose x_n (x_t: see
-  :data:`vehicle.hull_coeffs.TAIL_CUT`). With lateral velocity v + x r at a section and heave
+  :data:`vehicle.hull.coeffs.TAIL_CUT`). With lateral velocity v + x r at a section and heave
   velocity w − x q (x forward, y port, z up, q positive nose down):
   Y_v̇ = Z_ẇ = −∫ m_a, Y_ṙ = N_v̇ = −∫ x m_a, Z_q̇ = M_ẇ = +∫ x m_a, N_ṙ = M_q̇ = −∫ x² m_a.
-  The ring fin's own added mass (:meth:`vehicle.hull_tailcone.Tailcone.added_mass`, ≈ 7.6 kg at
+  The ring fin's own added mass (:meth:`vehicle.hull.tailcone.Tailcone.added_mass`, ≈ 7.6 kg at
   x_R) is *not* part of the thesis's strip integrals: with it Y_ṙ drops by 30 % and M_q̇ rises
   by 12 % (short hull) against T4.2–T4.5, without it they agree within 5 %. It is left out by
   default (``duct=False``) and reported as a part.
@@ -91,8 +91,8 @@ def strip_added_mass(hull, tailcone, rho: float, x_t: float | None = None,
 
     Parameters
     ----------
-    hull : vehicle.hull.Hull
-    tailcone : vehicle.hull_tailcone.Tailcone or None
+    hull : vehicle.hull.geometry.Hull
+    tailcone : vehicle.hull.tailcone.Tailcone or None
         The ring fin (``None``: none).
     rho : float
         Water density, kg/m³.

@@ -1,0 +1,126 @@
+"""Vehicle files: resolve a name to a packaged file, load and validate, edit a set, dump.
+
+``load_vehicle("caribou_extended")`` resolves a bare name to the packaged file
+(``vehicle/model/vehicles/<name>.yaml``); anything else is a path. Every key is checked:
+unknown, missing, mistyped or out-of-range entries raise :class:`VehicleFileError` (a
+``ValueError``) naming ``file:line``, the dotted key path and what was expected.
+
+Editing: :func:`with_linear_set` and :func:`with_gain_set` write a copy of a vehicle file with
+one parameter set replaced or added, keeping every other line (and comment) of the file;
+:func:`dump_vehicle` renders a whole vehicle as YAML (no comments).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import yaml
+
+from vehicle.model.params import GainSet, LinearSet, Vehicle
+from vehicle.model.yamlfile import (
+    Context,
+    VehicleFileError,
+    build,
+    compose_file,
+    replace_entry,
+    to_plain,
+)
+
+__all__ = [
+    "MODELS_DIR", "VehicleFileError", "dump_vehicle", "load_vehicle", "vehicle_path",
+    "with_gain_set", "with_linear_set",
+]
+
+#: Folder of the packaged vehicle files.
+MODELS_DIR = Path(__file__).resolve().parent / "vehicles"
+
+
+def vehicle_path(name_or_path: str | Path) -> Path:
+    """Resolve a bare name (``caribou_extended``) to its packaged file; anything else is a path."""
+    text = str(name_or_path)
+    if isinstance(name_or_path, str) and "/" not in text and not text.endswith((".yaml", ".yml")):
+        return MODELS_DIR / f"{text}.yaml"
+    return Path(name_or_path)
+
+
+def load_vehicle(name_or_path: str | Path) -> Vehicle:
+    """Load and validate a vehicle file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``caribou_extended`` / ``caribou_short`` (packaged files) or a path to a YAML file.
+
+    Returns
+    -------
+    Vehicle
+        Frozen description with SI units; ``Vehicle.path`` records the file.
+
+    Raises
+    ------
+    VehicleFileError
+        Naming ``file:line``, the key path and what was expected.
+    """
+    path = vehicle_path(name_or_path)
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in MODELS_DIR.glob("*.yaml")))
+        raise VehicleFileError(f"{path}: no such vehicle file (packaged vehicles: {known})")
+    root, _ = compose_file(path)
+    veh = build(Vehicle, Context(str(path)), root, "")
+    return dataclasses.replace(veh, path=str(path))
+
+
+def _edit(path_in: str | Path, section: str, name: str, plain: dict,
+          path_out: str | Path) -> Vehicle:
+    src = vehicle_path(path_in)
+    root, text = compose_file(src)
+    new_text = replace_entry(text, root, section, name, plain, str(src))
+    out = Path(path_out)
+    # Validate before writing: never leave a broken vehicle file behind.
+    check_root = yaml.compose(new_text, Loader=yaml.SafeLoader)
+    build(Vehicle, Context(f"{out} (edited)"), check_root, "")
+    out.write_text(new_text, encoding="utf-8")
+    return load_vehicle(out)
+
+
+def with_linear_set(path_in: str | Path, name: str, lin: LinearSet,
+                    path_out: str | Path) -> Vehicle:
+    """Write a copy of a vehicle file with linear set ``name`` replaced (or added).
+
+    Parameters
+    ----------
+    path_in : str or Path
+        Source vehicle (bare name or path).
+    name : str
+        Set name under ``linear_sets`` (e.g. ``B`` or ``my_fit``).
+    lin : LinearSet
+        The parameters to write.
+    path_out : str or Path
+        Destination file (may equal the source path).
+
+    Returns
+    -------
+    Vehicle
+        The written file, loaded back.
+    """
+    _check_name(name)
+    return _edit(path_in, "linear_sets", name, to_plain(lin), path_out)
+
+
+def with_gain_set(path_in: str | Path, name: str, gains: GainSet,
+                  path_out: str | Path) -> Vehicle:
+    """Write a copy of a vehicle file with gain set ``name`` replaced (or added); see above."""
+    _check_name(name)
+    return _edit(path_in, "gain_sets", name, to_plain(gains), path_out)
+
+
+def _check_name(name: str) -> None:
+    if not name or not all(ch.isalnum() or ch == "_" for ch in name):
+        raise VehicleFileError(f"set name {name!r}: expected letters, digits and underscores")
+
+
+def dump_vehicle(veh: Vehicle) -> str:
+    """Render a vehicle as YAML text (no comments); :func:`load_vehicle` reads it back equal."""
+    plain = to_plain(veh)
+    return yaml.safe_dump(plain, sort_keys=False, default_flow_style=None, width=100)
