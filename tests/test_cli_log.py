@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from apps.cli import main
-from bus.alog import write_alog
-from bus.logs import Message
+from bus.logs.alog.write import write_alog
+from bus.logs.types import Message
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"
 REAL = SHARED / "data" / "alog" / "pearl_square_2021-08-04.alog"
@@ -90,7 +90,7 @@ def test_csv_of_the_real_log_has_every_sample(capsys):
 
 def test_info_reads_an_rrd_too(tmp_path, capsys):
     from bus.logs import load_log
-    from bus.rrd import write_rrd
+    from bus.logs.rrd.write import write_rrd
 
     p = _small(tmp_path)
     write_rrd(load_log(p), tmp_path / "s.rrd")

@@ -17,9 +17,11 @@ from pathlib import Path
 import pytest
 
 from apps.cli import main
-from bus.alog import write_alog
-from bus.logs import LogError, Message, load_log
-from bus.rrd import has_footer, read_rrd, rerun_binary
+from bus.logs import load_log
+from bus.logs.alog.write import write_alog
+from bus.logs.rrd.layout import has_footer, rerun_binary
+from bus.logs.rrd.read import read_rrd
+from bus.logs.types import LogError, Message
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"
 REAL = SHARED / "data" / "alog" / "pearl_square_2021-08-04.alog"

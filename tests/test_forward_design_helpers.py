@@ -8,15 +8,16 @@ import numpy as np
 import pytest
 
 from apps.commands import forward_design as fd
-from apps.commands.forward_design_pipeline import GOALS, worst_a1
-from apps.commands.forward_design_report import (
+from apps.commands.forward_design import missions as fm
+from apps.commands.forward_design.pipeline import GOALS, worst_a1
+from apps.commands.forward_design.report import (
     format_table,
     legs,
     mission_figures,
     noise_floors,
 )
 from apps.errors import UsageError
-from bus.logs import Log, series_from_lists
+from bus.logs.types import Log, series_from_lists
 from vehicle.design import forward as vf
 from vehicle.linear.plane import plane_summary
 from vehicle.model.files import load_vehicle
@@ -226,26 +227,26 @@ def test_noise_floor_ties_only_for_straight_run_bands():
 
 # ------------------------------------------------------------------------- options
 def test_defines_per_mission_and_all():
-    d = fd._defines(["seed=3", "straight_run:apps.helm.plan.0.duration_s=60",
+    d = fm.defines(["seed=3", "straight_run:apps.helm.plan.0.duration_s=60",
                      "apps.sim.noise={rate_deg_s: 0.2}"])
     assert d["straight_run"] == ["seed=3", "apps.helm.plan.0.duration_s=60",
                                  "apps.sim.noise={rate_deg_s: 0.2}"]
     assert d["rudder_steps"] == ["seed=3", "apps.sim.noise={rate_deg_s: 0.2}"]
     with pytest.raises(UsageError, match="not one of"):
-        fd._defines(["nosuch:seed=1"])
+        fm.defines(["nosuch:seed=1"])
 
 
 def test_truth_forms(veh):
     ns = argparse.Namespace
-    over, desc = fd._truth(ns(truth="C1_3"), veh)
+    over, desc = fm.truth_overrides(ns(truth="C1_3"), veh)
     assert "apps.sim.model=linear" in over and "apps.sim.set=C1_3" in over
     assert desc == "linear set C1_3 of caribou_extended"
-    over, desc = fd._truth(ns(truth="caribou_extended"), veh)
+    over, desc = fm.truth_overrides(ns(truth="caribou_extended"), veh)
     assert over == [f"apps.sim.vehicle={veh.path}"] and desc.startswith("nonlinear")
-    over, _ = fd._truth(ns(truth="caribou_extended:B"), veh)
+    over, _ = fm.truth_overrides(ns(truth="caribou_extended:B"), veh)
     assert "apps.sim.set=B" in over
     with pytest.raises(UsageError, match="no linear set"):
-        fd._truth(ns(truth="caribou_extended:ZZ"), veh)
+        fm.truth_overrides(ns(truth="caribou_extended:ZZ"), veh)
 
 
 def test_bad_options_exit_2_before_flying(tmp_path, capsys):
@@ -264,15 +265,15 @@ def test_bad_options_exit_2_before_flying(tmp_path, capsys):
 
 
 def test_mission_derived_goals():
-    from apps.commands.forward_design_pipeline import _largest_step, _noise_levels
+    from apps.commands.forward_design.missions import largest_step, noise_levels
 
     # missions/heading_change.yaml: 280 → 300 → 280; depth_change: 4 → 5 → 4 (§9)
-    assert _largest_step([], "heading_deg") == pytest.approx(20.0)
-    assert _largest_step([], "depth_m") == pytest.approx(1.0)
-    assert _largest_step(["apps.helm.plan.1.heading_deg=10"], "heading_deg") == \
+    assert largest_step([], "heading_deg") == pytest.approx(20.0)
+    assert largest_step([], "depth_m") == pytest.approx(1.0)
+    assert largest_step(["apps.helm.plan.1.heading_deg=10"], "heading_deg") == \
         pytest.approx(90.0)  # 280 → 10 wraps: 90°, not 270°
     # missions/_base.yaml noise, its 0.1 s lockstep tick and the depth app's 5 Hz
-    assert _noise_levels([]) == {"noise_angle_deg": 0.1, "noise_rate_dps": 0.1,
+    assert noise_levels([]) == {"noise_angle_deg": 0.1, "noise_rate_dps": 0.1,
                                  "noise_depth": 0.01, "tick": pytest.approx(0.1),
                                  "depth_tick": pytest.approx(0.2)}
     assert fd._goals(["overshoot={heading: 0.1}", "zeta_slow=0.6"]) == {
@@ -282,7 +283,7 @@ def test_mission_derived_goals():
 
 
 def test_agreement_columns_designed_to_flown():
-    from apps.commands.forward_design_report import agreement
+    from apps.commands.forward_design.report import agreement
     from vehicle.design.goals import TuneGoals
     from vehicle.model.files import load_vehicle
 

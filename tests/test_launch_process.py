@@ -98,7 +98,7 @@ def test_real_time_with_warp(tmp_path):
 
 
 def test_alog_and_rrd_agree_sample_for_sample(lockstep_run):
-    from bus.rrd import has_footer
+    from bus.logs.rrd.layout import has_footer
 
     _, out = lockstep_run
     alog = load_log(out / "rudder_steps.alog")

@@ -8,8 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bus.alog import AlogWriter, format_header, format_line, is_double_text, read_alog, write_alog
-from bus.logs import LogError, Message, load_log
+from bus.logs import load_log
+from bus.logs.alog.layout import format_header, format_line, is_double_text
+from bus.logs.alog.read import read_alog
+from bus.logs.alog.write import AlogWriter, write_alog
+from bus.logs.types import LogError, Message
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"
 REAL = SHARED / "data" / "alog" / "pearl_square_2021-08-04.alog"

@@ -2,7 +2,8 @@
 
 Prints: loading the real PEARL ``.alog``; writing ``.alog`` lines; converting the log to ``.rrd``
 (bulk ``send_columns``) and reading it back; the live cost of one logger message
-(:class:`bus.alog.AlogWriter` line plus :class:`apps.logger.recording.Recording` message).
+(:class:`bus.logs.alog.write.AlogWriter` line plus :class:`apps.logger.recording.Recording`
+message).
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ def _median_s(fn, repeat: int = 5) -> float:
 
 def bench() -> dict[str, float]:
     """Measure and print the figures; returns them."""
-    from bus.alog import AlogWriter, read_alog, write_alog
+    from bus.logs.alog.read import read_alog
+    from bus.logs.alog.write import AlogWriter, write_alog
 
     res: dict[str, float] = {}
     log = read_alog(REAL)
@@ -41,7 +43,7 @@ def bench() -> dict[str, float]:
 
         res["import_rerun_s"] = time.perf_counter() - t0
         from apps.logger import recording
-        from bus.rrd import read_rrd
+        from bus.logs.rrd.read import read_rrd
 
         res["rrd_convert_real_s"] = _median_s(lambda: recording.convert(log, out / "c.rrd"), 3)
         res["rrd_read_real_s"] = _median_s(lambda: read_rrd(out / "c.rrd"), 3)

@@ -15,8 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bus.alog import read_alog
-from bus.rrd import has_footer, read_rrd
+from bus.logs.alog.read import read_alog
+from bus.logs.rrd.layout import has_footer
+from bus.logs.rrd.read import read_rrd
 
 HELPER = Path(__file__).with_name("test_logs_kill_helper.py")
 RERUN = str(Path(sys.executable).parent / "rerun")

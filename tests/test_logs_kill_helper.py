@@ -1,7 +1,7 @@
 """Helper process for ``test_logs_kill.py`` (no tests here): a logger that writes until killed.
 
 ``python tests/test_logs_kill_helper.py OUT_DIR [--no-handler]`` writes messages to
-``OUT_DIR/run.alog`` (:class:`bus.alog.AlogWriter`) and ``OUT_DIR/run.rrd``
+``OUT_DIR/run.alog`` (:class:`bus.logs.alog.write.AlogWriter`) and ``OUT_DIR/run.rrd``
 (:mod:`apps.logger.recording`), as a logger does: each message to both files, then its number on
 stdout (an acknowledgement: everything acknowledged must be in the ``.alog``). With the default
 SIGTERM handler it closes both files cleanly and prints ``closed N``.
@@ -32,7 +32,7 @@ def main(argv: list[str]) -> int:
     out = Path(argv[0])
     handler = "--no-handler" not in argv
     from apps.logger import recording
-    from bus.alog import AlogWriter
+    from bus.logs.alog.write import AlogWriter
 
     alog = AlogWriter(out / "run.alog", logstart=1.0e9)
     rec = recording.open(out / "run.rrd", "kill-test")

@@ -8,8 +8,9 @@ import pytest
 import rerun as rr
 
 from apps.logger import recording
-from bus.alog import read_alog, write_alog
-from bus.logs import Message
+from bus.logs.alog.read import read_alog
+from bus.logs.alog.write import write_alog
+from bus.logs.types import Message
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:

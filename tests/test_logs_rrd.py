@@ -9,17 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bus.alog import AlogWriter, read_alog
 from bus.logs import load_log
-from bus.rrd import (
-    RrdWriter,
-    entity_path,
-    has_footer,
-    read_rrd,
-    to_nanos,
-    variable_name,
-    write_rrd,
-)
+from bus.logs.alog.read import read_alog
+from bus.logs.alog.write import AlogWriter
+from bus.logs.rrd.layout import entity_path, has_footer, to_nanos, variable_name
+from bus.logs.rrd.read import read_rrd
+from bus.logs.rrd.write import RrdWriter, write_rrd
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"
 REAL = SHARED / "data" / "alog" / "pearl_square_2021-08-04.alog"
@@ -134,7 +129,7 @@ def test_odd_variable_names_and_binary_in_rrd(tmp_path):
 
 
 def test_unreadable_rrd_is_a_log_error(tmp_path):
-    from bus.logs import LogError
+    from bus.logs.types import LogError
 
     p = tmp_path / "bad.rrd"
     p.write_bytes(b"RRF2" + bytes(100))

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from apps import cli
-from bus.alog import AlogWriter
+from bus.logs.alog.write import AlogWriter
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
 from vehicle.sysid.speeds import carry

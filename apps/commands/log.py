@@ -22,7 +22,8 @@ import time
 from pathlib import Path
 
 from apps.errors import UsageError
-from bus.logs import Log, LogError, load_log
+from bus.logs import load_log
+from bus.logs.types import Log, LogError
 
 NAME = "log"
 

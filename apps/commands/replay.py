@@ -8,7 +8,8 @@
   SIGTERM, which also stop the viewer server).
 - ``--save OUT.rrd`` converts (an ``.rrd`` is copied) and opens nothing.
 
-The viewer is the ``rerun`` binary itself (see :func:`bus.rrd.rerun_binary`; ``$RERUN_CLI_PATH``
+The viewer is the ``rerun`` binary itself (see
+:func:`bus.logs.rrd.layout.rerun_binary`; ``$RERUN_CLI_PATH``
 overrides it), run in its own process group so that stopping ``auv replay`` stops it too.
 """
 
@@ -63,7 +64,7 @@ def viewer_command(
     rrd: str | Path, *, web: bool = False, web_port: int = 0, grpc_port: int = 0
 ) -> list[str]:
     """The ``rerun`` command line that shows ``rrd`` (native, or web on 127.0.0.1 only)."""
-    from bus.rrd import rerun_binary
+    from bus.logs.rrd.layout import rerun_binary
 
     cmd = [rerun_binary()]
     if web:
@@ -87,7 +88,7 @@ def _as_rrd(path: Path) -> Iterator[Path]:
 
 
 def _sniff(path: Path, sniff) -> str:
-    from bus.logs import LogError
+    from bus.logs.types import LogError
 
     try:
         return sniff(path)

@@ -136,7 +136,8 @@ def _parse_fix(items: list[str]) -> dict:
 
 
 def _load(paths: list[str]) -> list[tuple[str, dict]]:
-    from bus.logs import LogError, load_log
+    from bus.logs import load_log
+    from bus.logs.types import LogError
     from vehicle.sysid.signals import Signal
 
     logs = []

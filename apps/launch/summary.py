@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from bus.logs import Log
+from bus.logs.types import Log
 
 
 def _parse_kv(text: str) -> dict[str, str]:

@@ -12,8 +12,8 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from bus.alog import AlogWriter
 from bus.app import App, BaseConfig, Interface, VarSpec
+from bus.logs.alog.write import AlogWriter
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The vehicle layout of a run's Rerun recording: the thesis's mission plots and a 3-D view.
 
-On top of the generic ``/vars/<NAME>`` series of :mod:`bus.rrd`, a recording holds
+On top of the generic ``/vars/<NAME>`` series of :mod:`bus.logs.rrd`, a recording holds
 
 - ``/world``: the world frame, **x east, y north, z up** (right-handed, ENU): a NAV_X/NAV_Y/
   NAV_DEPTH position is drawn at (NAV_X, NAV_Y, −NAV_DEPTH);
@@ -33,8 +33,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from bus.logs import Log
-from bus.rrd import TIMELINE, RrdWriter, entity_path, time_column
+from bus.logs.rrd.layout import TIMELINE, entity_path, time_column
+from bus.logs.rrd.write import RrdWriter
+from bus.logs.types import Log
 
 #: Extended configuration as flown: overall length (m) and hull diameter (m), caribou.md §2.
 HULL_LENGTH_M = 3.63
@@ -253,7 +254,8 @@ class Recording:
     """A run's ``.rrd`` (and/or live viewer) in the vehicle layout, fed message by message.
 
     Messages are buffered and sent in columns every ``buffer_s`` of wall time (see
-    :class:`bus.rrd.RrdWriter`); call :meth:`poll` each tick and :meth:`close` at the end.
+    :class:`bus.logs.rrd.write.RrdWriter`); call :meth:`poll` each tick and :meth:`close` at the
+    end.
 
     Parameters
     ----------

@@ -15,24 +15,23 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-from apps.commands.forward_design import (
+from apps.commands.forward_design.missions import (
     STEP_MISSIONS,
     PipelineError,
-    _approach_mean,
-    _defines,
-    _durations,
-    _fly,
-    _jsonable,
-    _largest_step,
-    _load,
-    _noise_levels,
-    _signals,
-    _split,
-    _truth,
+    approach_mean,
+    defines,
+    durations,
     finite_or_none,
+    fly,
     gains_dict,
+    largest_step,
+    load,
+    noise_levels,
+    signals,
+    split_set,
+    truth_overrides,
 )
-from apps.commands.forward_design_report import (
+from apps.commands.forward_design.report import (
     CLOSED_LOOP,
     DEPTH_BAND_M,
     HEADING_BAND_DEG,
@@ -41,6 +40,7 @@ from apps.commands.forward_design_report import (
     plot_compare,
 )
 from apps.errors import UsageError
+from apps.jsonutil import jsonable as _jsonable
 
 __all__ = ["pipeline", "identify_planes", "tune_gains", "tune_worker", "worst_a1", "GOALS"]
 
@@ -81,14 +81,14 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
             opts = Options(plane="pitch", window_s=window, pitch_from_yaw=True)
         say(f"fit: {plane} plane from {mission} ({window:g} s windows)")
         try:
-            ident = identify([(mission, _signals(logs[mission]))], veh, seed, opts)
+            ident = identify([(mission, signals(logs[mission]))], veh, seed, opts)
         except SysidError as exc:
             raise PipelineError(f"{plane} fit: {exc}") from None
         fitted = ident.fitted_set
         notes = list(ident.warnings)
         other = 10.0 if window < 7.5 else 5.0
         try:  # the window length, checked against the data: the same fit with the other one
-            alt = identify([(mission, _signals(logs[mission]))], veh, seed,
+            alt = identify([(mission, signals(logs[mission]))], veh, seed,
                            dataclasses.replace(opts, window_s=other))
             notes.append(f"window check: {window:g} s windows leave an RMS rate error of "
                          f"{ident.result.rms_after:.3f} deg/s "
@@ -162,10 +162,10 @@ def tune_worker(sets: dict, vehicle_path: str, goals, seed: int, maxiter: int, p
                 quiet: bool, t0: float):
     """:func:`tune_gains` in a worker process (spawned; progress straight to stderr, with
     the parent's clock ``t0``, a ``time.monotonic()`` value)."""
-    from apps.commands.forward_design import _Say
+    from apps.commands.forward_design.missions import Say
     from vehicle.model.files import load_vehicle
 
-    say = _Say(quiet)
+    say = Say(quiet)
     say.t0 = t0
     return tune_gains(sets, load_vehicle(vehicle_path), goals, seed, maxiter, popsize, say)
 
@@ -216,21 +216,21 @@ def pipeline(args, say) -> dict:
     from vehicle.model.files import with_gain_set, with_linear_set
     from vehicle.model.params import VehicleFileError
 
-    vname, set_name = _split(args.start, "--start")
+    vname, set_name = split_set(args.start, "--start")
     veh = resolve_vehicle(vname)
     start = pick(veh.linear_sets, set_name, "linear set", veh)
     gains0 = pick(veh.gain_sets, args.gains, "gain set", veh)
     if args.name in veh.gain_sets:
         raise UsageError(f"--name {args.name}: {veh.name} already has a gain set of that name")
-    truth_over, truth_desc = _truth(args, veh)
-    defines, durs = _defines(args.defines), _durations(args)
+    truth_over, truth_desc = truth_overrides(args, veh)
+    per_mission, durs = defines(args.defines), durations(args)
     out = _out_dir(args)
     base = [f"vehicle={veh.path}", f"seed={args.seed}", *truth_over]
     if args.position_check:
         base.append("apps.sim.position_check=true")
 
     def over(m: str, extra=()) -> list[str]:
-        return [*base, *extra, *durs[m], *defines[m]]
+        return [*base, *extra, *durs[m], *per_mission[m]]
 
     say(f"truth: {truth_desc}; start: {veh.name} set {set_name}, gains {args.gains}; "
         f"report folder {out}")
@@ -242,19 +242,19 @@ def pipeline(args, say) -> dict:
             if not path.is_file():
                 raise UsageError(f"--reuse-steps {args.reuse_steps}: no {path}")
             say(f"steps/{m}: reusing {path}")
-            step_logs[m] = _load(path)
+            step_logs[m] = load(path)
     else:
-        step_logs = {m: _load(_fly(m, over(m, [f"gains={args.gains}"]), out / "steps" / m,
+        step_logs = {m: load(fly(m, over(m, [f"gains={args.gains}"]), out / "steps" / m,
                                    say)) for m in STEP_MISSIONS}
     # 2. identification
     fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say)
     # 3. mission speed, trims, tuning sets
     logs = list(step_logs.values())
     speed_var = "NAV_U" if all("NAV_U" in lg for lg in logs) else "NAV_SPEED"
-    U = round(_approach_mean(logs, speed_var), 2)
-    rudder = abs(_approach_mean(logs, "DESIRED_RUDDER"))
-    elev = abs(_approach_mean(logs, "ACTUAL_ELEVATOR"))
-    pitch = abs(_approach_mean(logs, "NAV_PITCH"))
+    U = round(approach_mean(logs, speed_var), 2)
+    rudder = abs(approach_mean(logs, "DESIRED_RUDDER"))
+    elev = abs(approach_mean(logs, "ACTUAL_ELEVATOR"))
+    pitch = abs(approach_mean(logs, "NAV_PITCH"))
     # The heading integral must hold the trim rudder the approach legs needed (or the offset
     # held in the fit, if larger), plus the position check's −1° mean when it is on; the
     # tuner adds its own margin.
@@ -275,11 +275,11 @@ def pipeline(args, say) -> dict:
             f"hold on {k} (the fit with the start model's {'/'.join(inadequate)} plane)")
     # Fin jitter from sensor noise sets the straight-run bands near the noise floor: ask
     # for less than the start gains cause (by --noise-margin), at the missions' noise.
-    noise = _noise_levels(over("straight_run", [f"gains={args.gains}"]))
+    noise = noise_levels(over("straight_run", [f"gains={args.gains}"]))
     # §8: hold heading within 2° and depth within 10 cm — over the §9 changes flown here
     # (20°, 1 m) that bounds the overshoot at band/step.
-    steps = {"heading": _largest_step(over("heading_change"), "heading_deg"),
-             "depth": _largest_step(over("depth_change"), "depth_m")}
+    steps = {"heading": largest_step(over("heading_change"), "heading_deg"),
+             "depth": largest_step(over("depth_change"), "depth_m")}
     overshoot = {"heading": HEADING_BAND_DEG / steps["heading"],
                  "depth": DEPTH_BAND_M / steps["depth"]}
     g0 = TuneGoals(rudder_bias_deg=bias, elevator_trim_deg=elev, pitch_trim_deg=pitch,
@@ -304,7 +304,7 @@ def pipeline(args, say) -> dict:
 
     def fly_closed(key: str, extra: list[str]) -> None:
         for m in CLOSED_LOOP:
-            log = _load(_fly(m, over(m, extra), out / key / m, say))
+            log = load(fly(m, over(m, extra), out / key / m, say))
             cl_logs.setdefault(m, {})[key if key == "new" else args.gains] = log
             try:
                 table[key][m], details[key][m] = mission_figures(m, log, args.settle_s)
@@ -351,7 +351,7 @@ def pipeline(args, say) -> dict:
         p = plot_compare(m, cl_logs[m], out)
         if p is not None:
             files.append(p)
-    from apps.commands.forward_design_report import agreement, noise_floors, plan_of
+    from apps.commands.forward_design.report import agreement, noise_floors, plan_of
 
     floors = noise_floors(details, noise)
     from vehicle.sim.plant import Noise

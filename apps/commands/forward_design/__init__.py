@@ -57,18 +57,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
-import time
-from dataclasses import asdict
-from pathlib import Path
 
+from apps.commands.forward_design.missions import PipelineError, Say
 from apps.errors import UsageError
 from apps.jsonutil import jsonable as _jsonable
 
 NAME = "forward-design"
-STEP_MISSIONS = ("rudder_steps", "elevator_steps")
-MISSIONS = (*STEP_MISSIONS, "straight_run", "heading_change", "depth_change")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -136,79 +131,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
-class _Say:
-    """Progress lines on stderr with the elapsed time."""
-
-    def __init__(self, quiet: bool) -> None:
-        self.quiet = quiet
-        self.t0 = time.monotonic()
-
-    def __call__(self, text: str) -> None:
-        if not self.quiet:
-            sys.stderr.write(f"[forward-design {time.monotonic() - self.t0:6.1f} s] {text}\n")
-            sys.stderr.flush()
-
-    @property
-    def elapsed(self) -> float:
-        return time.monotonic() - self.t0
-
-
-class PipelineError(RuntimeError):
-    """A stage of the pipeline failed (message says which and why)."""
-
-
-# ----------------------------------------------------------------------------- set-up
-def _split(text: str, what: str) -> tuple[str, str]:
-    veh, sep, name = text.rpartition(":")
-    if not sep or not veh or not name:
-        raise UsageError(f"{what} {text!r}: expected VEHICLE:SET")
-    return veh, name
-
-
-def _truth(args, start_veh) -> tuple[list[str], str]:
-    """Overrides that make the simulator fly the truth, and a description of it."""
-    from apps.commands.model import resolve_vehicle
-
-    t = args.truth
-    if ":" in t and not Path(t).exists():
-        vname, set_name = _split(t, "--truth")
-        veh = resolve_vehicle(vname)
-        if set_name not in veh.linear_sets:
-            raise UsageError(f"--truth {t}: no linear set {set_name!r} in {veh.name} (known: "
-                             f"{', '.join(veh.linear_sets)})")
-        return ([f"apps.sim.vehicle={veh.path}", "apps.sim.model=linear",
-                 f"apps.sim.set={set_name}"], f"linear set {set_name} of {veh.name}")
-    if t in start_veh.linear_sets:
-        return ([f"apps.sim.vehicle={start_veh.path}", "apps.sim.model=linear",
-                 f"apps.sim.set={t}"], f"linear set {t} of {start_veh.name}")
-    veh = resolve_vehicle(t)
-    return [f"apps.sim.vehicle={veh.path}"], f"nonlinear {veh.name}"
-
-
-def _defines(items: list[str]) -> dict[str, list[str]]:
-    out: dict[str, list[str]] = {m: [] for m in MISSIONS}
-    for item in items:
-        key = item.split("=", 1)[0]
-        if ":" in key:
-            m, _, rest = item.partition(":")
-            if m not in out:
-                raise UsageError(f"-D {item}: {m!r} is not one of {', '.join(MISSIONS)}")
-            out[m].append(rest)
-        else:
-            for m in MISSIONS:
-                out[m].append(item)
-    return out
-
-
-def _durations(args) -> dict[str, list[str]]:
-    out = {m: [] for m in MISSIONS}
-    out["straight_run"].append(f"apps.helm.plan.0.duration_s={args.straight_s:g}")
-    if args.leg_s is not None:
-        for m in ("heading_change", "depth_change"):
-            out[m] += [f"apps.helm.plan.{i}.duration_s={args.leg_s:g}" for i in range(3)]
-    return out
-
-
 def _goals(items: list[str]) -> dict:
     import yaml
 
@@ -244,99 +166,12 @@ def _check_args(args) -> None:
         raise UsageError("--tune-speeds must be positive speeds (m/s)")
 
 
-# ----------------------------------------------------------------------------- flying
-def _fly(mission_name: str, overrides: list[str], run_dir: Path, say) -> Path:
-    """Fly one mission; returns its ``.alog``. Raises PipelineError if it did not finish."""
-    from apps.launch.launcher import launch
-    from apps.launch.mission import MissionError, load_mission
-
-    try:
-        mission = load_mission(mission_name, overrides)
-    except MissionError as exc:
-        raise UsageError(str(exc)) from None
-    tag = f"{run_dir.parent.name}/{run_dir.name}"
-    say(f"{tag}: flying {mission_name}")
-    res = launch(mission, run_dir, progress=lambda line: say(f"  {tag}: {line}"))
-    if not res.ok:
-        raise PipelineError(f"{mission_name} in {run_dir} did not finish: "
-                            f"{res.mission_done or res.ended}; {'; '.join(res.failures)}")
-    say(f"{tag}: {res.sim_time:.0f} s of mission in {res.wall_time:.1f} s")
-    return run_dir / f"{mission.name}.alog"
-
-
-def _load(path: Path):
-    from bus.logs import load_log
-
-    return load_log(path)
-
-
-def _signals(log) -> dict:
-    from vehicle.sysid.signals import Signal
-
-    return {n: Signal(s.times, s.values, s.sources) for n, s in log.series.items()}
-
-
-def _approach_mean(logs: list, name: str) -> float:
-    """Mean of ``name`` over the second half of each log's first leg (closed loop, before any
-    step): the cruise speed / trim of the missions."""
-    from apps.commands.forward_design_report import legs
-
-    vals = []
-    for log in logs:
-        lg = legs(log)[0]
-        s = log[name]
-        m = (s.times >= 0.5 * (lg["t0"] + lg["t1"])) & (s.times < lg["t1"])
-        vals.extend(s.values[m].astype(float).tolist())
-    if not vals:
-        raise PipelineError(f"no {name} samples in the step missions' approach legs")
-    return float(sum(vals) / len(vals))
-
-
-def _noise_levels(overrides: list[str]) -> dict:
-    """The simulator's sensor noise and the depth app's period in a closed-loop mission, as
-    :class:`vehicle.design.goals.TuneGoals` fields."""
-    from apps.launch.mission import MissionError, load_mission
-
-    try:
-        m = load_mission("straight_run", overrides)
-    except MissionError as exc:
-        raise UsageError(str(exc)) from None
-    apps = {a.kind: a.config for a in m.apps}
-    n = apps["sim"].noise
-    return {"noise_angle_deg": n.angle_deg, "noise_rate_dps": n.rate_deg_s,
-            "noise_depth": n.depth_m, "tick": m.clock.tick,
-            "depth_tick": max(1.0 / apps["depth"].app_tick, m.clock.tick)}
-
-
-def _largest_step(overrides: list[str], key: str) -> float:
-    """Largest change of the helm's ``key`` goal between legs of a closed-loop mission."""
-    from apps.launch.mission import MissionError, load_mission
-    from vehicle.design.performance import angle_error_deg
-
-    name = "heading_change" if key == "heading_deg" else "depth_change"
-    try:
-        m = load_mission(name, overrides)
-    except MissionError as exc:
-        raise UsageError(str(exc)) from None
-    plan = next(a.config.plan for a in m.apps if a.kind == "helm")
-    goals = [getattr(leg, key, None) for leg in plan]
-    held = []
-    for g in goals:
-        held.append(g if g is not None else (held[-1] if held else None))
-    diffs = [abs(float(angle_error_deg(b, a)) if key == "heading_deg" else b - a)
-             for a, b in zip(held, held[1:], strict=False) if a is not None and b is not None]
-    step = max(diffs, default=0.0)
-    if not step > 0:
-        raise UsageError(f"{name}: the plan changes no {key} goal")
-    return step
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the pipeline; print the table (or JSON)."""
-    from apps.commands.forward_design_pipeline import pipeline
+    from apps.commands.forward_design.pipeline import pipeline
 
     _check_args(args)
-    say = _Say(args.quiet)
+    say = Say(args.quiet)
     try:
         doc = pipeline(args, say)
     except PipelineError as exc:
@@ -348,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
                "report": doc["report"], "wall_time_s": doc["wall_time_s"]}
         print(json.dumps(out, default=_jsonable))
         return 0
-    from apps.commands.forward_design_report import format_table
+    from apps.commands.forward_design.report import format_table
 
     print(f"forward design on {doc['truth']} (faults {doc['faults']}, noise on): "
           f"{args.gains} vs new gains '{args.name}'")
@@ -374,11 +209,3 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def gains_dict(g) -> dict:
-    """A GainSet as ``{loop: {kp, kd, ki, ki_limit}}`` (radians)."""
-    return {loop: asdict(getattr(g, loop)) for loop in ("heading", "pitch", "depth")}
-
-
-def finite_or_none(x):
-    """JSON-safe number (None for non-finite)."""
-    return float(x) if x is not None and math.isfinite(x) else None

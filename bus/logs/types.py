@@ -1,13 +1,6 @@
-"""Logs of a run, whatever their file format: :func:`load_log` over ``.alog`` and ``.rrd``.
-
-A :class:`Log` holds one :class:`Series` per variable: the times (s since the log's start,
-sorted, ties kept in file order), the values (``float64`` for numeric variables, ``str`` for
-strings, ``bytes`` for binary data) and the source of each sample (the posting app, written
-``src:aux`` when the logger recorded an aux source). Nothing here knows about vehicles; tools in
-:mod:`apps` load logs through this module and hand plain arrays to :mod:`vehicle`.
-
-This module does not import :mod:`rerun`: reading an ``.alog`` stays fast (rerun costs ≈0.75 s
-to import), and :mod:`bus.rrd` is imported only when an ``.rrd`` is read.
+"""The types every log format shares: :class:`Log`, :class:`Series`, :class:`Message`,
+:class:`LogError`. The readers and writers of :mod:`bus.logs` import this module; it imports none
+of them.
 """
 
 from __future__ import annotations
@@ -20,10 +13,6 @@ import numpy as np
 
 #: Value kinds of a series. MOOS has doubles, strings and binary strings.
 KINDS = ("double", "string", "binary")
-
-#: First bytes of an ``.rrd`` file (Rerun's stream header).
-RRD_MAGIC = b"RRF2"
-
 
 class LogError(ValueError):
     """A log file that cannot be read: the message names the file (and line, where known).
@@ -229,51 +218,3 @@ def series_from_lists(
     return out
 
 
-def sniff_format(path: Path) -> str:
-    """``"rrd"`` if the file starts with Rerun's magic bytes, else ``"alog"``.
-
-    Raises
-    ------
-    LogError
-        When the file cannot be opened.
-    """
-    try:
-        with open(path, "rb") as f:
-            head = f.read(4)
-    except FileNotFoundError:
-        raise LogError(path, "no such file") from None
-    except IsADirectoryError:
-        raise LogError(path, "is a directory, not a log file") from None
-    except OSError as exc:
-        raise LogError(path, f"cannot read: {exc.strerror or exc}") from None
-    return "rrd" if head == RRD_MAGIC else "alog"
-
-
-def load_log(path: str | Path) -> Log:
-    """Load an ``.alog`` (MOOS pLogger) or ``.rrd`` (Rerun) file.
-
-    The format is told by the file's first bytes, not its name.
-
-    Parameters
-    ----------
-    path : str or Path
-        The log file.
-
-    Returns
-    -------
-    Log
-        Per variable: times (s since the log's start), values and sources.
-
-    Raises
-    ------
-    LogError
-        Missing, unreadable or malformed file (the message gives file and line).
-    """
-    p = Path(path)
-    if sniff_format(p) == "rrd":
-        from bus.rrd import read_rrd
-
-        return read_rrd(p)
-    from bus.alog import read_alog
-
-    return read_alog(p)

@@ -68,7 +68,7 @@ def mission_figures(mission: str, log, settle_s: float) -> tuple[dict, dict]:
     Parameters
     ----------
     mission : {"straight_run", "heading_change", "depth_change"}
-    log : bus.logs.Log
+    log : bus.logs.types.Log
     settle_s : float
         Straight run: seconds left out at the start (the integrators trim the offsets).
 

@@ -1,0 +1,230 @@
+"""Writing ``.alog`` files: whole lines straight to the kernel, binary values to a ``.blog``.
+
+The layout is described in :mod:`bus.logs.alog`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Iterable
+from pathlib import Path
+
+from bus.logs.alog.layout import (
+    DOUBLE_DECIMALS,
+    DOUBLE_WIDTH,
+    TIME_DECIMALS,
+    TIME_WIDTH,
+    format_fields,
+    format_header,
+    format_value,
+)
+from bus.logs.types import Log, Message
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        view = view[n:]
+
+
+class AlogWriter:
+    """Write an ``.alog`` one whole line at a time (usable by a logger process).
+
+    The file is opened once; each :meth:`write` formats the complete line and hands it to the
+    kernel in one ``os.write`` (no user-space buffer), so a process killed at any point leaves an
+    ``.alog`` of whole lines holding everything written before.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.alog`` to create (truncated if it exists).
+    logstart : float, optional
+        Unix time (s) of time zero for the header (default: now). Times given to :meth:`write`
+        are seconds since this instant (for a simulation: sim time).
+    opened : str, optional
+        ``FILE OPENED ON`` text (default: ``time.ctime()``).
+    log_file : str, optional
+        ``LOG FILE`` text (default: ``path`` as given).
+    time_decimals, double_decimals : int
+        Decimals of times (3) and doubles (5), as pLogger's defaults (``DoublePrecision``).
+    mark_datatype : bool
+        pLogger's ``MarkDataType``: ``D:``/``S:`` before each value.
+    fsync : bool
+        Also ``fsync`` after every line (survives an OS crash, not only a killed process; slow).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        logstart: float | None = None,
+        opened: str | None = None,
+        log_file: str | None = None,
+        time_decimals: int = TIME_DECIMALS,
+        double_decimals: int = DOUBLE_DECIMALS,
+        mark_datatype: bool = False,
+        fsync: bool = False,
+    ) -> None:
+        self.path = Path(path)
+        self.blog_path = self.path.with_suffix(".blog")
+        self.logstart = time.time() if logstart is None else float(logstart)
+        self.time_decimals = int(time_decimals)
+        self.double_decimals = int(double_decimals)
+        self.mark_datatype = bool(mark_datatype)
+        self.fsync = bool(fsync)
+        self.lines = 0
+        #: (name, src, aux) -> the checked, padded name and source fields of a line.
+        self._mids: dict[tuple, str] = {}
+        self._blog_fd: int | None = None
+        self._blog_pos = 0
+        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        header = format_header(
+            str(path) if log_file is None else log_file,
+            self.logstart,
+            opened,
+            mark_datatype=self.mark_datatype,
+        )
+        self._emit(header)
+
+    def _emit(self, text: str) -> None:
+        if self._fd is None:
+            raise ValueError(f"{self.path}: alog writer is closed")
+        _write_all(self._fd, text.encode("utf-8", "surrogateescape"))
+        if self.fsync:
+            os.fsync(self._fd)
+
+    def write(
+        self,
+        name: str,
+        t: float,
+        value: float | int | str | bytes,
+        src: str,
+        aux: str | None = None,
+    ) -> None:
+        """Write one message as one line.
+
+        Parameters
+        ----------
+        name : str
+            Variable name (no spaces).
+        t : float
+            Seconds since LOGSTART.
+        value : float, int, bool, str or bytes
+            Numbers are written as doubles, ``str`` as text, ``bytes`` to the ``.blog``.
+        src : str
+            Source app (no spaces).
+        aux : str, optional
+            Aux source, written ``src:aux``.
+        """
+        fields = format_fields(t, name, src, aux, time_decimals=self.time_decimals)
+        if isinstance(value, (bytes, bytearray, memoryview)):
+            line = fields + self._write_binary(fields, bytes(value)) + "\n"
+        else:
+            line = (
+                fields
+                + format_value(
+                    value, double_decimals=self.double_decimals, mark_datatype=self.mark_datatype
+                )
+                + "\n"
+            )
+        self._emit(line)
+        self.lines += 1
+
+    def write_many(self, items) -> None:
+        """Write several messages ``(name, t, value, src, aux)`` with one ``os.write``.
+
+        Every line is whole: a process killed during the call leaves the file ending at a line
+        boundary (the kernel takes the whole buffer or, for a pipe or full disk, a prefix that
+        :func:`_write_all` completes).
+        """
+        parts = []
+        mids = self._mids
+        td, dd = self.time_decimals, self.double_decimals
+        for name, t, value, src, aux in items:
+            if type(value) is float and type(t) is float and not self.mark_datatype \
+                    and math.isfinite(t):  # the common line: a double
+                mid = mids.get((name, src, aux))
+                if mid is None:
+                    mid = format_fields(0.0, name, src, aux)[TIME_WIDTH + 1:]
+                    if len(mids) < 100_000:
+                        mids[(name, src, aux)] = mid
+                parts.append(f"{t:<{TIME_WIDTH}.{td}f} {mid}{value:<{DOUBLE_WIDTH}.{dd}f} \n")
+                continue
+            fields = format_fields(t, name, src, aux, time_decimals=td)
+            if isinstance(value, (bytes, bytearray, memoryview)):
+                parts.append(fields + self._write_binary(fields, bytes(value)) + "\n")
+            else:
+                parts.append(fields + format_value(value, double_decimals=self.double_decimals,
+                                                   mark_datatype=self.mark_datatype) + "\n")
+        if parts:
+            self._emit("".join(parts))
+            self.lines += len(parts)
+
+    def write_message(self, msg: Message) -> None:
+        """Write a :class:`bus.logs.Message` (its ``source`` may already be ``src:aux``)."""
+        self.write(msg.name, msg.t, msg.value, msg.source)
+
+    def _write_binary(self, fields: str, payload: bytes) -> str:
+        if self._blog_fd is None:
+            self._blog_fd = os.open(self.blog_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+            self._blog_pos = 0
+        prefix = fields.encode("utf-8", "surrogateescape")
+        _write_all(self._blog_fd, prefix)
+        offset = self._blog_pos + len(prefix)
+        _write_all(self._blog_fd, payload + b"\n")
+        self._blog_pos = offset + len(payload) + 1
+        return (
+            f"<MOOS_BINARY>File={self.blog_path.name},Offset={offset},"
+            f"Bytes={len(payload)}</MOOS_BINARY>"
+        )
+
+    def close(self) -> None:
+        """Close the files (safe to call twice, e.g. from a signal handler and ``finally``)."""
+        for attr in ("_fd", "_blog_fd"):
+            fd = getattr(self, attr)
+            if fd is not None:
+                setattr(self, attr, None)
+                os.close(fd)
+
+    @property
+    def closed(self) -> bool:
+        """True after :meth:`close`."""
+        return self._fd is None
+
+    def __enter__(self) -> AlogWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def write_alog(
+    path: str | Path,
+    messages: Log | Iterable[Message],
+    *,
+    logstart: float | None = None,
+    opened: str | None = None,
+    log_file: str | None = None,
+    **kwargs: object,
+) -> int:
+    """Write messages (or a whole :class:`Log`, in time order) to a new ``.alog``.
+
+    Header fields default to the log's own header when ``messages`` is a :class:`Log`.
+    Extra keyword arguments go to :class:`AlogWriter`. Returns the number of lines written.
+    """
+    if isinstance(messages, Log):
+        log = messages
+        if logstart is None and log.logstart is not None:
+            logstart = log.logstart
+        opened = log.header.get("opened") if opened is None else opened
+        log_file = log.header.get("file") if log_file is None else log_file
+        messages = log.messages()
+    with AlogWriter(path, logstart=logstart, opened=opened, log_file=log_file, **kwargs) as w:
+        for m in messages:
+            w.write_message(m)
+        return w.lines
+
+
