@@ -10,6 +10,7 @@ import pytest
 
 from apps import cli
 from apps.commands import model as model_cmd
+from apps.commands import vehicles
 
 
 def _json(capsys, argv):
@@ -112,7 +113,7 @@ def test_fmt_poly():
 
     assert format_poly([1.0, 1.471, 0.2891, 0.0]) == "s³ + 1.471 s² + 0.2891 s"
     assert format_poly([-0.6944, -0.4325]) == "-0.6944 s - 0.4325"
-    assert model_cmd.fmt_roots([-1 + 2j, -1 - 2j, -3 + 0j]) == "-1 ± 2i, -3"
+    assert vehicles.fmt_roots([-1 + 2j, -1 - 2j, -3 + 0j]) == "-1 ± 2i, -3"
 
 
 def test_linearize_numeric_agrees_with_buildup_minus_crossflow(capsys):

@@ -25,7 +25,7 @@ import math
 import sys
 from pathlib import Path
 
-from apps.commands.model import DEFAULT_VEHICLE, fmt_root, fmt_roots, pick, resolve_vehicle
+from apps.commands.vehicles import DEFAULT_VEHICLE, fmt_root, fmt_roots, pick, resolve_vehicle
 
 NAME = "design"
 #: Speed sets the tuner checks its goals at, besides the nominal one.

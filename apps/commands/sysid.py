@@ -207,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--delay-s {args.delay_s}: expected a latency within ±0.05 s")
     if args.prior_weight < 0 or (args.velocity_weight is not None and args.velocity_weight <= 0):
         raise UsageError("--prior-weight must be >= 0 and --velocity-weight > 0")
-    from apps.commands.model import pick, resolve_vehicle
+    from apps.commands.vehicles import pick, resolve_vehicle
     from vehicle.sysid.identify import Options, SysidError, identify
     from vehicle.sysid.report import to_json, to_text
 

@@ -48,7 +48,7 @@ def split_set(text: str, what: str) -> tuple[str, str]:
 
 def truth_overrides(args, start_veh) -> tuple[list[str], str]:
     """Overrides that make the simulator fly the truth, and a description of it."""
-    from apps.commands.model import resolve_vehicle
+    from apps.commands.vehicles import resolve_vehicle
 
     t = args.truth
     if ":" in t and not Path(t).exists():

@@ -209,7 +209,7 @@ def _out_dir(args) -> Path:
 
 def pipeline(args, say) -> dict:
     """Fly, fit, tune, compare; write the report folder; return the document."""
-    from apps.commands.model import pick, resolve_vehicle
+    from apps.commands.vehicles import pick, resolve_vehicle
     from vehicle.design.analysis import analyse_loops
     from vehicle.design.forward import robustness_set, tuning_sets
     from vehicle.design.goals import TuneGoals, deflection_noise

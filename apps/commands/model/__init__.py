@@ -7,9 +7,10 @@
   coefficients at speed U, built up analytically from the nonlinear coefficients (T5.3/T5.4) or,
   with ``--numeric``, by finite differences of the nonlinear model.
 
-More subcommands plug in as modules ``apps.commands.model_<name>`` listed in
-:data:`EXTRA_SUBCOMMANDS`, each with ``add_arguments(parser)`` and ``run(args) -> int``;
-they are registered when present (e.g. ``model_derive`` for ``auv model derive``).
+- ``auv model derive``: a vehicle file from the hull geometry (:mod:`apps.commands.model.derive`).
+
+More subcommands plug in as modules of this package listed in :data:`EXTRA_SUBCOMMANDS`, each
+with ``add_arguments(parser)`` and ``run(args) -> int``.
 """
 
 from __future__ import annotations
@@ -19,13 +20,13 @@ import importlib
 import importlib.util
 import json
 
+from apps.commands.vehicles import fmt_roots, pick, resolve_vehicle, vehicle_arg
 from vehicle.linear.tf import format_poly
 
 NAME = "model"
-DEFAULT_VEHICLE = "caribou_extended"
 #: (subcommand, module, help) registered only when the module exists.
 EXTRA_SUBCOMMANDS = [
-    ("derive", "apps.commands.model_derive", "derive coefficients from the hull geometry"),
+    ("derive", "apps.commands.model.derive", "derive coefficients from the hull geometry"),
 ]
 
 _PLANE_IO = {
@@ -39,7 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the ``tf`` and ``linearize`` subcommands (and any present extra ones)."""
     sub = p.add_subparsers(dest="what", metavar="WHAT", required=True)
     t = sub.add_parser("tf", help="plane transfer function, poles, zeros, steady state")
-    _vehicle_arg(t)
+    vehicle_arg(t)
     t.add_argument("--set", default="A", help="linear parameter set (T9.3), default A")
     t.add_argument("--plane", choices=("yaw", "pitch", "depth"), default="yaw")
     t.add_argument("--heave", action="store_true",
@@ -47,7 +48,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(_model_run=_run_tf)
     lz = sub.add_parser("linearize", help="linear coefficients at a speed (build-up or numeric)")
-    _vehicle_arg(lz)
+    vehicle_arg(lz)
     lz.add_argument("--speed", type=float, required=True, help="forward speed U, m/s")
     lz.add_argument("--thrust", type=float, default=None, metavar="PCT",
                     help="thrust %% for the control derivatives (default: trim, thrust = drag)")
@@ -66,51 +67,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Dispatch to the chosen subcommand."""
     return int(args._model_run(args) or 0)
-
-
-# ---------------------------------------------------------------------------- shared helpers
-def _vehicle_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--vehicle", default=DEFAULT_VEHICLE, metavar="NAME|PATH",
-                   help=f"packaged vehicle name or YAML path (default {DEFAULT_VEHICLE})")
-
-
-def resolve_vehicle(name_or_path: str):
-    """Load a vehicle file; a missing or invalid file becomes a :class:`UsageError`."""
-    from apps.errors import UsageError
-    from vehicle.model.files import load_vehicle
-    from vehicle.model.params import VehicleFileError
-
-    try:
-        return load_vehicle(name_or_path)
-    except VehicleFileError as exc:
-        raise UsageError(str(exc)) from None
-
-
-def pick(table: dict, key: str, what: str, veh) -> object:
-    """``table[key]`` or a :class:`UsageError` naming the entries that exist."""
-    from apps.errors import UsageError
-
-    if key not in table:
-        known = ", ".join(table) or "none"
-        raise UsageError(f"{veh.name}: no {what} {key!r} (available: {known})")
-    return table[key]
-
-
-def fmt_root(z: complex) -> str:
-    """A root as ``-0.1632 ± 0.1693i`` style text (one member of a pair)."""
-    if abs(z.imag) < 1e-12:
-        return f"{z.real:.4g}"
-    return f"{z.real:.4g} {'+' if z.imag > 0 else '-'} {abs(z.imag):.4g}i"
-
-
-def fmt_roots(roots) -> str:
-    """Roots, conjugate pairs shown once as ``a ± bi``."""
-    out = []
-    for z in roots:
-        if z.imag < -1e-12:
-            continue
-        out.append(fmt_root(z).replace(" + ", " ± ") if z.imag > 1e-12 else fmt_root(z))
-    return ", ".join(out) if out else "none"
 
 
 # ---------------------------------------------------------------------------- tf
