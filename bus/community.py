@@ -22,9 +22,7 @@ from __future__ import annotations
 
 import collections
 import contextlib
-import fnmatch
 import math
-import operator
 import threading
 import time
 from collections.abc import Callable
@@ -32,12 +30,11 @@ from dataclasses import replace
 
 from bus import history, liveliness, wire
 from bus.frames import FrameReceiver
+from bus.mailbox import Mailbox
 from bus.netconf import DEFAULT_PORT, NetConfig, make_zenoh_config, rendezvous_endpoint
-from bus.wire import Message, WireError
+from bus.wire import Message
 
 _OPEN_LOCK = threading.Lock()
-#: Delivery order of mail: (time, source, seq, name), as :meth:`Message.sort_key`.
-_SORT_KEY = operator.attrgetter("time", "source", "seq", "name")
 
 
 def direct(fn: Callable):
@@ -53,7 +50,7 @@ def direct(fn: Callable):
     return zenoh.handlers.Callback(fn, indirect=False)
 
 
-class Community(FrameReceiver):
+class Community(FrameReceiver, Mailbox):
     """One app's membership of a community; use as a context manager.
 
     Parameters
@@ -342,85 +339,6 @@ class Community(FrameReceiver):
 
     def _on_query(self, query) -> None:
         history.answer(self, query)
-
-    # -- receiving -----------------------------------------------------------------------
-    def _reject(self, reason: str, detail: str) -> None:
-        self.stats[f"rejected_{reason}"] += 1
-        self.stats["rejected"] += 1
-        self.warnings.append(detail)
-
-    def _allows_nonfinite(self, name: str) -> bool:
-        return any(a and fnmatch.fnmatchcase(name, p) for p, a in self._patterns)
-
-    def _accept(self, key: str, payload: bytes, from_history: bool) -> Message | None:
-        name = wire.name_from_key(key)
-        try:
-            m = wire.decode_fast(name, payload, self.time_fn)
-        except WireError as exc:
-            self._reject(exc.reason, str(exc))
-            return None
-        if from_history and self.frame_mode and self._first_tick_t is not None \
-                and m.time >= self._first_tick_t:
-            return None  # posted in the lockstep: it comes (or came) in a frame
-        return self._admit(m, payload, from_history)
-
-    def _admit(self, m: Message, payload: bytes | None, from_history: bool) -> Message | None:
-        """Duplicate, type and finiteness checks; retention; counting."""
-        name = m.name
-        if from_history and m.time <= self._name_time.get(name, -math.inf):
-            return None  # something as new or newer has arrived already
-        if m.seq:
-            last = self._last.get((name, m.source))
-            if last is not None and m.seq <= last[0] and m.time <= last[1]:
-                return None  # seen already (by history and by subscription)
-        fixed = self._types.setdefault(name, m.kind)
-        if fixed != m.kind:
-            self._reject("type", f"{name} from {m.source}: {wire.KIND_NAMES[m.kind]} value but "
-                         f"the variable is {wire.KIND_NAMES[fixed]}")
-            return None
-        if m.kind == "D" and not math.isfinite(m.value) and not self._allows_nonfinite(name):
-            self._reject("nonfinite", f"{name} from {m.source}: non-finite value {m.value}")
-            return None
-        if m.seq:
-            self._last[(name, m.source)] = (m.seq, m.time)
-        if m.time > self._name_time.get(name, -math.inf):
-            self._name_time[name] = m.time
-        if self.retain_received and m.source != self.app:
-            self._latest[name] = payload
-        self.stats["received"] += 1
-        return m
-
-    def fetch_mail(self, until: float | None = None) -> list[Message]:
-        """Accept and return the mail received so far, sorted by (time, source, seq).
-
-        Parameters
-        ----------
-        until:
-            If given, messages with ``time > until`` stay queued for a later call (lockstep).
-        """
-        q = self._mail
-        self._mail_event.clear()
-        got = self._held
-        while q:
-            key, payload, how = q.popleft()
-            if how == 2:  # a tick's relayed frames: [(app, frame), ...]
-                got.extend(key)  # those its callback pass admitted already
-                got.extend(self._frame_messages(payload))
-                continue
-            m = self._accept(key, payload, bool(how))
-            if m is not None:
-                got.append(m)
-        if until is None or not got or max(m.time for m in got) <= until:
-            out, self._held = got, []
-        else:
-            out = [m for m in got if m.time <= until]
-            self._held = [m for m in got if m.time > until]
-        out.sort(key=_SORT_KEY)
-        return out
-
-    def wait_mail(self, timeout: float) -> bool:
-        """Block up to ``timeout`` s until mail arrives; True if there is some."""
-        return self._mail_event.wait(timeout) or bool(self._mail)
 
     # -- liveliness ----------------------------------------------------------------------
     def watch_alive(self, on_change: Callable[[str, bool, float], None]) -> None:

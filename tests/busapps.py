@@ -16,7 +16,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bus.app import App, BaseConfig, Interface, VarSpec, run_app  # noqa: E402
+from bus.app import App, BaseConfig, Interface, VarSpec
+from bus.process import run_app
 
 
 @dataclass(frozen=True)

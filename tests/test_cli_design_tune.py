@@ -11,7 +11,7 @@ from apps import cli
 from vehicle.model.files import load_vehicle
 
 # A short search (a few generations): the plumbing, not the optimum (see
-# tests/test_vehicle_design_tune.py for the default search).
+# tests/test_design_tuner.py for the default search).
 QUICK = ["--maxiter", "4", "--popsize", "5", "--quiet"]
 
 

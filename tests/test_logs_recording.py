@@ -7,7 +7,7 @@ import pyarrow as pa
 import pytest
 import rerun as rr
 
-from apps.logger import recording
+from apps.logger import layout, pose, recording
 from bus.logs.alog.read import read_alog
 from bus.logs.alog.write import write_alog
 from bus.logs.types import Message
@@ -42,7 +42,7 @@ def test_pose_convention_in_plain_cases():
         ((0, 0, 30), up, [0.5, 0, np.cos(np.pi / 6)]),  # top tilts to starboard (east)
     ]
     for (h, p, r), body, world in cases:
-        tr, q = recording.nav_pose(10.0, 20.0, 3.0, h, p, r)
+        tr, q = pose.nav_pose(10.0, 20.0, 3.0, h, p, r)
         np.testing.assert_allclose(tr[0], [10.0, 20.0, -3.0], rtol=0, atol=0)
         np.testing.assert_allclose(quat_to_matrix(q[0]) @ body, world, rtol=0, atol=1e-12)
 
@@ -50,7 +50,7 @@ def test_pose_convention_in_plain_cases():
 def test_pose_matches_composed_rotations():
     rng = np.random.default_rng(3)
     h, p, r = rng.uniform(0, 360, 50), rng.uniform(-60, 60, 50), rng.uniform(-60, 60, 50)
-    _, q = recording.nav_pose(np.zeros(50), np.zeros(50), np.zeros(50), h, p, r)
+    _, q = pose.nav_pose(np.zeros(50), np.zeros(50), np.zeros(50), h, p, r)
     np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, rtol=0, atol=1e-12)
     for k in range(50):
         want = (rot(2, np.pi / 2 - np.radians(h[k])) @ rot(1, -np.radians(p[k]))
@@ -97,8 +97,8 @@ def test_live_and_bulk_recordings_agree(tmp_path):
     write_alog(tmp_path / "m.alog", msgs, logstart=0.0)
     log = read_alog(tmp_path / "m.alog")
     recording.convert(log, bulk, "r1")
-    for entity in ("/world/vehicle", "/world/track", recording.DEPTH_X10, recording.STEP_MARKS,
-                   recording.STEP_EVENTS, "/vars/NAV_X", "/vars/IVPHELM_STATE"):
+    for entity in ("/world/vehicle", "/world/track", layout.DEPTH_X10, layout.STEP_MARKS,
+                   layout.STEP_EVENTS, "/vars/NAV_X", "/vars/IVPHELM_STATE"):
         a, b = _entity(live, entity), _entity(bulk, entity)
         assert a and set(a) == set(b), entity
         order_a, order_b = np.argsort(a["sim_time"], kind="stable"), np.argsort(b["sim_time"],
@@ -120,18 +120,18 @@ def test_pose_uses_latest_values_at_each_xy_update(tmp_path):
             Message(1.0, "NAV_Y", 2.0, "s"), Message(1.0, "NAV_DEPTH", 4.0, "s"),
             Message(2.0, "NAV_X", 3.0, "s"), Message(2.0, "NAV_PITCH", 10.0, "s")]
     write_alog(tmp_path / "p.alog", msgs, logstart=0.0)
-    t, tr, q = recording.pose_arrays(read_alog(tmp_path / "p.alog"))
+    t, tr, q = pose.pose_arrays(read_alog(tmp_path / "p.alog"))
     np.testing.assert_array_equal(t, [1.0, 2.0])
     np.testing.assert_allclose(tr, [[1.0, 2.0, 0.0], [3.0, 2.0, -4.0]], rtol=0, atol=0)
-    _, q_want = recording.nav_pose([1.0, 3.0], [2.0, 2.0], [0.0, 4.0], [90.0, 90.0],
+    _, q_want = pose.nav_pose([1.0, 3.0], [2.0, 2.0], [0.0, 4.0], [90.0, 90.0],
                                    [0.0, 0.0], [0.0, 0.0])
     np.testing.assert_allclose(q, q_want, rtol=0, atol=1e-15)
 
 
 def test_blueprint_builds_with_the_thesis_plots():
-    bp = recording.blueprint()
+    bp = layout.blueprint()
     assert isinstance(bp, rr.blueprint.Blueprint)
-    names = [n for n, _ in recording.MISSION_VARS]
+    names = [n for n, _ in layout.MISSION_VARS]
     assert names == ["DESIRED_THRUST", "DESIRED_RUDDER", "DESIRED_ELEVATOR"]
 
 

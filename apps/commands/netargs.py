@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from bus.app import network_arguments
 from bus.netconf import NetConfig
+from bus.process import network_arguments
 
 
 def add_community_arguments(p: argparse.ArgumentParser) -> None:

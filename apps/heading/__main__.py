@@ -1,6 +1,6 @@
 """``python -m apps.heading``: run the heading controller."""
 
 from apps.heading.app import HeadingApp
-from bus.app import main_for
+from bus.process import main_for
 
 main_for(HeadingApp)

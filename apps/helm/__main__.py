@@ -1,6 +1,6 @@
 """``python -m apps.helm``: run the helm."""
 
 from apps.helm.app import HelmApp
-from bus.app import main_for
+from bus.process import main_for
 
 main_for(HelmApp)

@@ -1,6 +1,6 @@
 """``python -m apps.logger``: run the logger."""
 
 from apps.logger.app import LoggerApp
-from bus.app import main_for
+from bus.process import main_for
 
 main_for(LoggerApp)

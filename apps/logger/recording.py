@@ -14,10 +14,8 @@ On top of the generic ``/vars/<NAME>`` series of :mod:`bus.logs.rrd`, a recordin
 - a blueprint: the 3-D view beside tabs of plots (mission; yaw, pitch, roll; their rates;
   desired against actual; text events), on the ``sim_time`` timeline.
 
-The pose combines the latest NAV_X, NAV_Y, NAV_DEPTH, NAV_HEADING, NAV_PITCH, NAV_ROLL at every
-NAV_X or NAV_Y update (MOOS units: heading deg clockwise from north, pitch deg nose-up positive,
-roll deg starboard-down positive, depth m down; missing angles/depth count as 0). The body's
-orientation in the world frame is ``Rz(90° − heading) · Ry(−pitch) · Rx(roll)``.
+The pose (:mod:`apps.logger.pose`) combines the latest navigation values at every NAV_X or NAV_Y
+update; the entity names and the blueprint are in :mod:`apps.logger.layout`.
 
 Live use by the logger: ``rec = open(path, run_id, viewer_url)``, ``rec.log_message(...)`` per
 message, ``rec.close()`` (idempotent; call it from the SIGTERM handler for a footer). Bulk use:
@@ -31,171 +29,22 @@ from pathlib import Path
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
-from bus.logs.rrd.layout import TIMELINE, entity_path, time_column
+from apps.logger.layout import (
+    DEPTH_X10,
+    HULL_DIAMETER_M,
+    HULL_LENGTH_M,
+    STEP_EVENTS,
+    STEP_MARKS,
+    STEP_VAR,
+    TRACK,
+    VEHICLE,
+    blueprint,
+)
+from apps.logger.pose import POSE_VARS, nav_pose, pose_nav
+from bus.logs.rrd.layout import time_column
 from bus.logs.rrd.write import RrdWriter
 from bus.logs.types import Log
-
-#: Extended configuration as flown: overall length (m) and hull diameter (m), caribou.md §2.
-HULL_LENGTH_M = 3.63
-HULL_DIAMETER_M = 0.533
-#: Variables that make the pose.
-POSE_VARS = ("NAV_X", "NAV_Y", "NAV_DEPTH", "NAV_HEADING", "NAV_PITCH", "NAV_ROLL")
-#: The helm's step variable (system-identification steps).
-STEP_VAR = "SYSID_STEP"
-#: Thesis mission plot: (variable, legend). Depth is added as 10 × NAV_DEPTH.
-MISSION_VARS = (
-    ("DESIRED_THRUST", "thrust (%)"),
-    ("DESIRED_RUDDER", "rudder (°)"),
-    ("DESIRED_ELEVATOR", "elevator (°)"),
-)
-ATTITUDE_VARS = (("NAV_HEADING", "yaw"), ("NAV_PITCH", "pitch"), ("NAV_ROLL", "roll"))
-#: Angular rates (deg/s); names assumed to be posted by the simulator.
-RATE_VARS = (("NAV_YAW_RATE", "yaw rate"), ("NAV_PITCH_RATE", "pitch"), ("NAV_ROLL_RATE", "roll"))
-#: Desired against actual: (title, desired, actual).
-TRACKING = (
-    ("heading (°)", "DESIRED_HEADING", "NAV_HEADING"),
-    ("depth (m)", "DESIRED_DEPTH", "NAV_DEPTH"),
-    ("pitch (°)", "DESIRED_PITCH", "NAV_PITCH"),
-    ("speed (m/s)", "DESIRED_SPEED", "NAV_SPEED"),
-)
-DEPTH_X10 = "/plots/mission/depth_x10"
-STEP_MARKS = "/plots/mission/sysid_step"
-STEP_EVENTS = "/events/SYSID_STEP"
-VEHICLE = "/world/vehicle"
-TRACK = "/world/track"
-
-
-def nav_pose(
-    x: np.ndarray | float,
-    y: np.ndarray | float,
-    depth: np.ndarray | float,
-    heading_deg: np.ndarray | float,
-    pitch_deg: np.ndarray | float,
-    roll_deg: np.ndarray | float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """World-frame pose of the vehicle from MOOS navigation variables.
-
-    Parameters
-    ----------
-    x, y : array_like, shape (n,) or scalar
-        NAV_X (m east), NAV_Y (m north).
-    depth : array_like
-        NAV_DEPTH (m, positive down).
-    heading_deg, pitch_deg, roll_deg : array_like
-        NAV_HEADING (deg clockwise from north), NAV_PITCH (deg, nose up positive), NAV_ROLL
-        (deg, starboard down positive).
-
-    Returns
-    -------
-    translation : numpy.ndarray, shape (n, 3)
-        (east, north, up) in m.
-    quaternion : numpy.ndarray, shape (n, 4)
-        Body (x forward, y port, z up) to world rotation, ``xyzw``, unit norm.
-    """
-    x, y, depth, h, p, r = np.broadcast_arrays(
-        *(np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in (x, y, depth, heading_deg,
-                                                                     pitch_deg, roll_deg))
-    )
-    yaw = np.pi / 2 - np.radians(h)  # about world z (up), counter-clockwise from east
-    theta = -np.radians(p)  # about body y (port): positive is nose down
-    phi = np.radians(r)  # about body x (forward): positive lifts port, starboard down
-    cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
-    cp, sp = np.cos(theta / 2), np.sin(theta / 2)
-    cr, sr = np.cos(phi / 2), np.sin(phi / 2)
-    q = np.stack(
-        [
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy,
-        ],
-        axis=-1,
-    )
-    return np.stack([x, y, -depth], axis=-1), q
-
-
-def pose_nav(log: Log) -> tuple[np.ndarray, np.ndarray]:
-    """Navigation values at every NAV_X/NAV_Y update of a log (latest of each, message order).
-
-    Returns
-    -------
-    times : numpy.ndarray, shape (n,)
-        Seconds since the log's start (updates before both NAV_X and NAV_Y exist are skipped).
-    nav : numpy.ndarray, shape (n, 6)
-        Columns in :data:`POSE_VARS` order; depth and angles not yet posted count as 0.
-    """
-    have = {v: log.series[v] for v in POSE_VARS if v in log and log.series[v].numeric}
-    if "NAV_X" not in have or "NAV_Y" not in have:
-        return np.zeros(0), np.zeros((0, 6))
-    upd_seq = np.concatenate([have["NAV_X"].seq, have["NAV_Y"].seq])
-    upd_t = np.concatenate([have["NAV_X"].times, have["NAV_Y"].times])
-    order = np.argsort(upd_seq, kind="stable")
-    upd_seq, upd_t = upd_seq[order], upd_t[order]
-    cols = []
-    for v in POSE_VARS:
-        s = have.get(v)
-        if s is None:
-            cols.append(np.zeros(len(upd_seq)))
-            continue
-        k = np.searchsorted(s.seq, upd_seq, side="right") - 1
-        cols.append(np.where(k >= 0, s.values[np.maximum(k, 0)], np.nan))
-    nav = np.stack(cols, axis=1)
-    ok = np.isfinite(nav[:, 0]) & np.isfinite(nav[:, 1])
-    return upd_t[ok], np.nan_to_num(nav[ok], nan=0.0)
-
-
-def pose_arrays(log: Log) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Poses at every NAV_X/NAV_Y update of a log (see :func:`pose_nav`).
-
-    Returns
-    -------
-    times : numpy.ndarray, shape (n,)
-    translation : numpy.ndarray, shape (n, 3)
-    quaternion : numpy.ndarray, shape (n, 4), xyzw
-    """
-    t, nav = pose_nav(log)
-    if not len(t):
-        return t, np.zeros((0, 3)), np.zeros((0, 4))
-    tr, q = nav_pose(*nav.T)
-    return t, tr, q
-
-
-def blueprint() -> rrb.Blueprint:
-    """The run layout: 3-D view beside tabs of the thesis's plots, on ``sim_time``."""
-
-    def plot(name: str, names: list[str]) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(origin="/", contents=names, name=name)
-
-    v = entity_path
-    mission = plot("Mission: thrust %, rudder °, elevator °, depth×10 m",
-                   [v(n) for n, _ in MISSION_VARS] + [DEPTH_X10, STEP_MARKS])
-    attitude = rrb.Vertical(*(plot(f"{label} (°)", [v(n)]) for n, label in ATTITUDE_VARS),
-                            name="Yaw, pitch, roll")
-    rates = rrb.Vertical(*(plot(f"{label} (°/s)", [v(n)]) for n, label in RATE_VARS),
-                         name="Rates")
-    tracking = rrb.Grid(*(plot(f"{t}: desired vs actual", [v(d), v(a)]) for t, d, a in TRACKING),
-                        name="Desired vs actual")
-    world = rrb.Spatial3DView(
-        origin="/world",
-        name="Vehicle and track",
-        time_ranges=rrb.VisibleTimeRange(
-            TIMELINE,
-            start=rrb.TimeRangeBoundary.infinite(),
-            end=rrb.TimeRangeBoundary.cursor_relative(),
-        ),
-    )
-    events = rrb.TextLogView(origin="/", contents=["/events/**", "/vars/**"], name="Events")
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(world, events, row_shares=[3, 1]),
-            rrb.Tabs(mission, attitude, rates, tracking),
-            column_shares=[2, 3],
-        ),
-        rrb.TimePanel(timeline=TIMELINE),
-        collapse_panels=False,
-    )
 
 
 def _as_float(value: object) -> float | None:

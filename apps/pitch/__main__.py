@@ -1,6 +1,6 @@
 """``python -m apps.pitch``: run the pitch controller."""
 
 from apps.pitch.app import PitchApp
-from bus.app import main_for
+from bus.process import main_for
 
 main_for(PitchApp)

@@ -1,6 +1,6 @@
 """``python -m apps.sim``: run the simulator app."""
 
 from apps.sim.app import SimApp
-from bus.app import main_for
+from bus.process import main_for
 
 main_for(SimApp)

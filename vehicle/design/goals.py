@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass, field
 
 from vehicle.design import polys as tm
+from vehicle.design import trim
 
 __all__ = ["LOOP_ORDER", "BOUNDS", "OBJECTIVES", "DEFAULT_OBJECTIVE", "DEFAULT_OVERSHOOT",
            "TuneGoals", "integral_limits", "deflection_noise", "depth_saturation",
@@ -189,9 +190,9 @@ def integral_limits(goals: TuneGoals, pitch_kp: float, speeds) -> tuple[float, f
     speeds : iterable of float
         Speeds of the sets (m/s); the depth need is taken at the slowest.
     """
-    h = goals.integral_margin * tm.heading_integral_need(math.radians(goals.rudder_bias_deg))
+    h = goals.integral_margin * trim.heading_integral_need(math.radians(goals.rudder_bias_deg))
     scale = (goals.trim_speed / min(speeds)) ** 2
-    need = tm.depth_integral_need(pitch_kp, math.radians(goals.elevator_trim_deg) * scale,
+    need = trim.depth_integral_need(pitch_kp, math.radians(goals.elevator_trim_deg) * scale,
                                   math.radians(goals.pitch_trim_deg) * scale)
     return h, goals.integral_margin * need
 
@@ -255,6 +256,6 @@ def depth_saturation(gains, goals: TuneGoals) -> float:
     ``trim_speed``. Past 1 the depth app clamps θ_d, the integral winds up and the linear
     figures no longer describe the step.
     """
-    need = tm.depth_integral_need(gains.pitch.kp, math.radians(goals.elevator_trim_deg),
+    need = trim.depth_integral_need(gains.pitch.kp, math.radians(goals.elevator_trim_deg),
                                   math.radians(goals.pitch_trim_deg))
     return (gains.depth.kp * goals.depth_step + need) / math.radians(goals.max_pitch_deg)

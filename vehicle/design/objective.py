@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vehicle.design import polys as tm
+from vehicle.design import responses
 from vehicle.design.analysis import actuator_tf
 from vehicle.design.goals import (
     BOUNDS,
@@ -126,7 +127,7 @@ def loop_polys(name: str, plants: dict[str, tm.PlantPolys], gains,
 # ---------------------------------------------------------------------------- scoring
 @dataclass(frozen=True)
 class SetFigures:
-    """Fast figures of one loop at one set (grid margins; :mod:`design_tune_metrics`).
+    """Fast figures of one loop at one set (grid margins; :mod:`vehicle.design.polys`).
 
     Attributes
     ----------
@@ -142,7 +143,7 @@ class SetFigures:
     poles: tm.PoleFigures
     gain_margin: float
     phase_margin: float
-    step: tm.StepFigures | None
+    step: responses.StepFigures | None
 
     @property
     def stable(self) -> bool:
@@ -156,7 +157,7 @@ def set_figures(loop: tm.LoopPolys, goals: TuneGoals, with_step: bool) -> SetFig
     if pf.sigma <= 0.0:
         return SetFigures(pf, 0.0, 0.0, None)
     gm, pm = tm.grid_margins(loop.l_num, loop.l_den)
-    step = tm.step_figures(loop, t_end=200.0, n=512) if with_step else None
+    step = responses.step_figures(loop, t_end=200.0, n=512) if with_step else None
     return SetFigures(pf, gm, pm, step)
 
 

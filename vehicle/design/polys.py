@@ -1,5 +1,5 @@
 """Fast closed-loop figures for gain tuning (issue 7 item 2): loop polynomials, poles, grid
-margins, step and disturbance responses, and the integral terms a trim needs.
+margins. Step, disturbance and trim responses of these loops: :mod:`vehicle.design.responses`.
 
 :mod:`vehicle.design.analysis` analyses one gain set exactly (root finding on a fine grid, Brent
 refinement). A search evaluates thousands of candidates, so this module works directly on
@@ -22,13 +22,8 @@ derivative acts on the measured rate only, the reference enters through ``Kp s +
   is what makes set-point overshoot in flight. Without sensor noise the apps flying the
   linear set A reproduce these step figures (1.6 % vs 1.9 % overshoot on a 0.2 m step).
 
-Disturbances (for the trim figures): a constant rudder bias enters after the rudder actuator
-(the stepper's zero offset, :mod:`vehicle.sim.actuator`), ``ψ = P_ψ/(1 + L) · d``; the depth trim
-is modelled as a constant elevator bias ``d`` after the elevator actuator, depth
-``= (U/s) P_θ/(1 + L_θ) / (1 + L_d) · d``.
-
 Integral needs (the integral term a trim must hold) and the steady error left when it is
-clamped: :mod:`vehicle.design.trim` (re-exported here).
+clamped: :mod:`vehicle.design.trim`.
 """
 
 from __future__ import annotations
@@ -36,14 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.signal import tf2ss
-
-from vehicle.design.trim import (  # noqa: F401  (re-exported)
-    depth_integral_need,
-    heading_integral_need,
-    steady_error,
-)
 
 #: Frequency grid for the fast margins, rad/s.
 W_GRID = np.logspace(-3, 2, 500)
@@ -51,13 +38,13 @@ _ORIGIN_RTOL = 1e-13
 
 
 # ---------------------------------------------------------------------------- polynomials
-def _mul(a, b) -> np.ndarray:
+def poly_mul(a, b) -> np.ndarray:
     """Polynomial product (``np.convolve``: ``np.polymul`` is ~10× slower here)."""
     return np.convolve(np.atleast_1d(np.asarray(a, dtype=float)),
                        np.atleast_1d(np.asarray(b, dtype=float)))
 
 
-def _add(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def poly_add(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Polynomial sum (descending powers, aligned at the constant term)."""
     n = max(a.size, b.size)
     out = np.zeros(n)
@@ -93,8 +80,8 @@ class PlantPolys:
     @classmethod
     def build(cls, plane_tf, actuator_tf, U: float) -> PlantPolys:
         """From :class:`vehicle.linear.tf.TransferFunction` objects of the plane and actuator."""
-        g_num = _mul(plane_tf.num, actuator_tf.num)
-        g_den = _mul(plane_tf.den, actuator_tf.den)
+        g_num = poly_mul(plane_tf.num, actuator_tf.num)
+        g_den = poly_mul(plane_tf.den, actuator_tf.den)
         return cls(plane_tf.num, plane_tf.den, actuator_tf.num, actuator_tf.den,
                    g_num, g_den, float(U))
 
@@ -113,7 +100,7 @@ class LoopPolys:
     @property
     def char(self) -> np.ndarray:
         """Closed-loop characteristic polynomial (descending powers)."""
-        return _add(self.l_den, self.l_num)
+        return poly_add(self.l_den, self.l_num)
 
 
 PATHS = ("measurement", "error")
@@ -141,11 +128,11 @@ def inner_loop(plant: PlantPolys, kp: float, kd: float, ki: float,
     thesis's analysis). The input disturbance path is ``P/(1 + L)`` with the disturbance after
     the actuator. The feedback (and so the poles) is the whole PID either way.
     """
-    l_num = -_mul(pid_num(kp, kd, ki), plant.g_num)
-    l_den = _mul([1.0, 0.0], plant.g_den)
-    r_num = -_mul(_ref_num(kp, kd, ki, path), plant.g_num)
+    l_num = -poly_mul(pid_num(kp, kd, ki), plant.g_num)
+    l_den = poly_mul([1.0, 0.0], plant.g_den)
+    r_num = -poly_mul(_ref_num(kp, kd, ki, path), plant.g_num)
     # P/(1+L) = p_num (s a_den) / char, since l_den = s a_den p_den
-    d_num = _mul(plant.p_num, _mul([1.0, 0.0], plant.a_den))
+    d_num = poly_mul(plant.p_num, poly_mul([1.0, 0.0], plant.a_den))
     return LoopPolys(l_num, l_den, r_num, d_num)
 
 
@@ -192,15 +179,15 @@ def depth_loop(plant: PlantPolys, pitch: tuple[float, float], kp: float, ki: flo
     f, r_fb = np.array([1.0]), th.r_num
     if rate_tau > 0.0 and path == "error":   # T_θ = r_fb / (char_θ (1 + τs))
         f = np.array([rate_tau, 1.0])
-        r_fb = -_mul([pd + pk * rate_tau, pk, 0.0], plant.g_num)
+        r_fb = -poly_mul([pd + pk * rate_tau, pk, 0.0], plant.g_num)
     th_ref = r_fb if ref_path == path else \
-        _mul(inner_loop(plant, pk, pd, 0.0, ref_path).r_num, f)
+        poly_mul(inner_loop(plant, pk, pd, 0.0, ref_path).r_num, f)
     U = plant.U
     dn, dd = (np.array([1.0]), np.array([1.0])) if delay is None else delay
-    l_num = U * _mul(_mul(pid_num(kp, kd, ki), r_fb), dn)
-    l_den = _mul(_mul(_mul([1.0, 0.0, 0.0], th.char), f), dd)
-    r_num = U * _mul(_mul(_ref_num(kp, kd, ki, ref_path), th_ref), dn)
-    d_num = U * _mul(_mul(_mul(th.d_num, [1.0, 0.0]), f), dd)
+    l_num = U * poly_mul(poly_mul(pid_num(kp, kd, ki), r_fb), dn)
+    l_den = poly_mul(poly_mul(poly_mul([1.0, 0.0, 0.0], th.char), f), dd)
+    r_num = U * poly_mul(poly_mul(_ref_num(kp, kd, ki, ref_path), th_ref), dn)
+    d_num = U * poly_mul(poly_mul(poly_mul(th.d_num, [1.0, 0.0]), f), dd)
     return LoopPolys(l_num, l_den, r_num, d_num)
 
 
@@ -290,142 +277,3 @@ def grid_margins(l_num: np.ndarray, l_den: np.ndarray, w: np.ndarray = W_GRID
         p = np.degrees(np.angle(-z))
         pm = float(p[np.argmin(np.abs(p))])
     return gm, pm
-
-
-# ---------------------------------------------------------------------------- time domain
-def step_response(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Unit-step response of the strictly proper ``num/den`` at ``n`` times in ``[0, t_end]``.
-
-    By partial fractions when the poles are distinct and nonzero,
-    ``y(t) = Σ r_i (e^{p_i t} − 1)/p_i`` with ``r_i = num(p_i)/den'(p_i)``; when that is
-    ill-conditioned (clustered poles: large residues that cancel) it falls back to
-    :func:`step_response_expm`, which is exact at the samples for any poles.
-
-    Returns
-    -------
-    t, y : numpy.ndarray, shape (n,)
-    """
-    num = np.trim_zeros(np.asarray(num, dtype=float), "f")
-    den = np.trim_zeros(np.asarray(den, dtype=float), "f")
-    t = np.linspace(0.0, t_end, n)
-    if num.size == 0:
-        return t, np.zeros(n)
-    p = np.roots(den)
-    with np.errstate(divide="ignore", invalid="ignore"):  # repeated poles: fallback below
-        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
-    scale = float(np.max(np.abs(num))) / abs(den[0]) + 1.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        big = float(np.max(np.abs(r / p))) if p.size else 0.0
-    if p.size == 0 or np.min(np.abs(p)) < 1e-9 or not np.isfinite(big) or big > 1e6 * scale:
-        return step_response_expm(num, den, t_end, n)
-    pt = np.outer(t, p)
-    y = (np.expm1(pt) * (r / p)).sum(axis=1)
-    if np.max(np.abs(y.imag)) > 1e-8 * max(1.0, float(np.max(np.abs(y.real)))):
-        return step_response_expm(num, den, t_end, n)
-    return t, y.real
-
-
-def step_response_expm(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
-                       ) -> tuple[np.ndarray, np.ndarray]:
-    """Unit-step response, exact at the samples: the state-space model augmented with the
-    constant input is discretised once by the matrix exponential, and the sample states
-    ``z_k = E^k z_0`` are filled by doubling (``log2 n`` matrix products).
-
-    Returns
-    -------
-    t, y : numpy.ndarray, shape (n,)
-    """
-    A, B, C, D = tf2ss(num, den)
-    m = A.shape[0]
-    h = t_end / (n - 1)
-    M = np.zeros((m + 1, m + 1))
-    M[:m, :m] = A * h
-    M[:m, m] = B[:, 0] * h
-    P = expm(M).T
-    Z = np.zeros((n, m + 1))
-    Z[0, m] = 1.0
-    filled = 1
-    while filled < n:
-        k = min(filled, n - filled)
-        Z[filled:filled + k] = Z[:k] @ P
-        filled += k
-        if filled < n:
-            P = P @ P
-    y = Z[:, :m] @ C[0] + D[0, 0]
-    return np.linspace(0.0, t_end, n), y
-
-
-def settling_time(t: np.ndarray, y: np.ndarray, final: float, band: float) -> float:
-    """Last time ``|y − final| > band·|final|`` (s); ``inf`` if still outside at the end."""
-    out = np.nonzero(np.abs(y - final) > band * abs(final))[0]
-    if out.size == 0:
-        return 0.0
-    if out[-1] == t.size - 1:
-        return float("inf")
-    return float(t[out[-1] + 1])
-
-
-@dataclass(frozen=True)
-class StepFigures:
-    """Reference-step figures of the flown loop: overshoot (fraction of the final value) and
-    2 % / 5 % settling times (s, ``inf`` beyond the horizon)."""
-
-    overshoot: float
-    settling_2pct: float
-    settling_5pct: float
-
-
-def _cancel_origin(num: np.ndarray, den: np.ndarray, path: str) -> tuple[np.ndarray, np.ndarray]:
-    """num/den with the loop's structural roots at s = 0 cancelled (``path`` names num)."""
-    char, k = strip_origin(den)
-    num, kn = strip_origin(num)
-    if kn < k:
-        raise ValueError(f"{path} path lacks the loop's structural root at the origin")
-    return (_mul(num, np.r_[1.0, np.zeros(kn - k)]) if kn > k else num), char
-
-
-def step_figures(loop: LoopPolys, t_end: float = 200.0, n: int = 1024) -> StepFigures:
-    """Reference step through the flown path (``Kp s + Ki``, see the module docstring)."""
-    r, char = _cancel_origin(loop.r_num, loop.char, "reference")
-    t, y = step_response(r, char, t_end, n)
-    final = float(np.polyval(r, 0.0) / np.polyval(char, 0.0))
-    os = max(0.0, float((np.max(y) - final) / abs(final))) if final != 0.0 else np.inf
-    return StepFigures(os, settling_time(t, y, final, 0.02), settling_time(t, y, final, 0.05))
-
-
-@dataclass(frozen=True)
-class TrimFigures:
-    """Response of the loop to a constant input disturbance ``d`` switched on at t = 0.
-
-    Attributes
-    ----------
-    peak : float
-        Largest output error per unit disturbance (rad of heading per rad of rudder bias, m of
-        depth per rad of elevator bias).
-    trim_time : float
-        Time (s) after which the error stays within ``band`` (output units) for the given
-        disturbance size; ``inf`` if not within the horizon.
-    final : float
-        Steady error per unit disturbance (0 with an unclamped integral).
-    """
-
-    peak: float
-    trim_time: float
-    final: float
-
-
-def trim_figures(loop: LoopPolys, d: float, band: float, t_end: float = 400.0,
-                 n: int = 2048) -> TrimFigures:
-    """:class:`TrimFigures` for a disturbance of size ``d`` and an error band (output units)."""
-    num, char = _cancel_origin(loop.d_num, loop.char, "disturbance")
-    t, y = step_response(num, char, t_end, n)
-    final = float(np.polyval(num, 0.0) / np.polyval(char, 0.0))
-    outside = np.nonzero(np.abs(d * y) > band)[0]
-    if outside.size == 0:
-        tt = 0.0
-    elif outside[-1] == t.size - 1:
-        tt = float("inf")
-    else:
-        tt = float(t[outside[-1] + 1])
-    return TrimFigures(float(np.max(np.abs(y))), tt, final)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 from vehicle.design import analysis as design
 from vehicle.design import polys as tm
+from vehicle.design import responses, trim
 from vehicle.design.objective import LOOP_ORDER, TuneGoals, goal_delays, loop_polys, plant_polys
 
 __all__ = ["resolve_sets", "buildup_set", "Robust", "robustness", "unstable"]
@@ -116,7 +117,7 @@ class Robust:
     loop: str
     analysis: design.LoopAnalysis
     sigma: float
-    step: tm.StepFigures | None
+    step: responses.StepFigures | None
     steady_error: float | None
     trim_time: float | None
     zeta_slow: float = 1.0
@@ -161,19 +162,19 @@ def _trim(name: str, loop: tm.LoopPolys, gains, U: float, goals: TuneGoals):
     if name == "heading":
         bias = math.radians(goals.rudder_bias_deg)
         g = gains.heading
-        need = tm.heading_integral_need(bias)
-        err = tm.steady_error(need, g.ki_limit, g.kp, g.ki)
+        need = trim.heading_integral_need(bias)
+        err = trim.steady_error(need, g.ki_limit, g.kp, g.ki)
         band = math.radians(goals.heading_band_deg)
-        tt = tm.trim_figures(loop, bias, band, t_end=600.0).trim_time
+        tt = responses.trim_figures(loop, bias, band, t_end=600.0).trim_time
         return math.degrees(err), (math.inf if err > band else tt)
     if name == "depth":
         scale = (goals.trim_speed / U) ** 2
         de = math.radians(goals.elevator_trim_deg) * scale
-        need = tm.depth_integral_need(gains.pitch.kp, de,
+        need = trim.depth_integral_need(gains.pitch.kp, de,
                                       math.radians(goals.pitch_trim_deg) * scale)
         g = gains.depth
-        err = tm.steady_error(need, g.ki_limit, g.kp, g.ki)
-        tt = tm.trim_figures(loop, de, goals.depth_band, t_end=600.0).trim_time
+        err = trim.steady_error(need, g.ki_limit, g.kp, g.ki)
+        tt = responses.trim_figures(loop, de, goals.depth_band, t_end=600.0).trim_time
         return err, (math.inf if err > goals.depth_band else tt)
     return None, None
 
@@ -230,7 +231,7 @@ def robustness(vehicle, gains: dict, sets: dict, goals: TuneGoals | None = None
                 pf = tm.pole_figures(tm.closed_loop_roots(lp), goals.slow_band)
                 ana = design.analyse_loop(_design_loop(name, lin, mass, g, act, goals))
                 stable = pf.sigma > 0.0
-                step = (tm.step_figures(lp, t_end=600.0, n=4096)
+                step = (responses.step_figures(lp, t_end=600.0, n=4096)
                         if stable and name != "pitch" else None)
                 err, tt = _trim(name, lp, g, lin.U, goals) if stable else (None, None)
                 rows.append(Robust(gname, sname, float(lin.U), name, ana, float(pf.sigma), step,

@@ -82,7 +82,7 @@ COEFF_ORDER = COEFFICIENT_NAMES
 
 #: Coefficients whose T4.2–T4.5 value the thesis takes from data rather than from a formula it
 #: states, with the reason; every other coefficient is "from formula" (reproduced within 10 %
-#: on both hulls, tests/test_vehicle_hull_coeffs.py).
+#: on both hulls, tests/test_hull_coeffs.py).
 THESIS_GIVES_AS_DATA = {
     "Muw": "Hoerner's body-moment coefficient read off a chart against d/l (eq. 4.33-4.37); "
            "the chart is not available, the value here is Munk-Jones with a viscous cut-off "

@@ -129,7 +129,7 @@ def agreement(veh, nominal, gains: dict, goals, table: dict, plans: dict | None 
     truth. Fractions of the step. ``mission`` vs ``flown`` is the fitted model's own error.
     ``taus``: the pitch app's desired-rate low-pass (s) each gain set flies with (default 0).
     """
-    from vehicle.design import polys as tm
+    from vehicle.design import responses
     from vehicle.design.objective import goal_delays, loop_polys, plant_polys
     from vehicle.design.sampled import plan_overshoot, step_overshoot
 
@@ -147,7 +147,7 @@ def agreement(veh, nominal, gains: dict, goals, table: dict, plans: dict | None 
                                           ("pade", goal_delays(goals))):
                 pl = plant_polys(nominal, veh.linear_mass, veh.actuator, inner)
                 lp = loop_polys(loop, pl, g, goals.pitch_path, goals.ref_path, outer, tau)
-                row[label] = tm.step_figures(lp, 200.0, 2048).overshoot
+                row[label] = responses.step_figures(lp, 200.0, 2048).overshoot
             row["sampled"] = step_overshoot(veh, nominal, g, loop, steps[loop],
                                             tick=goals.tick, depth_period=period,
                                             max_pitch_deg=goals.max_pitch_deg,

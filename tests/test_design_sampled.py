@@ -11,6 +11,7 @@ import pytest
 
 from vehicle.design import objective as dt
 from vehicle.design import polys as tm
+from vehicle.design import responses
 from vehicle.design.goals import TuneGoals
 from vehicle.design.sampled import Leg, fly, loop_delays, pade, plan_overshoot, step_overshoot
 from vehicle.design.search import sampled_overshoots, tune
@@ -61,10 +62,10 @@ def test_small_step_agrees_with_the_pade_polynomials(gains_name):
     the step, and both differ from the delay-free loop by less than 0.5 %."""
     g = VEH.gain_sets[gains_name]
     inner, _ = loop_delays(0.1, 0.2)
-    cont = tm.step_figures(dt.loop_polys("heading", dt.plant_polys(A, VEH.linear_mass,
+    cont = responses.step_figures(dt.loop_polys("heading", dt.plant_polys(A, VEH.linear_mass,
                                                                    VEH.actuator), g),
                            200.0, 2048).overshoot
-    padé = tm.step_figures(dt.loop_polys("heading", dt.plant_polys(A, VEH.linear_mass,
+    padé = responses.step_figures(dt.loop_polys("heading", dt.plant_polys(A, VEH.linear_mass,
                                                                    VEH.actuator, inner), g),
                            200.0, 2048).overshoot
     emu = step_overshoot(VEH, A, g, "heading", 2.0)

@@ -12,8 +12,8 @@ from vehicle.design import analysis as design
 from vehicle.design import objective as dt
 from vehicle.design import search as ds
 from vehicle.design.goals import TuneGoals, integral_limits
-from vehicle.design.polys import depth_integral_need, heading_integral_need, steady_error
 from vehicle.design.robust import resolve_sets
+from vehicle.design.trim import depth_integral_need, heading_integral_need, steady_error
 from vehicle.model.files import load_vehicle
 
 VEH = load_vehicle("caribou_extended")

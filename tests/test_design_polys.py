@@ -11,6 +11,7 @@ import pytest
 from vehicle.design import analysis as design
 from vehicle.design import objective as dt
 from vehicle.design import polys as tm
+from vehicle.design import responses, trim
 from vehicle.design.goals import (
     TuneGoals,
     deflection_noise,
@@ -47,8 +48,8 @@ def test_loops_match_vehicle_design(set_name, gains_name, path):
         np.testing.assert_allclose(pm, ref[name].phase_margin, atol=1.0)
         # the reference path shares the loop's denominator: T = R/(1+L)
         T = ref[name].loop.closed_loop()
-        t, y = tm.step_response(*_stripped(lp), 100.0, 512)
-        t2, y2 = tm.step_response_expm(T.num, T.den, 100.0, 512)
+        t, y = responses.step_response(*_stripped(lp), 100.0, 512)
+        t2, y2 = responses.step_response_expm(T.num, T.den, 100.0, 512)
         np.testing.assert_allclose(y, y2, atol=1e-9)
 
 
@@ -71,13 +72,13 @@ def test_depth_poles_follow_pitch_path_not_reference_path():
 
 
 def test_step_response_closed_forms():
-    t, y = tm.step_response([2.0], [1.0, 2.0], 5.0, 101)   # 2/(s+2): 1 − e^{−2t}
+    t, y = responses.step_response([2.0], [1.0, 2.0], 5.0, 101)   # 2/(s+2): 1 − e^{−2t}
     np.testing.assert_allclose(y, 1.0 - np.exp(-2.0 * t), atol=1e-12)
     for zeta in (0.2, 0.5, 0.8):
         wn = 1.7
         lp = tm.LoopPolys(np.array([wn * wn]), np.array([1.0, 2 * zeta * wn, 0.0]),
                           np.array([wn * wn]), np.array([1.0]))
-        f = tm.step_figures(lp, t_end=60.0, n=20001)
+        f = responses.step_figures(lp, t_end=60.0, n=20001)
         want = math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2))
         np.testing.assert_allclose(f.overshoot, want, rtol=1e-5)
 
@@ -89,11 +90,11 @@ def test_step_response_partial_fractions_equal_expm():
         pair = complex(-rng.uniform(0.05, 2.0), rng.uniform(0.1, 5.0))
         den = np.real(np.poly(np.r_[poles, pair, pair.conjugate()]))
         num = rng.normal(size=3)
-        _, y1 = tm.step_response(num, den, 50.0, 400)
-        _, y2 = tm.step_response_expm(num, den, 50.0, 400)
+        _, y1 = responses.step_response(num, den, 50.0, 400)
+        _, y2 = responses.step_response_expm(num, den, 50.0, 400)
         np.testing.assert_allclose(y1, y2, atol=1e-9 * max(1.0, np.max(np.abs(y2))))
     # repeated poles: the fallback gives the exact t e^{-t} response of 1/(s+1)^2
-    t, y = tm.step_response([1.0], [1.0, 2.0, 1.0], 10.0, 201)
+    t, y = responses.step_response([1.0], [1.0, 2.0, 1.0], 10.0, 201)
     np.testing.assert_allclose(y, 1.0 - np.exp(-t) * (1.0 + t), atol=1e-10)
 
 
@@ -104,10 +105,10 @@ def test_strip_origin_and_settling_time():
     assert tm.strip_origin([1.0, 2.0, 1e-3])[1] == 0
     t = np.linspace(0.0, 10.0, 11)
     y = np.array([0, 0.5, 0.9, 1.1, 1.03, 0.99, 1.0, 1.0, 1.0, 1.0, 1.0])
-    assert tm.settling_time(t, y, 1.0, 0.02) == 5.0
-    assert tm.settling_time(t, y, 1.0, 0.05) == 4.0
-    assert tm.settling_time(t, np.r_[y[:-1], 1.5], 1.0, 0.02) == math.inf
-    assert tm.settling_time(t, np.ones(11), 1.0, 0.02) == 0.0
+    assert responses.settling_time(t, y, 1.0, 0.02) == 5.0
+    assert responses.settling_time(t, y, 1.0, 0.05) == 4.0
+    assert responses.settling_time(t, np.r_[y[:-1], 1.5], 1.0, 0.02) == math.inf
+    assert responses.settling_time(t, np.ones(11), 1.0, 0.02) == 0.0
 
 
 def test_trim_integrated_error_is_d_over_ki():
@@ -115,12 +116,12 @@ def test_trim_integrated_error_is_d_over_ki():
     # so ∫e dt = d/Ki (heading) and d/(Kp_θ Ki_d) (depth).
     pl = _plants("A")
     h = tm.inner_loop(pl["yaw"], 0.65, 1.5, 0.02, "measurement")
-    t, y = tm.step_response(*_dist(h), 3000.0, 60001)
+    t, y = responses.step_response(*_dist(h), 3000.0, 60001)
     np.testing.assert_allclose(abs(np.trapezoid(y, t)), 1.0 / 0.02, rtol=2e-3)
     d = tm.depth_loop(pl["pitch"], (0.8, 1.9), 0.13, 0.004)
-    t, y = tm.step_response(*_dist(d), 4000.0, 80001)
+    t, y = responses.step_response(*_dist(d), 4000.0, 80001)
     np.testing.assert_allclose(abs(np.trapezoid(y, t)), 1.0 / (0.8 * 0.004), rtol=5e-3)
-    f = tm.trim_figures(h, math.radians(6.0), math.radians(2.0), t_end=600.0)
+    f = responses.trim_figures(h, math.radians(6.0), math.radians(2.0), t_end=600.0)
     assert f.final == pytest.approx(0.0, abs=1e-12)
     assert 0.0 < f.trim_time < 600.0 and f.peak > 1.0
 
@@ -146,17 +147,17 @@ def test_integral_needs_and_steady_errors():
     # 6° (the §9.2 offset): 8.35°, the "~9° off" of the field.
     a1 = VEH.gain_sets["A1"].heading
     for bias, want in ((8.0, 11.426), (6.0, 8.349)):
-        e = tm.steady_error(tm.heading_integral_need(math.radians(bias)), a1.ki_limit, a1.kp,
+        e = trim.steady_error(trim.heading_integral_need(math.radians(bias)), a1.ki_limit, a1.kp,
                             a1.ki)
         np.testing.assert_allclose(math.degrees(e), want, atol=2e-3)
-    need = tm.depth_integral_need(0.8, math.radians(0.9), 0.0)
+    need = trim.depth_integral_need(0.8, math.radians(0.9), 0.0)
     np.testing.assert_allclose(need, math.radians(0.9) / 0.8, rtol=1e-12)
     # A1 depth limit 0.004 rad: (0.0196 − 0.004)/0.13 = 0.12 m (brief: ~0.11 m); B's 0.05: 0
-    np.testing.assert_allclose(tm.steady_error(need, 0.004, 0.13, 0.001), 0.1201, atol=1e-3)
-    assert tm.steady_error(need, 0.05, 0.12, 0.004) == 0.0
-    assert tm.steady_error(need, 0.05, 0.12, 0.0) == pytest.approx(need / 0.12)  # no integral
+    np.testing.assert_allclose(trim.steady_error(need, 0.004, 0.13, 0.001), 0.1201, atol=1e-3)
+    assert trim.steady_error(need, 0.05, 0.12, 0.004) == 0.0
+    assert trim.steady_error(need, 0.05, 0.12, 0.0) == pytest.approx(need / 0.12)  # no integral
     with pytest.raises(ValueError, match="pitch Kp must be positive"):
-        tm.depth_integral_need(0.0, 0.01, 0.0)
+        trim.depth_integral_need(0.0, 0.01, 0.0)
 
 
 def test_integral_limits_scale_with_speed():

@@ -1,0 +1,156 @@
+"""Step, disturbance and trim responses of the tuner's loop polynomials (:mod:`.polys`).
+
+Disturbances (for the trim figures): a constant rudder bias enters after the rudder actuator
+(the stepper's zero offset, :mod:`vehicle.sim.actuator`), ``ψ = P_ψ/(1 + L) · d``; the depth trim
+is modelled as a constant elevator bias ``d`` after the elevator actuator, depth
+``= (U/s) P_θ/(1 + L_θ) / (1 + L_d) · d``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.signal import tf2ss
+
+from vehicle.design.polys import LoopPolys, poly_mul, strip_origin
+
+
+# ---------------------------------------------------------------------------- time domain
+def step_response(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Unit-step response of the strictly proper ``num/den`` at ``n`` times in ``[0, t_end]``.
+
+    By partial fractions when the poles are distinct and nonzero,
+    ``y(t) = Σ r_i (e^{p_i t} − 1)/p_i`` with ``r_i = num(p_i)/den'(p_i)``; when that is
+    ill-conditioned (clustered poles: large residues that cancel) it falls back to
+    :func:`step_response_expm`, which is exact at the samples for any poles.
+
+    Returns
+    -------
+    t, y : numpy.ndarray, shape (n,)
+    """
+    num = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    den = np.trim_zeros(np.asarray(den, dtype=float), "f")
+    t = np.linspace(0.0, t_end, n)
+    if num.size == 0:
+        return t, np.zeros(n)
+    p = np.roots(den)
+    with np.errstate(divide="ignore", invalid="ignore"):  # repeated poles: fallback below
+        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
+    scale = float(np.max(np.abs(num))) / abs(den[0]) + 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        big = float(np.max(np.abs(r / p))) if p.size else 0.0
+    if p.size == 0 or np.min(np.abs(p)) < 1e-9 or not np.isfinite(big) or big > 1e6 * scale:
+        return step_response_expm(num, den, t_end, n)
+    pt = np.outer(t, p)
+    y = (np.expm1(pt) * (r / p)).sum(axis=1)
+    if np.max(np.abs(y.imag)) > 1e-8 * max(1.0, float(np.max(np.abs(y.real)))):
+        return step_response_expm(num, den, t_end, n)
+    return t, y.real
+
+
+def step_response_expm(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Unit-step response, exact at the samples: the state-space model augmented with the
+    constant input is discretised once by the matrix exponential, and the sample states
+    ``z_k = E^k z_0`` are filled by doubling (``log2 n`` matrix products).
+
+    Returns
+    -------
+    t, y : numpy.ndarray, shape (n,)
+    """
+    A, B, C, D = tf2ss(num, den)
+    m = A.shape[0]
+    h = t_end / (n - 1)
+    M = np.zeros((m + 1, m + 1))
+    M[:m, :m] = A * h
+    M[:m, m] = B[:, 0] * h
+    P = expm(M).T
+    Z = np.zeros((n, m + 1))
+    Z[0, m] = 1.0
+    filled = 1
+    while filled < n:
+        k = min(filled, n - filled)
+        Z[filled:filled + k] = Z[:k] @ P
+        filled += k
+        if filled < n:
+            P = P @ P
+    y = Z[:, :m] @ C[0] + D[0, 0]
+    return np.linspace(0.0, t_end, n), y
+
+
+def settling_time(t: np.ndarray, y: np.ndarray, final: float, band: float) -> float:
+    """Last time ``|y − final| > band·|final|`` (s); ``inf`` if still outside at the end."""
+    out = np.nonzero(np.abs(y - final) > band * abs(final))[0]
+    if out.size == 0:
+        return 0.0
+    if out[-1] == t.size - 1:
+        return float("inf")
+    return float(t[out[-1] + 1])
+
+
+@dataclass(frozen=True)
+class StepFigures:
+    """Reference-step figures of the flown loop: overshoot (fraction of the final value) and
+    2 % / 5 % settling times (s, ``inf`` beyond the horizon)."""
+
+    overshoot: float
+    settling_2pct: float
+    settling_5pct: float
+
+
+def _cancel_origin(num: np.ndarray, den: np.ndarray, path: str) -> tuple[np.ndarray, np.ndarray]:
+    """num/den with the loop's structural roots at s = 0 cancelled (``path`` names num)."""
+    char, k = strip_origin(den)
+    num, kn = strip_origin(num)
+    if kn < k:
+        raise ValueError(f"{path} path lacks the loop's structural root at the origin")
+    return (poly_mul(num, np.r_[1.0, np.zeros(kn - k)]) if kn > k else num), char
+
+
+def step_figures(loop: LoopPolys, t_end: float = 200.0, n: int = 1024) -> StepFigures:
+    """Reference step through the flown path (``Kp s + Ki``, see the module docstring)."""
+    r, char = _cancel_origin(loop.r_num, loop.char, "reference")
+    t, y = step_response(r, char, t_end, n)
+    final = float(np.polyval(r, 0.0) / np.polyval(char, 0.0))
+    os = max(0.0, float((np.max(y) - final) / abs(final))) if final != 0.0 else np.inf
+    return StepFigures(os, settling_time(t, y, final, 0.02), settling_time(t, y, final, 0.05))
+
+
+@dataclass(frozen=True)
+class TrimFigures:
+    """Response of the loop to a constant input disturbance ``d`` switched on at t = 0.
+
+    Attributes
+    ----------
+    peak : float
+        Largest output error per unit disturbance (rad of heading per rad of rudder bias, m of
+        depth per rad of elevator bias).
+    trim_time : float
+        Time (s) after which the error stays within ``band`` (output units) for the given
+        disturbance size; ``inf`` if not within the horizon.
+    final : float
+        Steady error per unit disturbance (0 with an unclamped integral).
+    """
+
+    peak: float
+    trim_time: float
+    final: float
+
+
+def trim_figures(loop: LoopPolys, d: float, band: float, t_end: float = 400.0,
+                 n: int = 2048) -> TrimFigures:
+    """:class:`TrimFigures` for a disturbance of size ``d`` and an error band (output units)."""
+    num, char = _cancel_origin(loop.d_num, loop.char, "disturbance")
+    t, y = step_response(num, char, t_end, n)
+    final = float(np.polyval(num, 0.0) / np.polyval(char, 0.0))
+    outside = np.nonzero(np.abs(d * y) > band)[0]
+    if outside.size == 0:
+        tt = 0.0
+    elif outside[-1] == t.size - 1:
+        tt = float("inf")
+    else:
+        tt = float(t[outside[-1] + 1])
+    return TrimFigures(float(np.max(np.abs(y))), tt, final)
