@@ -13,6 +13,12 @@ ALLSTOP for as long as the cause lasts, and the plan goes on when the app is bac
 app) or navigation is fresh. In ALLSTOP the helm posts thrust 0, every loop off, rudder and
 elevator 0 (the positive buoyancy brings the vehicle up) every tick; the reason is posted as
 HELM_ALLSTOP, and HELM_ALLSTOP = "cleared" when it ends.
+
+Live goals: ``HELM_UPDATE`` (e.g. ``heading=320,depth=6,thrust=60``) changes the goals of the
+leg in progress (:mod:`apps.helm.update`). An accepted update is marked with a new HELM_LEG
+(the leg's index, the new goals and ``update=N``), so that summaries cut the leg there; a text
+that fails its checks changes nothing and raises the run warning ``HELM_UPDATE`` in APPCAST
+(until the next accepted one). APPCAST's ``updates`` counts both and shows the last text.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from apps.helm.plan import Command, Sequencer, parse_plan
+from apps.helm.update import apply_update, parse_update
 from bus.app import App, BaseConfig, Interface, VarSpec
 
 
@@ -52,6 +59,8 @@ class HelmApp(App):
     Config = HelmConfig
     INTERFACE = Interface(
         subscribes=(
+            VarSpec("HELM_UPDATE", "string", "", "heading=320,depth=6,thrust=60",
+                    "change the current leg's goals (heading deg, depth m, thrust %)"),
             VarSpec("NAV_DEPTH", "double", "m", 4.0, "for settling, safety and staleness"),
             VarSpec("NAV_HEADING", "double", "deg", 280.0, "for settling"),
         ),
@@ -79,6 +88,9 @@ class HelmApp(App):
 
     def on_start_up(self) -> None:
         self.seq = Sequencer(self.config.plan)
+        self.register("HELM_UPDATE")
+        self.pending_updates: list = []
+        self.update_counts = {"accepted": 0, "rejected": 0, "last": ""}
         self.nav: dict[str, float] = {}
         self.nav_t: dict[str, float] = {}
         self.state = ""
@@ -100,7 +112,9 @@ class HelmApp(App):
 
     def on_new_mail(self, msgs) -> None:
         for m in msgs:
-            if m.kind == "D" and m.time >= self.nav_t.get(m.name, -1e300):
+            if m.name == "HELM_UPDATE":
+                self.pending_updates.append(m)
+            elif m.kind == "D" and m.time >= self.nav_t.get(m.name, -1e300):
                 self.nav[m.name] = float(m.value)
                 self.nav_t[m.name] = m.time
 
@@ -150,8 +164,31 @@ class HelmApp(App):
         if cmd.pitch_deg is not None:
             self.notify("DESIRED_PITCH", cmd.pitch_deg)
 
+    def _take_updates(self) -> None:
+        """Apply the HELM_UPDATE texts received (in order); a bad one changes nothing."""
+        import sys
+
+        msgs, self.pending_updates = self.pending_updates, []
+        for m in msgs:
+            text = m.value if m.kind == "S" else repr(m.value)
+            self.update_counts["last"] = text
+            try:
+                marker = apply_update(self.seq, parse_update(text, self.config.max_depth_m))
+            except ValueError as exc:  # ConfigError is a ValueError
+                self.update_counts["rejected"] += 1
+                self.run_warning("HELM_UPDATE", f"{text!r} from {m.source}: {exc}; "
+                                 "nothing changed")
+                continue
+            self.update_counts["accepted"] += 1
+            self.retract_run_warning("HELM_UPDATE")
+            print(f"{self.name}: HELM_UPDATE {text!r} from {m.source} at t={self.t:.2f}: "
+                  f"{marker}", file=sys.stderr, flush=True)
+            self.notify("HELM_LEG", marker)
+
     def iterate(self, t: float) -> None:
         c = self.config
+        if self.pending_updates:
+            self._take_updates()
         if self.allstop is not None:
             self._all_stop(self.allstop, latch=True)
             return
@@ -188,5 +225,9 @@ class HelmApp(App):
 
     def status(self) -> dict:
         leg = self.seq.leg
+        g = self.seq.goals
         return {"state": self.state, "leg": f"{self.seq.index + 1}/{len(self.seq.legs)} "
-                f"{leg.leg if leg else ''}", "allstop": self.allstop or self.holding}
+                f"{leg.leg if leg else ''}", "allstop": self.allstop or self.holding,
+                "goals": {"heading_deg": g.heading_deg, "depth_m": g.depth_m,
+                          "thrust_pct": g.thrust_pct},
+                "updates": dict(self.update_counts)}

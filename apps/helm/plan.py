@@ -5,7 +5,8 @@ Legs (``leg:`` names the kind; goals left out keep the previous leg's):
 =============== ================================================================================
 ``hold``        heading, depth and pitch loops on; ``heading_deg``, ``depth_m``, ``thrust_pct``;
                 for ``duration_s``, or ``until: settled`` (within ``tol_depth_m`` and
-                ``tol_heading_deg`` for ``settle_s``, at most ``timeout_s``)
+                ``tol_heading_deg`` for ``settle_s``, at most ``timeout_s``), or
+                ``until: forever`` (until the mission is stopped: steered by HELM_UPDATE)
 ``rudder_step`` heading loop off, rudder held at ``rudder_deg`` for ``duration_s``; depth and
                 pitch loops on (rudder step identification, §9.3)
 ``elevator_step`` depth and pitch loops off, elevator held at ``elevator_deg``; heading on
@@ -50,7 +51,7 @@ class Hold(Goals):
 
     leg: str = "hold"
     duration_s: float | None = field(default=None, metadata={"range": (0.0, 1e6), "units": "s"})
-    until: str = field(default="time", metadata={"choices": ("time", "settled")})
+    until: str = field(default="time", metadata={"choices": ("time", "settled", "forever")})
     tol_depth_m: float = field(default=0.1, metadata={"range": (0.0, 100.0), "units": "m"})
     tol_heading_deg: float = field(default=2.0, metadata={"range": (0.0, 180.0), "units": "deg"})
     settle_s: float = field(default=10.0, metadata={"range": (0.0, 1e5), "units": "s"})
@@ -58,7 +59,10 @@ class Hold(Goals):
 
     def __post_init__(self) -> None:
         if self.until == "time" and self.duration_s is None:
-            raise ValueError("hold needs duration_s (or until: settled)")
+            raise ValueError("hold needs duration_s (or until: settled, or until: forever)")
+        if self.until == "forever" and self.duration_s is not None:
+            raise ValueError("hold until: forever runs until the mission is stopped; leave out "
+                             "duration_s")
 
 
 @dataclass(frozen=True)
@@ -187,6 +191,8 @@ class Sequencer:
         self.settled_since: float | None = None
         self.step_count = {"yaw": 0, "pitch": 0}
         self.done = False
+        #: Live goal changes accepted (:mod:`apps.helm.update`).
+        self.updates = 0
 
     @property
     def leg(self):
@@ -225,6 +231,8 @@ class Sequencer:
     def _finished(self, leg, t: float, nav: dict[str, float]) -> bool:
         el = t - self.leg_t0
         if isinstance(leg, Hold):
+            if leg.until == "forever":
+                return False
             if leg.until == "time":
                 return el >= leg.duration_s - _EPS
             ok = True
