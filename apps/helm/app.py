@@ -6,6 +6,12 @@ step it posts DESIRED_RUDDER or DESIRED_ELEVATOR itself, and the step markers SY
 step's start and end. HELM_LEG marks the start of each leg, HELM_STATE the state
 (WAITING, DRIVE, DONE, ALLSTOP) and MISSION_DONE the end.
 
+Live goals: ``HELM_UPDATE`` (e.g. ``heading=320,depth=6,thrust=60``) changes the goals of the
+leg in progress (:mod:`apps.helm.update`). An accepted update is marked with a new HELM_LEG
+(the leg's index, the new goals and ``update=N``), so that summaries cut the leg there; a text
+that fails its checks changes nothing and raises the run warning ``HELM_UPDATE`` in APPCAST
+(until the next accepted one). APPCAST's ``updates`` counts both and shows the last text.
+
 Safety: depth beyond ``max_depth_m`` puts the helm in ALLSTOP for good (MISSION_DONE =
 "aborted: <reason>"). A lost app (``required_apps``, seen through liveliness: a killed process
 at once, a hung one when its lease runs out) or navigation older than ``nav_stale_s`` puts it in
@@ -13,12 +19,6 @@ ALLSTOP for as long as the cause lasts, and the plan goes on when the app is bac
 app) or navigation is fresh. In ALLSTOP the helm posts thrust 0, every loop off, rudder and
 elevator 0 (the positive buoyancy brings the vehicle up) every tick; the reason is posted as
 HELM_ALLSTOP, and HELM_ALLSTOP = "cleared" when it ends.
-
-Live goals: ``HELM_UPDATE`` (e.g. ``heading=320,depth=6,thrust=60``) changes the goals of the
-leg in progress (:mod:`apps.helm.update`). An accepted update is marked with a new HELM_LEG
-(the leg's index, the new goals and ``update=N``), so that summaries cut the leg there; a text
-that fails its checks changes nothing and raises the run warning ``HELM_UPDATE`` in APPCAST
-(until the next accepted one). APPCAST's ``updates`` counts both and shows the last text.
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from apps.helm.plan import Command, Sequencer, parse_plan
-from apps.helm.update import apply_update, parse_update
 from bus.app import App, BaseConfig, Interface, VarSpec
 
 
@@ -167,6 +166,8 @@ class HelmApp(App):
     def _take_updates(self) -> None:
         """Apply the HELM_UPDATE texts received (in order); a bad one changes nothing."""
         import sys
+
+        from apps.helm.update import apply_update, parse_update
 
         msgs, self.pending_updates = self.pending_updates, []
         for m in msgs:
