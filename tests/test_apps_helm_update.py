@@ -119,3 +119,27 @@ def test_hold_until_forever():
         parse_plan([{"leg": "hold", "until": "forever", "duration_s": 5}])
     with pytest.raises(ConfigError, match=r"'sometimes' is not one of time, settled, forever"):
         parse_plan([{"leg": "hold", "until": "sometimes"}])
+
+
+def test_launch_summary_cuts_the_leg_at_an_update(tmp_path):
+    from apps.launch.summary import format_summary, leg_summary
+    from bus.logs import load_log
+    from bus.logs.alog.write import AlogWriter
+
+    path = tmp_path / "run.alog"
+    w = AlogWriter(path, logstart=1000.0)
+    rows = [("HELM_LEG", 0.0, "index=1,leg=hold,heading_deg=280.0,depth_m=4.0,thrust_pct=58.0",
+             "helm", None), ("HEADING_CONTROL", 0.0, "true", "helm", None)]
+    for k in range(1000):  # 280° until t = 50 s, then 321°: one degree off the new goal
+        t = 0.1 * k
+        rows.append(("NAV_HEADING", t, 280.0 if t < 50.0 else 321.0, "sim", None))
+    rows.append(("HELM_LEG", 50.0, "index=1,leg=hold,heading_deg=320.0,depth_m=4.0,"
+                 "thrust_pct=58.0,update=1", "helm", None))
+    rows.append(("MISSION_DONE", 99.95, "true", "helm", None))
+    w.write_many(sorted(rows, key=lambda r: r[1]))
+    w.close()
+    out = leg_summary(load_log(path), settle_s=10.0)
+    assert [(r["index"], r.get("update")) for r in out] == [(1, None), (1, 1)]
+    assert out[0]["heading_deg"]["max"] == pytest.approx(0.0, abs=1e-9)
+    assert out[1]["heading_deg"]["rms"] == pytest.approx(1.0, abs=1e-9)
+    assert " 1 hold (upd 1)       50.0    100.0" in format_summary(out)

@@ -1,9 +1,11 @@
 """``auv launch MISSION``: fly a mission with every app its own process (pAntler).
 
 ``--lockstep`` / ``--warp N`` choose the clock (overriding the mission's), ``--seed`` the
-simulator's noise, ``--out DIR`` the run folder, ``-D key.path=value`` overrides any mission
-value. A bad mission exits with status 2 before anything starts; a failed app or an unfinished
-mission exits with status 1.
+simulator's noise, ``--out DIR`` the run folder, ``--port P`` the community's rendezvous port
+(default: a free one), ``-D key.path=value`` overrides any mission value. The first progress
+line names the community, its port and the run folder: ``auv scope --run DIR`` and
+``auv poke --run DIR`` reach the running mission through the folder. A bad mission exits with
+status 2 before anything starts; a failed app or an unfinished mission exits with status 1.
 """
 
 from __future__ import annotations
@@ -28,11 +30,36 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default=None, help="run folder (default runs/<mission>-<time>)")
     p.add_argument("-D", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a mission value, e.g. -D apps.sim.model=linear")
+    p.add_argument("--port", type=int, default=None,
+                   help="rendezvous port on 127.0.0.1 (default: a free one; see mission.json)")
     p.add_argument("--timeout", type=float, default=None, help="mission time limit (s)")
     p.add_argument("--secure", action="store_true",
                    help="Zenoh authentication and write access control (mission security:)")
     p.add_argument("--quiet", action="store_true", help="only the summary")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def check_port(port: int) -> None:
+    """Refuse a ``--port`` out of range or already taken on 127.0.0.1 (another run?)."""
+    import socket
+
+    if not 1 <= port <= 65535:
+        raise UsageError(f"--port {port}: expected a TCP port in [1, 65535]")
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError as exc:
+            raise UsageError(f"--port {port}: cannot listen on 127.0.0.1 ({exc.strerror}; "
+                             "another run?)") from None
+
+
+def outcome(res) -> str:
+    """How the run ended, in words: ``finished``, ``aborted (reason)``, ``stopped (why)``."""
+    if res.ended == "true":
+        return "finished" if not res.failures else "finished, with failures"
+    if res.ended.startswith("aborted: "):
+        return f"aborted ({res.ended[len('aborted: '):]})"
+    return f"stopped ({res.ended})"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
         mission = load_mission(args.mission, ov)
     except MissionError as exc:
         raise UsageError(str(exc)) from None
+    if args.port is not None:
+        check_port(args.port)
 
     from pathlib import Path
 
@@ -67,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(text, file=sys.stderr, flush=True)
 
-    res = launch(mission, Path(args.out) if args.out else None, progress=say)
+    res = launch(mission, Path(args.out) if args.out else None, progress=say, port=args.port)
     alog = res.run_dir / f"{mission.name}.alog"
     rows = []
     if alog.exists():
@@ -87,8 +116,9 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"mission {mission.name}: {res.ended}; {res.sim_time:.1f} s of mission time in "
-              f"{res.wall_time:.1f} s ({summary['realtime_factor']}x); logs in {res.run_dir}")
+        print(f"mission {mission.name} {outcome(res)}: {res.sim_time:.1f} s of mission time "
+              f"in {res.wall_time:.1f} s of wall time ({summary['realtime_factor']}x); logs in "
+              f"{res.run_dir}")
         if rows:
             print(format_summary(rows))
         for f in res.failures:

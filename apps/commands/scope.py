@@ -2,6 +2,9 @@
 
 Age is the community time of the newest message seen minus the variable's time, so it reads
 the same in a lockstep, warped or real-time run. ``--once`` prints one table and exits.
+
+``--run DIR`` takes the community and port from a run folder. The heading names the members
+alive (liveliness), or says that there is none (``--once``: on stderr, and it then exits 1).
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ import sys
 import threading
 import time
 
-from apps.commands.netargs import add_community_arguments, net_from_args
+from apps.commands.netargs import add_community_arguments, net_from_args, resolve_run, where
 
 NAME = "scope"
 
@@ -40,9 +43,25 @@ def format_table(latest: dict, counts: dict, width: int = 40) -> str:
     return "\n".join(rows)
 
 
+def members_line(args: argparse.Namespace, members: set[str]) -> str:
+    """The heading: who is alive in the community, or that nobody is."""
+    if not members:
+        return (f"{where(args)}: no member alive (is the run going? `auv scope --run DIR` "
+                "takes community and port from the run folder)")
+    return f"{where(args)}: {len(members)} alive ({', '.join(sorted(members))})"
+
+
 def run(args: argparse.Namespace) -> int:
     """Show the table until Ctrl-C (or once)."""
     from bus.community import Community
+
+    resolve_run(args)
+    me = f"scope{int(time.time() * 1000) % 100000}"
+    members: set[str] = set()
+
+    def on_alive(app: str, up: bool, _t: float) -> None:
+        with lock:
+            (members.add if up else members.discard)(app)
 
     latest: dict = {}
     counts: dict = {}
@@ -53,20 +72,24 @@ def run(args: argparse.Namespace) -> int:
             latest[m.name] = m
             counts[m.name] = counts.get(m.name, 0) + 1
 
-    with Community(f"scope{int(time.time() * 1000) % 100000}", args.community,
-                   net=net_from_args(args), port=args.port, retain_received=False) as c:
+    with Community(me, args.community, net=net_from_args(args), port=args.port,
+                   retain_received=False) as c:
+        c.watch_alive(on_alive)
         for pat in args.pattern:
             c.register(pat, callback=on_msg)
         if args.once:
             time.sleep(args.wait)
             with lock:
+                others = members - {me}
+                print(members_line(args, others), file=sys.stderr)
                 print(format_table(dict(latest), dict(counts), args.width))
-            return 0
+            return 0 if others else 1
         try:
             while True:
                 with lock:
+                    head = members_line(args, members - {me})
                     table = format_table(dict(latest), dict(counts), args.width)
-                sys.stdout.write("\x1b[H\x1b[2J" + f"community {args.community}\n" + table + "\n")
+                sys.stdout.write("\x1b[H\x1b[2J" + head + "\n" + table + "\n")
                 sys.stdout.flush()
                 time.sleep(args.interval)
         except KeyboardInterrupt:

@@ -160,8 +160,8 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
             for p in procs.values():
                 p.start()
             _write_pids(run_dir, procs)
-            progress(f"launch: {len(procs)} apps started in community {community} "
-                     f"(run folder {run_dir})")
+            progress(f"launch: {len(procs)} apps started in community {community} on port "
+                     f"{port} (run folder {run_dir}: auv scope --run {run_dir})")
             _wait_alive(procs, alive, res, stop, progress)
             if master is not None and not res.failures:
                 missing = master.wait_ready(20.0)
@@ -330,7 +330,7 @@ def _run(mission, master, watch, done, res, stop, progress, origin) -> None:
             watch.check(t)
             if watch.over(t):
                 break
-            if time.monotonic() - last_report > 2.0:
+            if t >= 0.0 and time.monotonic() - last_report > 2.0:  # t < 0: apps starting
                 last_report = time.monotonic()
                 progress(f"launch: t = {t:7.1f} s")
             time.sleep(0.02)

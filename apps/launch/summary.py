@@ -1,7 +1,9 @@
 """Per-leg summary of a run: depth, heading and pitch errors after settling (from the log).
 
 Legs are cut at the helm's HELM_LEG markers (the last one ends at MISSION_DONE or the end of
-the log). In each leg the first ``settle_s`` seconds (at most half the leg) are left out, then:
+the log); a live goal change (HELM_UPDATE) is such a marker too, and its row is the rest of the
+leg on the new goals, marked ``(upd N)``. In each leg the first ``settle_s`` seconds (at most
+half the leg) are left out, then:
 
 - depth error NAV_DEPTH − goal (m), when the depth loop was on;
 - heading error angle180(NAV_HEADING − goal) (deg), when the heading loop was on;
@@ -84,6 +86,8 @@ def leg_summary(log: Log, settle_s: float = 20.0) -> list[dict]:
         a = t0 + min(settle_s, 0.5 * (t1 - t0))
         row = {"index": int(_num(kv.get("index")) or i + 1), "leg": kv.get("leg", "?"),
                "start": t0, "end": t1, "settled_from": a}
+        if kv.get("update"):  # the rest of a leg after a live goal change (HELM_UPDATE)
+            row["update"] = int(_num(kv["update"]) or 0)
         depth_goal, heading_goal = _num(kv.get("depth_m")), _num(kv.get("heading_deg"))
         if depth_goal is not None and _flag(log, "DEPTH_CONTROL", a, t1):
             _, d = _window(log, "NAV_DEPTH", a, t1)
@@ -111,7 +115,8 @@ def format_summary(rows: list[dict]) -> str:
         return f"{st['rms']:.3f}/{st['max']:.3f}".rjust(w) if st else "-".rjust(w)
 
     for r in rows:
-        lines.append(f"{r['index']:>2} {r['leg']:<14} {r['start']:>8.1f} {r['end']:>8.1f}  "
+        leg = f"{r['leg']} (upd {r['update']})" if r.get("update") else r["leg"]
+        lines.append(f"{r['index']:>2} {leg:<14} {r['start']:>8.1f} {r['end']:>8.1f}  "
                      f"{cell(r.get('depth_m'), 16)}  {cell(r.get('heading_deg'), 20)}  "
                      f"{cell(r.get('pitch_deg'), 18)}")
     return "\n".join(lines)
