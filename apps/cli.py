@@ -1,7 +1,9 @@
 """The ``auv`` command line: one subcommand per module in :mod:`apps.commands`.
 
 Each subcommand module is imported only when it is run (``auv --help`` stays fast and does not
-import zenoh, rerun or scipy). Bad input exits with status 2 and one clear message.
+import zenoh, rerun or scipy). Bad input exits with status 2 and one clear message. A reader
+that closes the pipe early (``auv interface | head``) ends the command quietly with status 141
+(128 + SIGPIPE, as a C tool killed by the signal), for every subcommand.
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
 import sys
 
 from apps.errors import UsageError
@@ -41,6 +44,15 @@ def _available() -> list[tuple[str, str, str]]:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``auv``; returns the process exit status."""
+    try:
+        rc = _main(argv)
+        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
+        return rc
+    except BrokenPipeError:
+        return _closed_pipe()
+
+
+def _main(argv: list[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(
         prog="auv",
@@ -67,6 +79,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+
+
+#: Exit status after the reader of stdout went away (128 + SIGPIPE).
+CLOSED_PIPE_STATUS = 141
+
+
+def _closed_pipe() -> int:
+    """stdout's reader is gone: point stdout at /dev/null so that the interpreter's last
+    flush does not raise again (the recipe of Python's ``signal`` documentation)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    return CLOSED_PIPE_STATUS
 
 
 if __name__ == "__main__":
