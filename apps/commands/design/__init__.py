@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import textwrap
 
 from apps.commands.design.plots import root_locus_pngs
 from apps.commands.design.robust import run_robustness
 from apps.commands.design.tune import run_tune
-from apps.commands.vehicles import DEFAULT_VEHICLE, fmt_root, fmt_roots, pick, resolve_vehicle
+from apps.commands.vehicles import DEFAULT_VEHICLE, fmt_root, pick, resolve_vehicle
 
 NAME = "design"
 #: Speed sets the tuner checks its goals at, besides the nominal one.
@@ -110,11 +111,56 @@ def run(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------- analysis
+def _pole_text(p: complex, kind: str) -> str:
+    from vehicle.design import modes
+
+    text = fmt_root(p).replace(" + ", " ± ") if p.imag > 1e-12 else fmt_root(p)
+    if modes.at_origin(p):
+        text = "0"
+    return text + {modes.CANCELLED: " (cancelled)", modes.REFERENCE_ZERO: " (cancelled in T)",
+                   modes.INTEGRATOR: " (integrator)"}.get(kind, "")
+
+
+def pole_lines(a) -> list[str]:
+    """The poles of one loop with what each is (:mod:`vehicle.design.modes`), as report lines."""
+    from vehicle.design import modes
+
+    kinds = modes.pole_kinds(a.loop, a.poles)
+    shown = [(p, k) for p, k in zip(a.poles, kinds, strict=True) if p.imag >= -1e-12]
+    lines = [f"  closed-loop poles [rad/s]: {', '.join(_pole_text(p, k) for p, k in shown)}"]
+    for p, k in shown:
+        where = "at 0" if modes.at_origin(p) else f"at {_pole_text(p, '')}"
+        if k == modes.CANCELLED and modes.at_origin(p):
+            lines.append(f"  the pole {where} is cancelled by a zero there: the PD written as "
+                         "(Kd s² + Kp s + Ki)/s with Ki = 0 (as §8 counts its poles); no input "
+                         "excites it and no output sees it — not a mode of the flown loop")
+        elif k == modes.CANCELLED:
+            lines.append(f"  the pole {where} is cancelled by a zero of the open loop: feedback "
+                         "cannot move it")
+        elif k == modes.REFERENCE_ZERO:
+            lines.append(f"  the pole {where} is cancelled by a zero of the reference path: the "
+                         "reference does not excite it, a disturbance does")
+        elif k == modes.INTEGRATOR:
+            lines.append(f"  the pole {where} is an integrator: marginally stable (a constant "
+                         "disturbance there drifts without bound)")
+    for p, z in modes.dipoles(a.loop, a.poles, kinds):
+        lines.append(f"  the pole at {_pole_text(p, '')} is nearly cancelled by the reference "
+                     f"path's zero at {_pole_text(z, '')}: small in a reference step, but a "
+                     "disturbance (such as a rudder offset) is trimmed out at this rate")
+    return lines[:1] + [textwrap.fill(line, 100, subsequent_indent="    ") for line in lines[1:]]
+
+
 def _report(args, veh, lin, res, plots) -> None:
+    from vehicle.design import modes
+
     if args.json:
         out = {"vehicle": veh.name, "set": args.set, "gains": args.gains, "U": lin.U,
-               "reference_path": args.reference_path,
-               **{name: a.as_dict() for name, a in res.items()}}
+               "reference_path": args.reference_path}
+        for name, a in res.items():
+            kinds = modes.pole_kinds(a.loop, a.poles)
+            out[name] = {**a.as_dict(), "pole_kinds": kinds,
+                         "slowest_mode": modes.slowest_mode(a.poles, kinds),
+                         "stability": modes.verdict(a.poles, kinds)}
         if plots:
             out["plots"] = [str(p) for p in plots]
         print(json.dumps(out))
@@ -122,20 +168,28 @@ def _report(args, veh, lin, res, plots) -> None:
     print(f"{veh.name}: set {args.set} (U = {lin.U:g} m/s) with gains {args.gains}, "
           f"reference path: {args.reference_path}")
     for name, a in res.items():
+        kinds = modes.pole_kinds(a.loop, a.poles)
         print(f"{name}:")
-        print(f"  closed-loop poles [rad/s]: {fmt_roots(a.poles)}")
+        for line in pole_lines(a):
+            print(line)
         if a.dominant is not None:
             print(f"  dominant pair {fmt_root(a.dominant).replace(' + ', ' ± ')}: "
                   f"damping {a.damping:.3f}, natural frequency {a.natural_frequency:.4g} rad/s")
         else:
             print("  dominant pair: none (no oscillatory poles)")
         bw = "n/a" if a.bandwidth is None else f"{a.bandwidth:.4g} rad/s"
-        print(f"  bandwidth (-3 dB): {bw}; slowest pole {a.slowest_pole:.4g} rad/s")
+        slow = modes.slowest_mode(a.poles, kinds)
+        slow_text = "none" if slow is None else f"{slow:.4g} rad/s"
+        if any(k == modes.CANCELLED for k in kinds):
+            slow_text += " (cancelled poles aside)"
+        print(f"  bandwidth (-3 dB): {bw}; slowest pole {slow_text}")
         gm = ("none" if a.gain_margin is None else
               f"{a.gain_margin:.3g} ({a.gain_margin_db:.1f} dB) at {a.phase_crossover:.3g} rad/s")
         pm = ("none" if a.phase_margin is None else
               f"{a.phase_margin:.1f} deg at {a.gain_crossover:.3g} rad/s")
         print(f"  gain margin {gm}; phase margin {pm}")
-        print(f"  stable: {'yes' if a.stable else 'NO'}")
+        stab = modes.verdict(a.poles, kinds)
+        print("  stable: " + {"yes": "yes, every mode decays", "NO": "NO",
+                              "marginal": "marginally (a mode on the imaginary axis)"}[stab])
     for p in plots:
         print(f"wrote {p}")
