@@ -19,6 +19,7 @@ import argparse
 import importlib
 import importlib.util
 import json
+import textwrap
 
 from apps.commands.vehicles import fmt_roots, pick, resolve_vehicle, vehicle_arg
 from vehicle.linear.tf import format_poly
@@ -28,6 +29,19 @@ NAME = "model"
 EXTRA_SUBCOMMANDS = [
     ("derive", "apps.commands.model.derive", "derive coefficients from the hull geometry"),
 ]
+
+#: How the model's signs (caribou.md §1) read on the bus (MOOS conventions), per plane: the
+#: one place where a transfer function and the bus variables meet.
+SIGN_NOTES = {
+    "yaw": ("signs: model frame, ψ and r positive to port (ψ = −heading); δr is DESIRED_RUDDER "
+            "with the same sign, so the negative gain means a positive rudder turns the nose to "
+            "starboard: NAV_HEADING increases (the bus's 'positive: heading increases')"),
+    "pitch": ("signs: model frame, θ positive nose down (θ = −NAV_PITCH); δe is "
+              "DESIRED_ELEVATOR with the same sign, so the negative gain means a positive "
+              "elevator pitches the nose up: NAV_PITCH increases"),
+    "depth": ("signs: depth positive down as NAV_DEPTH; δe is DESIRED_ELEVATOR with the same "
+              "sign, so the negative gain means a positive elevator makes the vehicle rise"),
+}
 
 _PLANE_IO = {
     "yaw": ("psi/delta_r", "rad/rad", "ψ/δr"),
@@ -82,7 +96,7 @@ def _run_tf(args: argparse.Namespace) -> int:
         out = {"vehicle": veh.name, "set": args.set, "plane": args.plane, "U": lin.U,
                "transfer_function": name, "units": units, **tf.as_dict(),
                "steady_state": s.steady_state, "steady_state_name": s.steady_state_name,
-               "steady_state_units": s.steady_state_units}
+               "steady_state_units": s.steady_state_units, "signs": SIGN_NOTES[args.plane]}
         if s.stability_factor is not None:
             out["stability_factor"] = s.stability_factor
         print(json.dumps(out))
@@ -98,6 +112,8 @@ def _run_tf(args: argparse.Namespace) -> int:
     if s.stability_factor is not None:
         verdict = "open-loop stable" if s.stability_factor > 0 else "open-loop UNSTABLE"
         print(f"  stability factor C = {s.stability_factor:.4g} kg²·m²/s² ({verdict})")
+    print(textwrap.fill(SIGN_NOTES[args.plane], 100, initial_indent="  ",
+                        subsequent_indent="    "))
     return 0
 
 
