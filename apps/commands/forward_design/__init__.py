@@ -191,9 +191,9 @@ def run(args: argparse.Namespace) -> int:
 
     floors = {m: NoiseFloor(**f) for m, f in doc.get("floors", {}).items()}
     print(format_table(doc["table"], doc["details"], floors))
-    w = doc["worst_a1"]
-    print(f"A1's worst figure: {w['mission']} {w['metric']} — improved {w['ratio']} "
-          "(target 3x)")
+    from apps.commands.forward_design.censored import worst_text
+
+    print(f"A1's worst figure relative to the goals: {worst_text(doc)}")
     g = doc["gains_new"]
     if doc.get("desired_rate_tau_s"):
         print(f"new gains fly with the pitch app's desired-rate low-pass "

@@ -12,6 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
+from apps.commands.forward_design.censored import (
+    censored,
+    censored_verdict,
+    ratio_text,
+    worst_text,
+)
 from apps.launch.summary import leg_spans
 from vehicle.design import performance as vm
 
@@ -168,11 +174,6 @@ def _fmt(v: float) -> str:
     return f"{v:.3g}" if abs(v) < 1000 else f"{v:.0f}"
 
 
-def _ratio(a: float, b: float) -> str:
-    r = vm.improvement(a, b)
-    return "inf" if math.isinf(r) else f"{r:.2f}x"
-
-
 #: Straight-run bands compared with a noise-floor tie
 #: (:func:`vehicle.design.performance.verdict`): metric
 #: → (signal whose sample count is used, noise level key of the pipeline's noise dict).
@@ -199,13 +200,11 @@ def _rows(table: dict, details: dict, floors: dict | None = None):
     for mission in CLOSED_LOOP:
         for metric in table["A1"].get(mission, {}):
             a, b = table["A1"][mission][metric], table["new"][mission][metric]
-            marks = []
-            for key, v in (("A1", a), ("new", b)):
-                d = details.get(key, {}).get(mission, {})
-                cens = metric == "settling_s" and d.get("settled") is False
-                marks.append(f">{_fmt(v)}" if cens else _fmt(v))
+            ca, cb = (censored(details, k, mission, metric) for k in ("A1", "new"))
+            marks = [f">{_fmt(v)}" if c else _fmt(v) for v, c in ((a, ca), (b, cb))]
             fl = floors.get(metric) if mission == "straight_run" else None
-            yield mission, metric, marks[0], marks[1], _ratio(a, b), vm.verdict(a, b, fl)
+            yield (mission, metric, marks[0], marks[1], ratio_text(a, b, ca, cb),
+                   censored_verdict(a, b, ca, cb, fl))
 
 
 def floor_note(floors: dict) -> str:
@@ -220,10 +219,13 @@ def floor_note(floors: dict) -> str:
 
 
 def format_table(table: dict, details: dict, floors: dict | None = None) -> str:
-    """The A1-vs-new table as text (``>`` marks a settling time censored at the leg's end;
-    ``tie``: within the noise floor's spread, :func:`vehicle.design.performance.verdict`)."""
+    """The A1-vs-new table as text (``>`` marks a settling time censored at the leg's end, and
+    a ratio with such a figure is a bound; ``tie``: within the noise floor's spread,
+    :func:`vehicle.design.performance.verdict`; ``unknown``: censored figures that the bounds do
+    not order)."""
     lines = [f"{'mission':<15} {'metric':<17} {'A1':>9} {'new':>9} {'A1/new':>8}  ok"]
-    word = {"yes": "yes", "tie": "tie (noise floor)", "no": "WORSE"}
+    word = {"yes": "yes", "tie": "tie (noise floor)", "no": "WORSE",
+            "unknown": "unknown (unsettled)"}
     for mission, metric, a, b, r, ok in _rows(table, details, floors):
         lines.append(f"{mission:<15} {metric:<17} {a:>9} {b:>9} {r:>8}  {word[ok]}")
     note = floor_note(floors or {})
@@ -258,7 +260,8 @@ def markdown(doc: dict) -> str:
          f"Wall time {doc['wall_time_s']:.0f} s.", "", "## Closed-loop comparison", "",
          "| mission | metric | A1 | new | A1/new | new no worse |", "|---|---|---|---|---|---|"]
     floors = {m: vm.NoiseFloor(**f) for m, f in doc.get("floors", {}).items()}
-    word = {"yes": "yes", "tie": "tie (noise floor)", "no": "**no**"}
+    word = {"yes": "yes", "tie": "tie (noise floor)", "no": "**no**",
+            "unknown": "unknown (unsettled)"}
     for mission, metric, a, b, r, ok in _rows(t, det, floors):
         L.append(f"| {mission} | {metric} | {a} | {b} | {r} | {word[ok]} |")
     L += ["", "Figures (smaller is better; see `vehicle/design/performance.py`): straight run "
@@ -269,9 +272,7 @@ def markdown(doc: dict) -> str:
           "end (censored at the leg's length).", ""]
     if floors:
         L += [floor_note(floors) + ".", ""]
-    worst = doc["worst_a1"]
-    L += [f"A1's worst figure relative to the new gains: **{worst['mission']} "
-          f"{worst['metric']}**, improved {worst['ratio']} (target 3x).", ""]
+    L += [f"A1's worst figure relative to the goals: {worst_text(doc)}.", ""]
     if doc.get("agreement"):
         cols = ("polynomial", "pade", "sampled", "mission", "flown")
         L += ["Designed vs flown overshoot (fraction of the step; polynomial = continuous loop, "
