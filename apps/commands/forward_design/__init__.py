@@ -183,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
                "report": doc["report"], "wall_time_s": doc["wall_time_s"]}
         print(json.dumps(out, default=_jsonable))
         return 0
-    from apps.commands.forward_design.report import format_table
+    from apps.commands.forward_design.report import format_table, roots_text
 
     print(f"forward design on {doc['truth']} (faults {doc['faults']}, noise on): "
           f"{args.gains} vs new gains '{args.name}'")
@@ -204,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
     for plane in ("yaw", "pitch"):
         f = doc["fits"][plane]
         print(f"{plane} fit: U {f['U']:.2f} m/s, RMS {f['rms_before']:.3f} -> "
-              f"{f['rms_after']:.3f} deg/s, poles {f['key']['poles']}")
+              f"{f['rms_after']:.3f} deg/s, poles {roots_text(f['key']['poles'])} rad/s")
     print(f"report: {doc['report']} (summary.md); wall time {doc['wall_time_s']:.0f} s")
     return 0
 

@@ -241,7 +241,8 @@ def _gain_rows(gains: dict) -> list[str]:
     return rows
 
 
-def _roots(rs) -> str:
+def roots_text(rs) -> str:
+    """Roots as text: `-0.803, -0.64−0.295i` (pairs `[re, im]` as complex numbers)."""
     out = []
     for r in rs:
         if isinstance(r, list):
@@ -291,7 +292,7 @@ def markdown(doc: dict) -> str:
         L.append(f"- {plane}: {f['windows']} windows of {f['window_s']:g} s, U = {f['U']:.2f} "
                  f"m/s, RMS rate error {f['rms_before']:.3f} → {f['rms_after']:.3f} deg/s "
                  f"(noise {f['rate_noise']:.3f}); α = {f['alpha']:.3f} s⁻²; "
-                 f"poles {_roots(f['key']['poles'])}; zeros {_roots(f['key']['zeros'])}; "
+                 f"poles {roots_text(f['key']['poles'])}; zeros {roots_text(f['key']['zeros'])}; "
                  f"steady {f['key']['steady_state_name']} {f['key']['steady_state']:.3g}")
         for n in f.get("notes", []):
             L.append(f"  - {n}")
