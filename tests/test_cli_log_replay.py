@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import contextlib
-import os
 import select
 import signal
 import socket
 import subprocess
 import sys
-import time
 import urllib.parse
 import urllib.request
 from pathlib import Path
@@ -19,9 +17,9 @@ import pytest
 from apps.cli import main
 from bus.logs import load_log
 from bus.logs.alog.write import write_alog
-from bus.logs.rrd.layout import has_footer, rerun_binary
+from bus.logs.rrd.layout import has_footer
 from bus.logs.rrd.read import read_rrd
-from bus.logs.types import LogError, Message
+from bus.logs.types import Message
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"
 REAL = SHARED / "data" / "alog" / "pearl_square_2021-08-04.alog"
@@ -130,7 +128,6 @@ def test_web_serves_on_loopback_only_prints_url_and_stops(tmp_path):
     log = _small(tmp_path)
     proc = subprocess.Popen([sys.executable, "-m", "apps.cli", "replay", str(log), "--web"],
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    client = None
     try:
         ready, _, _ = select.select([proc.stdout], [], [], 60)
         assert ready, "no URL printed"
@@ -138,30 +135,24 @@ def test_web_serves_on_loopback_only_prints_url_and_stops(tmp_path):
         parts = urllib.parse.urlparse(url)
         assert parts.scheme == "http" and parts.hostname == "127.0.0.1"
         data_url = urllib.parse.parse_qs(parts.query)["url"][0]
-        grpc = urllib.parse.urlparse(data_url.replace("rerun+http", "http"))
-        assert grpc.hostname == "127.0.0.1"
-        for port in (parts.port, grpc.port):
+        data = urllib.parse.urlparse(data_url)
+        # the finished recording is served as a file (a recording, not a live stream)
+        assert data.scheme == "http" and data.hostname == "127.0.0.1"
+        assert data.path == "/run.rrd"
+        for port in (parts.port, data.port):
             assert _listeners(port) == {"0100007F"}, f"port {port} must bind 127.0.0.1 only"
         with urllib.request.urlopen(url, timeout=10) as r:
             assert r.status == 200
-        # a headless client: the served recording arrives whole
         got = tmp_path / "got.rrd"
-        client = subprocess.Popen([rerun_binary(), "--connect", data_url, "--save", str(got),
-                                   "--bind", "127.0.0.1", "--port", str(_free_port())],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                  start_new_session=True)
-        deadline, n = time.monotonic() + 30, 0
-        while time.monotonic() < deadline and n < 601:
-            time.sleep(0.2)
-            with contextlib.suppress(LogError, FileNotFoundError, KeyError):
-                n = read_rrd(got).lines
-        assert n == 601  # 3 × 200 NAV values + 1 SYSID_STEP
+        with urllib.request.urlopen(data_url, timeout=30) as r:
+            assert r.headers["Access-Control-Allow-Origin"] == "*"  # the viewer's page fetches it
+            got.write_bytes(r.read())
+        assert read_rrd(got).lines == 601  # 3 × 200 NAV values + 1 SYSID_STEP
+        with pytest.raises(urllib.error.HTTPError, match="404"):
+            urllib.request.urlopen(data_url.replace("run.rrd", "other.rrd"), timeout=10)
     finally:
-        if client is not None:
-            os.killpg(client.pid, signal.SIGKILL)
-            client.wait()
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(timeout=20)
     assert rc == 0
-    for port in (parts.port, grpc.port):
+    for port in (parts.port, data.port):
         assert _listeners(port) == set(), "the viewer server stopped with auv replay"

@@ -5,7 +5,9 @@
   ``.rrd`` that is removed when the viewer closes.
 - ``--web`` serves the web viewer instead, bound to 127.0.0.1 only (the ``rerun`` CLI binds
   0.0.0.0 unless told otherwise), prints its URL on stdout and serves until stopped (Ctrl-C or
-  SIGTERM, which also stop the viewer server).
+  SIGTERM, which also stop the viewer server). The finished recording is served as a file over
+  HTTP (``?url=http://127.0.0.1:<port>/<run>.rrd``, :class:`FileServer`), so the viewer opens
+  it as a recording, whole and at once, rather than as a live stream through a gRPC proxy.
 - ``--save OUT.rrd`` converts (an ``.rrd`` is copied) and opens nothing.
 
 The viewer is the ``rerun`` binary itself (see
@@ -41,8 +43,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--web", action="store_true", help=f"serve the web viewer on {HOST}")
     p.add_argument("--save", metavar="OUT.rrd", help="write the .rrd and open nothing")
     p.add_argument("--web-port", type=int, default=0, help="web viewer port (default: a free one)")
-    p.add_argument("--grpc-port", type=int, default=0,
-                   help="port of the viewer's data server with --web (default: a free one)")
+    p.add_argument("--data-port", type=int, default=0,
+                   help="port serving the recording to the web viewer (default: a free one)")
     p.add_argument("--startup-timeout", type=float, default=30.0,
                    help="seconds to wait for the web viewer to listen")
 
@@ -54,23 +56,70 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def web_url(web_port: int, grpc_port: int) -> str:
-    """URL of the web viewer, pointing it at the data server."""
-    data = urllib.parse.quote(f"rerun+http://{HOST}:{grpc_port}/proxy", safe="")
-    return f"http://{HOST}:{web_port}/?url={data}"
+def web_url(web_port: int, data_url: str) -> str:
+    """URL of the web viewer, pointing it at the recording (``http://…/run.rrd``)."""
+    return f"http://{HOST}:{web_port}/?url={urllib.parse.quote(data_url, safe='')}"
 
 
-def viewer_command(
-    rrd: str | Path, *, web: bool = False, web_port: int = 0, grpc_port: int = 0
-) -> list[str]:
-    """The ``rerun`` command line that shows ``rrd`` (native, or web on 127.0.0.1 only)."""
+def viewer_command(rrd: str | Path, *, web: bool = False, web_port: int = 0) -> list[str]:
+    """The ``rerun`` command line that shows ``rrd`` (a path; with ``web``, the recording's
+    HTTP URL: the viewer then only hosts its page, on 127.0.0.1)."""
     from bus.logs.rrd.layout import rerun_binary
 
     cmd = [rerun_binary()]
     if web:
-        cmd += ["--serve-web", "--bind", HOST, "--web-viewer-port", str(web_port),
-                "--port", str(grpc_port)]
+        cmd += ["--serve-web", "--bind", HOST, "--web-viewer-port", str(web_port)]
     return [*cmd, str(rrd)]
+
+
+class FileServer:
+    """Serves one file over HTTP on 127.0.0.1 (GET and HEAD of ``/<name>``; anything else 404),
+    with ``Access-Control-Allow-Origin: *`` so that the web viewer's page, on another port,
+    may fetch it. A thread of this process; :meth:`close` stops it."""
+
+    def __init__(self, path: Path, port: int = 0) -> None:
+        import http.server
+        import threading
+
+        self.path = Path(path)
+        name = "/" + urllib.parse.quote(self.path.name)
+        size = self.path.stat().st_size
+        file = self.path
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def _head(self) -> bool:
+                if self.path.split("?", 1)[0] != name:
+                    self.send_error(404)
+                    return False
+                self.send_response(200)
+                self.send_header("Content-Type", "application/octet-stream")
+                self.send_header("Content-Length", str(size))
+                self.send_header("Access-Control-Allow-Origin", "*")
+                self.send_header("Cache-Control", "no-store")
+                self.end_headers()
+                return True
+
+            def do_HEAD(self) -> None:  # noqa: N802 - http.server's names
+                self._head()
+
+            def do_GET(self) -> None:  # noqa: N802
+                if self._head():
+                    with open(file, "rb") as f, contextlib.suppress(ConnectionError):
+                        shutil.copyfileobj(f, self.wfile, 1 << 20)
+
+            def log_message(self, *args: object) -> None:  # quiet: stdout carries the URL
+                pass
+
+        self.server = http.server.ThreadingHTTPServer((HOST, port), Handler)
+        self.server.daemon_threads = True
+        self.url = f"http://{HOST}:{self.server.server_address[1]}{name}"
+        self._thread = threading.Thread(target=self.server.serve_forever, daemon=True)
+        self._thread.start()
+
+    def close(self) -> None:
+        """Stop serving and free the port."""
+        self.server.shutdown()
+        self.server.server_close()
 
 
 @contextlib.contextmanager
@@ -141,8 +190,8 @@ def _on_signal(signum: int, frame: object) -> None:
 
 def _show(rrd: Path, args: argparse.Namespace) -> int:
     web_port = args.web_port or free_port()
-    grpc_port = args.grpc_port or free_port()
-    cmd = viewer_command(rrd, web=args.web, web_port=web_port, grpc_port=grpc_port)
+    files = FileServer(rrd, args.data_port) if args.web else None
+    cmd = viewer_command(files.url if files else rrd, web=args.web, web_port=web_port)
     proc = None
     try:
         # The viewer's own chatter goes to our stderr: stdout carries only the URL.
@@ -152,7 +201,7 @@ def _show(rrd: Path, args: argparse.Namespace) -> int:
                 print(f"auv replay: the web viewer did not start (status {proc.poll()})",
                       file=sys.stderr)
                 return 1
-            print(web_url(web_port, grpc_port), flush=True)
+            print(web_url(web_port, files.url), flush=True)
         rc = proc.wait()
         if rc != 0:
             hint = "" if args.web else " (no display? try --web or --save)"
@@ -162,6 +211,8 @@ def _show(rrd: Path, args: argparse.Namespace) -> int:
     finally:
         if proc is not None:
             _stop(proc)
+        if files is not None:
+            files.close()
 
 
 def run(args: argparse.Namespace) -> int:
