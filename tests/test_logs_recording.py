@@ -7,7 +7,7 @@ import pyarrow as pa
 import pytest
 import rerun as rr
 
-from apps.logger import layout, pose, recording
+from apps.logger import derived, layout, pose, recording
 from bus.logs.alog.read import read_alog
 from bus.logs.alog.write import write_alog
 from bus.logs.types import Message
@@ -98,7 +98,7 @@ def test_live_and_bulk_recordings_agree(tmp_path):
     log = read_alog(tmp_path / "m.alog")
     recording.convert(log, bulk, "r1")
     for entity in ("/world/vehicle", "/world/track", layout.DEPTH_X10, layout.STEP_MARKS,
-                   layout.STEP_EVENTS, "/vars/NAV_X", "/vars/IVPHELM_STATE"):
+                   layout.EVENTS, layout.HEADING, "/vars/NAV_X", "/vars/IVPHELM_STATE"):
         a, b = _entity(live, entity), _entity(bulk, entity)
         assert a and set(a) == set(b), entity
         order_a, order_b = np.argsort(a["sim_time"], kind="stable"), np.argsort(b["sim_time"],
@@ -110,28 +110,92 @@ def test_live_and_bulk_recordings_agree(tmp_path):
                                            rtol=0, atol=1e-9, err_msg=f"{entity} {col}")
             else:
                 assert va == vb, f"{entity} {col}"
-    n_updates = sum(m.name in ("NAV_X", "NAV_Y") for m in msgs) - 1  # first X comes before any Y
+    # a pose at every NAV_X/NAV_Y from the first one that has a depth on
+    first_depth = next(i for i, m in enumerate(msgs) if m.name == "NAV_DEPTH")
+    n_updates = sum(m.name in ("NAV_X", "NAV_Y") for m in msgs[first_depth:])
     assert len(_entity(bulk, "/world/vehicle")["sim_time"]) == n_updates
     assert rr.chunk.RrdReader(str(bulk)).blueprints(), "the blueprint is stored in the file"
 
 
-def test_pose_uses_latest_values_at_each_xy_update(tmp_path):
+def _derived(msgs):
+    d = derived.Derived()
+    for m in msgs:
+        d.feed(m.name, m.t, m.value, m.source)
+    return d
+
+
+def test_pose_uses_latest_values_from_the_first_fix_with_a_depth():
     msgs = [Message(0.0, "NAV_X", 1.0, "s"), Message(0.5, "NAV_HEADING", 90.0, "s"),
             Message(1.0, "NAV_Y", 2.0, "s"), Message(1.0, "NAV_DEPTH", 4.0, "s"),
-            Message(2.0, "NAV_X", 3.0, "s"), Message(2.0, "NAV_PITCH", 10.0, "s")]
-    write_alog(tmp_path / "p.alog", msgs, logstart=0.0)
-    t, tr, q = pose.pose_arrays(read_alog(tmp_path / "p.alog"))
-    np.testing.assert_array_equal(t, [1.0, 2.0])
-    np.testing.assert_allclose(tr, [[1.0, 2.0, 0.0], [3.0, 2.0, -4.0]], rtol=0, atol=0)
-    _, q_want = pose.nav_pose([1.0, 3.0], [2.0, 2.0], [0.0, 4.0], [90.0, 90.0],
-                                   [0.0, 0.0], [0.0, 0.0])
-    np.testing.assert_allclose(q, q_want, rtol=0, atol=1e-15)
+            Message(2.0, "NAV_X", 3.0, "s"), Message(2.0, "NAV_PITCH", 10.0, "s"),
+            Message(3.0, "NAV_Y", 5.0, "s")]
+    d = _derived(msgs)
+    t, nav = d._pose
+    # no point at the surface before the first NAV_DEPTH (the fix at t = 1 s has none yet)
+    assert t == [2.0, 3.0]
+    np.testing.assert_array_equal(nav, [[3.0, 2.0, 4.0, 90.0, 0.0, 0.0],
+                                        [3.0, 5.0, 4.0, 90.0, 10.0, 0.0]])
+
+
+def test_a_vehicle_without_depth_is_drawn_on_the_surface():
+    msgs = [Message(float(k), "NAV_X" if k % 2 else "NAV_Y", float(k), "s") for k in range(30)]
+    t, nav = _derived(msgs)._pose
+    assert t[0] == float(derived.SURFACE_FIXES)  # the first update is at k = 1
+    assert len(t) == 30 - derived.SURFACE_FIXES and all(row[2] == 0.0 for row in nav)
+
+
+def test_heading_is_continuous_and_the_goal_follows_it():
+    seq = [350.0, 355.0, 359.5, 2.0, 10.0, 5.0, 358.0, 181.0, 1.0]
+    msgs = [Message(float(k), "NAV_HEADING", h, "s") for k, h in enumerate(seq)]
+    msgs += [Message(4.5, "DESIRED_HEADING", 20.0, "h"),
+             Message(8.5, "DESIRED_HEADING", 340.0, "h")]
+    d = _derived(sorted(msgs, key=lambda m: m.t))
+    t, h = d._hdg
+    # the steps between samples are the shorter way round (181 -> 1: -180 taken as -180)
+    np.testing.assert_allclose(h, [350.0, 355.0, 359.5, 362.0, 370.0, 365.0, 358.0, 181.0, 1.0])
+    np.testing.assert_allclose(np.diff(h), (np.diff(seq) + 180.0) % 360.0 - 180.0)
+    # a goal is drawn at the angle nearest to the heading at that time (370 at 4.5 s; 1 at 8.5)
+    np.testing.assert_allclose(d._goal[1], [380.0, -20.0])
+
+
+def test_events_are_changes_of_text_variables_with_their_names():
+    msgs = [Message(0.0, "HEADING_CONTROL", "true", "helm"),
+            Message(0.2, "HEADING_CONTROL", "true", "helm"),
+            Message(0.2, "APPCAST", "{...}", "helm"),
+            Message(0.4, "HELM_ALLSTOP", "nav stale", "helm"),
+            Message(0.6, "HEADING_CONTROL", "false", "helm"),
+            Message(0.8, "HELM_ALLSTOP", "cleared", "helm"),
+            Message(1.0, "NOTE", "x" * 500, "poke")]
+    t, text, level = _derived(msgs)._events
+    assert t == [0.0, 0.4, 0.6, 0.8, 1.0]
+    assert text[:4] == ["HEADING_CONTROL = true (helm)", "HELM_ALLSTOP = nav stale (helm)",
+                        "HEADING_CONTROL = false (helm)", "HELM_ALLSTOP = cleared (helm)"]
+    assert level[:4] == ["INFO", "WARN", "INFO", "INFO"]
+    assert len(text[4]) == derived.EVENT_CHARS and text[4].endswith("…")
+
+
+def test_hull_mesh_is_the_series_58_body_at_true_scale():
+    from apps.logger.hull import hull_mesh
+    from vehicle.hull.geometry import EXTENDED_MIDBODY, Hull
+
+    v, tri, n = hull_mesh()
+    h = Hull(midbody=EXTENDED_MIDBODY)
+    np.testing.assert_allclose(np.ptp(v[:, 0]), h.length, rtol=1e-12)  # 3.561 m (§2)
+    np.testing.assert_allclose(2 * np.hypot(v[:, 1], v[:, 2]).max(), 0.533, rtol=1e-3)
+    a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
+    volume = np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0  # > 0: faces point outwards
+    np.testing.assert_allclose(volume, h.volume, rtol=0.02)
+    edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    assert set(counts) == {2}  # closed: every edge between two triangles
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, rtol=1e-12)
+    assert np.all(np.einsum("ij,ij->i", n[tri[:, 0]], np.cross(b - a, c - a)) > 0)
 
 
 def test_blueprint_builds_with_the_thesis_plots():
     bp = layout.blueprint()
     assert isinstance(bp, rr.blueprint.Blueprint)
-    names = [n for n, _ in layout.MISSION_VARS]
+    names = [n for n, _, _ in layout.MISSION_VARS]
     assert names == ["DESIRED_THRUST", "DESIRED_RUDDER", "DESIRED_ELEVATOR"]
 
 
