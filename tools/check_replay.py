@@ -321,11 +321,12 @@ def check(run: Path, out: Path, width: int, height: int, timeout: float, every: 
                 drawn(png)["plot_blue"], drawn(png)["plot_orange"], 4 * drawn(png)["track"]) > 200)
             result["drawn_s"] = round(time.monotonic() - t1, 1)
             say(f"drawn {result['drawn_s']} s after opening the page")
-            (out / "replay_open.png").write_bytes(shot)
             tabs = find_tabs(shot, x0=int(width * 0.4))
             result["tabs_found"] = len(tabs)
             if len(tabs) < len(TABS):
-                say(f"found {len(tabs)} tab titles, expected {len(TABS)}: saved the page only")
+                (out / "replay_open.png").write_bytes(shot)
+                say(f"found {len(tabs)} tab titles, expected {len(TABS)}: saved the page only "
+                    f"({out / 'replay_open.png'})")
                 return result
             for name, (x, y) in zip(TABS, tabs, strict=False):
                 before = shot
