@@ -1,0 +1,243 @@
+"""The MOOS wire format of core-moos 10: messages, packets and the opening handshake.
+
+Everything is little-endian. A **string** is an ``int32`` byte count and the bytes (no NUL).
+A **message** (``CMOOSMsg``)::
+
+    int32  length        bytes of the whole message, this field included
+    int32  id            the poster's message counter (-1 when unset, -2 server requests)
+    char   type          N notify, R register, U unregister, * / wildcard (un)register,
+                         T timing, i data (handshake), W welcome, K poison, . null, Q request
+    char   data type     D double, S string, B binary
+    string source, source aux, originating community, key
+    double time          MOOS time of the post (s)
+    double value, value2 (value2: the DB's requested outgoing delay in timing replies)
+    string string value  (the text of S, the bytes of B)
+
+A **packet** (``CMOOSCommPkt``) is ``int32`` total bytes (header included), ``int32`` number
+of messages, one byte "compressed" (always 0), then the messages back to back.
+
+The handshake: the client sends the 32-byte protocol name (:data:`PROTOCOL`, NUL padded),
+then a packet with one ``i`` message whose key is ``asynchronous`` and whose string is the
+client's name; the MOOSDB answers with a packet whose message is ``W`` (welcome: the string
+``asynchronous``, the community, ``hostname=...`` as aux, the DB's MOOS time) or ``K``
+(poison: the reason, e.g. a client of that name exists already).
+
+:class:`PacketReader` takes bytes as they come off the socket and returns whole packets. It
+checks every length against what is left and against :data:`MAX_PACKET_BYTES`, so that bytes
+from a broken or hostile peer raise :class:`ProtocolError` and nothing else.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass
+
+#: The protocol name core-moos 10 speaks ("ELKS CAN'T DANCE 2/8/10"), sent NUL-padded.
+PROTOCOL = b"ELKS CAN'T DANCE 2/8/10"
+PROTOCOL_BYTES = 32
+#: Largest packet accepted from the peer (bytes); larger is a protocol error.
+MAX_PACKET_BYTES = 64 * 1024 * 1024
+
+NOTIFY, REGISTER, UNREGISTER = "N", "R", "U"
+WILDCARD_REGISTER, WILDCARD_UNREGISTER = "*", "/"
+TIMING, DATA, WELCOME, POISON, NULL, SERVER_REQUEST = "T", "i", "W", "K", ".", "Q"
+DOUBLE, STRING, BINARY = "D", "S", "B"
+#: Header of a packet: total bytes, message count, compressed flag.
+PACKET_HEADER = struct.Struct("<iiB")
+_HEAD = struct.Struct("<iicc")     # length, id, type, data type
+_INT = struct.Struct("<i")
+_DOUBLES = struct.Struct("<ddd")
+#: The smallest message: its four header fields, five empty strings, three doubles.
+MIN_MSG_BYTES = _HEAD.size + 5 * _INT.size + _DOUBLES.size
+
+
+class ProtocolError(ValueError):
+    """Bytes that are not the MOOS protocol (bad length, truncated field, oversized packet)."""
+
+
+@dataclass(slots=True)
+class MoosMsg:
+    """One MOOS message.
+
+    Attributes
+    ----------
+    type: message type letter (:data:`NOTIFY` ...). key: the variable name.
+    data_type: ``D``, ``S`` or ``B``. double: the double value (and time replies' DB time).
+    string: the string or binary value, as bytes. time: MOOS time (s). source, aux: the
+    posting client and its auxiliary text. community: the originating community.
+    double2: second double. msg_id: the poster's counter.
+    """
+
+    type: str
+    key: str = ""
+    data_type: str = DOUBLE
+    double: float = -1.0
+    string: bytes = b""
+    time: float = -1.0
+    source: str = ""
+    aux: str = ""
+    community: str = ""
+    double2: float = -1.0
+    msg_id: int = -1
+
+    @property
+    def value(self) -> float | str | bytes:
+        """The value as Python data: float (D), str (S, UTF-8 with replacement) or bytes (B)."""
+        if self.data_type == DOUBLE:
+            return self.double
+        if self.data_type == BINARY:
+            return self.string
+        return self.string.decode("utf-8", "replace")
+
+
+def _text(s: str) -> bytes:
+    b = s.encode("utf-8")
+    return _INT.pack(len(b)) + b
+
+
+def encode_msg(m: MoosMsg) -> bytes:
+    """The bytes of one message (its length field first)."""
+    body = b"".join((
+        _text(m.source), _text(m.aux), _text(m.community), _text(m.key),
+        _DOUBLES.pack(m.time, m.double, m.double2), _INT.pack(len(m.string)), m.string))
+    n = _HEAD.size + len(body)
+    return _HEAD.pack(n, m.msg_id, m.type.encode("latin-1"), m.data_type.encode("latin-1")) + body
+
+
+def encode_packet(msgs: list[MoosMsg]) -> bytes:
+    """A packet of ``msgs`` (header, then each message)."""
+    body = b"".join([encode_msg(m) for m in msgs])
+    return PACKET_HEADER.pack(PACKET_HEADER.size + len(body), len(msgs), 0) + body
+
+
+def protocol_preamble() -> bytes:
+    """The 32 bytes a client sends first: the protocol name padded with NULs."""
+    return PROTOCOL.ljust(PROTOCOL_BYTES, b"\0")
+
+
+def notify_msg(key: str, value: float | str | bytes, time: float, source: str,
+               aux: str = "", msg_id: int = -1) -> MoosMsg:
+    """A notification of ``key = value`` (float → double, str → string, bytes → binary)."""
+    if isinstance(value, (bytes, bytearray, memoryview)):
+        return MoosMsg(NOTIFY, key, BINARY, -1.0, bytes(value), time, source, aux, "", -1.0,
+                       msg_id)
+    if isinstance(value, str):
+        return MoosMsg(NOTIFY, key, STRING, -1.0, value.encode("utf-8"), time, source, aux, "",
+                       -1.0, msg_id)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{key}: a MOOS value is a float, str or bytes, not "
+                        f"{type(value).__name__}")
+    return MoosMsg(NOTIFY, key, DOUBLE, float(value), b"", time, source, aux, "", -1.0, msg_id)
+
+
+def _string(buf: memoryview, pos: int, end: int, what: str) -> tuple[bytes, int]:
+    if pos + 4 > end:
+        raise ProtocolError(f"{what}: truncated length at byte {pos}")
+    (n,) = _INT.unpack_from(buf, pos)
+    pos += 4
+    if n < 0 or pos + n > end:
+        raise ProtocolError(f"{what}: length {n} at byte {pos - 4} runs past the message end")
+    return bytes(buf[pos:pos + n]), pos + n
+
+
+def _name(b: bytes) -> str:
+    return b.decode("utf-8", "replace")
+
+
+def decode_msg(buf: memoryview, pos: int, end: int) -> tuple[MoosMsg, int]:
+    """The message starting at ``pos`` (not beyond ``end``) and the position after it.
+
+    Raises
+    ------
+    ProtocolError
+        For a length that does not fit, or a field that runs past the message's own length.
+    """
+    if pos + _HEAD.size > end:
+        raise ProtocolError(f"message header truncated at byte {pos}")
+    n, msg_id, mtype, dtype = _HEAD.unpack_from(buf, pos)
+    if n < MIN_MSG_BYTES or pos + n > end:
+        raise ProtocolError(f"message length {n} at byte {pos} (at least {MIN_MSG_BYTES}, "
+                            f"at most {end - pos} left)")
+    stop = pos + n
+    p = pos + _HEAD.size
+    src, p = _string(buf, p, stop, "source")
+    aux, p = _string(buf, p, stop, "source aux")
+    comm, p = _string(buf, p, stop, "community")
+    key, p = _string(buf, p, stop, "key")
+    if p + _DOUBLES.size > stop:
+        raise ProtocolError(f"doubles truncated at byte {p}")
+    t, d, d2 = _DOUBLES.unpack_from(buf, p)
+    sval, p = _string(buf, p + _DOUBLES.size, stop, "string value")
+    m = MoosMsg(mtype.decode("latin-1"), _name(key), dtype.decode("latin-1"), d, sval, t,
+                _name(src), _name(aux), _name(comm), d2, msg_id)
+    return m, stop  # the declared length governs (as libMOOS): trailing bytes are skipped
+
+
+def decode_packet(data: bytes | memoryview) -> list[MoosMsg]:
+    """The messages of one whole packet (``data`` holds exactly the packet)."""
+    buf = memoryview(data)
+    if len(buf) < PACKET_HEADER.size:
+        raise ProtocolError(f"packet of {len(buf)} bytes is shorter than its header")
+    total, count, compressed = PACKET_HEADER.unpack_from(buf, 0)
+    if total != len(buf):
+        raise ProtocolError(f"packet says {total} bytes, holds {len(buf)}")
+    if compressed:
+        raise ProtocolError(f"compressed packets are not supported (flag {compressed})")
+    if count < 0 or count * MIN_MSG_BYTES > total - PACKET_HEADER.size:
+        raise ProtocolError(f"{count} messages cannot fit in a packet of {total} bytes")
+    msgs, pos = [], PACKET_HEADER.size
+    for _ in range(count):
+        m, pos = decode_msg(buf, pos, total)
+        msgs.append(m)
+    return msgs
+
+
+class PacketReader:
+    """Reassembles packets from a byte stream.
+
+    Parameters
+    ----------
+    max_packet:
+        Largest packet accepted (bytes).
+    """
+
+    def __init__(self, max_packet: int = MAX_PACKET_BYTES) -> None:
+        self.max_packet = int(max_packet)
+        self._buf = bytearray()
+
+    def feed(self, data: bytes) -> list[list[MoosMsg]]:
+        """Add ``data``; returns the packets completed by it, each a list of messages.
+
+        Raises
+        ------
+        ProtocolError
+            The stream cannot be MOOS (the reader is then unusable: drop the connection).
+        """
+        self._buf += data
+        out = []
+        buf = self._buf
+        pos = 0
+        with memoryview(buf) as view:  # released before the buffer is trimmed
+            while len(buf) - pos >= 4:
+                (total,) = _INT.unpack_from(buf, pos)
+                if total < PACKET_HEADER.size or total > self.max_packet:
+                    raise ProtocolError(f"packet length {total} (from {PACKET_HEADER.size} "
+                                        f"to {self.max_packet} bytes)")
+                if len(buf) - pos < total:
+                    break
+                out.append(decode_packet(view[pos:pos + total]))
+                pos += total
+        if pos:
+            del buf[:pos]
+        return out
+
+    @property
+    def pending(self) -> int:
+        """Bytes received that do not yet make a whole packet."""
+        return len(self._buf)
+
+
+def finite_or(x: float, default: float) -> float:
+    """``x`` if finite, else ``default`` (for times from the peer)."""
+    return x if math.isfinite(x) else default
