@@ -27,6 +27,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("sysid", "apps.commands.sysid", "fit plane models to recorded step missions"),
     ("design", "apps.commands.design", "closed-loop analysis and gain tuning"),
     ("interface", "apps.commands.interface", "the apps' bus variables (type, units, example)"),
+    ("bridge", "apps.commands.bridge", "bridges to other buses: `auv bridge moos` (a MOOSDB)"),
     ("forward-design", "apps.commands.forward_design", "the whole design loop: steps, fit, tune, compare"),  # noqa: E501
 ]
 

@@ -98,6 +98,8 @@ class App:
         self._last_appcast = -1e18
         #: Wall-clock epoch (s) of community time 0 (set by :func:`run_app`).
         self.time_origin = time.time()
+        #: The real-time clock's warp (community s per wall s; set by :func:`run_app`).
+        self.warp = 1.0
 
     # -- hooks ---------------------------------------------------------------------------
     @classmethod
@@ -314,7 +316,7 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
                        frame_mode=args.clock == "lockstep", period=period) as com:
             app = cls(config, com, name)
             if real is not None:
-                app.time_origin = real.origin
+                app.time_origin, app.warp = real.origin, real.warp
             elif args.time_origin is not None:
                 app.time_origin = args.time_origin
             try:

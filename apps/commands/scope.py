@@ -1,5 +1,8 @@
 """``auv scope [PATTERN]``: a live table of variables, value, source, time and age (MOOS uXMS).
 
+The source reads ``src:aux`` when the post has an auxiliary source (as pLogger writes it): a
+value relayed by the MOOS bridge shows the bridge and the MOOS client it came from.
+
 Age is the community time of the newest message seen minus the variable's time, so it reads
 the same in a lockstep, warped or real-time run. ``--once`` prints one table and exits.
 """
@@ -32,10 +35,11 @@ def format_table(latest: dict, counts: dict, width: int = 40) -> str:
     rows = [f"{'VARIABLE':<22} {'VALUE':<{width}} {'SOURCE':<14} {'TIME':>10} {'AGE':>7} {'N':>6}"]
     for name in sorted(latest):
         m = latest[name]
+        src = f"{m.source}:{m.aux}" if m.aux else m.source  # MOOS's src:aux (a bridge's origin)
         v = f"{m.value:.6g}" if m.kind == "D" else (
             f"<{len(m.value)} bytes>" if m.kind == "B" else m.value)
         v = v if len(v) <= width else v[: width - 3] + "..."
-        rows.append(f"{name:<22} {v:<{width}} {m.source:<14} {m.time:>10.2f} "
+        rows.append(f"{name:<22} {v:<{width}} {src:<14} {m.time:>10.2f} "
                     f"{now - m.time:>7.2f} {counts.get(name, 0):>6}")
     return "\n".join(rows)
 

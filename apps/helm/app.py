@@ -13,13 +13,24 @@ ALLSTOP for as long as the cause lasts, and the plan goes on when the app is bac
 app) or navigation is fresh. In ALLSTOP the helm posts thrust 0, every loop off, rudder and
 elevator 0 (the positive buoyancy brings the vehicle up) every tick; the reason is posted as
 HELM_ALLSTOP, and HELM_ALLSTOP = "cleared" when it ends.
+
+In an ``external`` leg the goals come from someone else (a MOOS-IvP helm through the MOOS
+bridge): the helm posts no DESIRED_HEADING/DEPTH/THRUST, only the loop enables, and the
+controllers follow the goals on the bus. The safety stays the helm's: a goal from outside
+older than the leg's ``stale_s`` (or never received), or a DESIRED_DEPTH beyond
+``max_depth_m``, is an all-stop for as long as it lasts. While the helm is in ALLSTOP it
+answers every DESIRED_THRUST from outside at once with 0, stamped just after it, so the
+simulator (which takes the newest command) stays stopped although the outside goes on
+posting.
 """
 
 from __future__ import annotations
 
+import math
+import threading
 from dataclasses import dataclass, field
 
-from apps.helm.plan import Command, Sequencer, parse_plan
+from apps.helm.plan import EXTERNAL_GOALS, Command, External, Sequencer, parse_plan
 from bus.app import App, BaseConfig, Interface, VarSpec
 
 
@@ -54,6 +65,12 @@ class HelmApp(App):
         subscribes=(
             VarSpec("NAV_DEPTH", "double", "m", 4.0, "for settling, safety and staleness"),
             VarSpec("NAV_HEADING", "double", "deg", 280.0, "for settling"),
+            VarSpec("DESIRED_HEADING", "double", "deg", 300.0,
+                    "from outside, in external legs (checked for staleness)"),
+            VarSpec("DESIRED_DEPTH", "double", "m", 5.0,
+                    "from outside, in external legs (staleness, max depth)"),
+            VarSpec("DESIRED_THRUST", "double", "%", 58.0,
+                    "from outside, in external legs (staleness; answered with 0 in ALLSTOP)"),
         ),
         publishes=(
             VarSpec("DESIRED_HEADING", "double", "deg", 280.0, "heading goal"),
@@ -88,8 +105,45 @@ class HelmApp(App):
         self.lost_at: dict[str, float] = {}
         self.register("NAV_DEPTH")
         self.register("NAV_HEADING")
+        #: external legs: the newest goal from outside, name -> (value, community time)
+        self.outside: dict[str, tuple[float, float]] = {}
+        self._lock = threading.Lock()  # outside goals arrive on the bus's thread
+        if any(isinstance(leg, External) for leg in self.config.plan):
+            for name in EXTERNAL_GOALS:
+                self.register(name, callback=self.on_goal)
         if self.config.required_apps:
             self.community.watch_alive(self._on_alive)
+
+    def notify(self, name: str, value, aux: str = "") -> bool:
+        with self._lock:
+            return super().notify(name, value, aux)
+
+    def on_goal(self, m) -> None:
+        """A goal posted by someone else (bus thread): keep the newest; in ALLSTOP, answer
+        a thrust at once with 0, stamped just after it."""
+        if m.source == self.name:
+            return
+        if m.kind != "D":
+            self.community.stats["rejected_goal_type"] += 1
+            return
+        with self._lock:
+            if m.time >= self.outside.get(m.name, (0.0, -math.inf))[1]:
+                self.outside[m.name] = (float(m.value), m.time)
+            if m.name == "DESIRED_THRUST" and self.state == "ALLSTOP" and m.value != 0.0:
+                self.community.notify("DESIRED_THRUST", 0.0,
+                                      math.nextafter(max(m.time, self.t), math.inf))
+
+    def _external_problem(self, t: float, leg: External) -> str | None:
+        """Why the goals from outside cannot be flown now (None: they can)."""
+        with self._lock:
+            goals = dict(self.outside)
+        for name in EXTERNAL_GOALS:
+            if name not in goals or t - goals[name][1] > leg.stale_s:
+                return f"goals stale: no {name} from outside for more than {leg.stale_s:g} s"
+        depth = goals["DESIRED_DEPTH"][0]
+        if depth > self.config.max_depth_m:
+            return f"goal DESIRED_DEPTH {depth:g} m beyond max_depth_m {self.config.max_depth_m:g}"
+        return None
 
     def _on_alive(self, app: str, alive: bool, _t: float) -> None:
         if app in self.config.required_apps:  # acted on in iterate (main thread)
@@ -139,7 +193,8 @@ class HelmApp(App):
                 self.notify("DESIRED_HEADING", cmd.heading_deg)
             if cmd.depth_m is not None:
                 self.notify("DESIRED_DEPTH", cmd.depth_m)
-        self.notify("DESIRED_THRUST", cmd.thrust_pct)
+        if not cmd.external:
+            self.notify("DESIRED_THRUST", cmd.thrust_pct)
         self.notify("HEADING_CONTROL", _b(cmd.heading_control))
         self.notify("DEPTH_CONTROL", _b(cmd.depth_control))
         self.notify("PITCH_CONTROL", _b(cmd.pitch_control))
@@ -170,13 +225,17 @@ class HelmApp(App):
             self._all_stop(f"depth {self.nav['NAV_DEPTH']:.2f} m beyond max_depth_m "
                            f"{c.max_depth_m:g}", latch=True)
             return
-        self._clear()
         was_done = self.seq.done
         cmd = self.seq.update(t, self.nav)
         for e in cmd.events:
             self.notify("SYSID_STEP", e)
         if cmd.leg_started:
             self.notify("HELM_LEG", cmd.leg_started)
+        problem = self._external_problem(t, self.seq.leg) if cmd.external else None
+        if problem:
+            self._all_stop(problem, latch=False)
+            return
+        self._clear()
         if cmd.done:
             self._set_state("DONE")
             self._post(cmd, goals=False)

@@ -15,6 +15,9 @@ Legs (``leg:`` names the kind; goals left out keep the previous leg's):
                 the vehicle up; until depth < ``until_depth_m`` (default 0.2) or ``duration_s``
 ``bench``       tailcone bench test (§7.1): heading and pitch loops on, pitch held at
                 ``pitch_deg``, depth loop off, for ``duration_s``
+``external``    the goals come from someone else (a MOOS-IvP helm through the MOOS bridge): the
+                helm posts no DESIRED_HEADING/DEPTH/THRUST, the loops follow those on the bus,
+                for ``duration_s``; all-stop while any of the three is older than ``stale_s``
 =============== ================================================================================
 
 :class:`Sequencer` turns (time, navigation) into a :class:`Command` for each helm tick, with the
@@ -119,9 +122,30 @@ class Bench(Goals):
     duration_s: float = field(default=60.0, metadata={"range": (0.0, 1e6), "units": "s"})
 
 
+@dataclass(frozen=True)
+class External(Goals):
+    """Goals from outside: loops on, none of the helm's own goals or thrust."""
+
+    leg: str = "external"
+    duration_s: float = field(default=60.0, metadata={"range": (0.0, 1e6), "units": "s"})
+    stale_s: float = field(default=2.0, metadata={
+        "range": (0.05, 600.0), "units": "s",
+        "help": "all-stop while a goal from outside is older than this"})
+
+    def __post_init__(self) -> None:
+        given = [k for k in ("heading_deg", "depth_m", "thrust_pct")
+                 if getattr(self, k) is not None]
+        if given:
+            raise ValueError(f"external takes its goals from the bus; {', '.join(given)} "
+                             "cannot be set here")
+
+
+#: The goals an ``external`` leg takes from the bus.
+EXTERNAL_GOALS = ("DESIRED_HEADING", "DESIRED_DEPTH", "DESIRED_THRUST")
+
 LEG_KINDS: dict[str, type] = {"bench": Bench, "hold": Hold, "rudder_step": RudderStep,
                               "elevator_step": ElevatorStep, "thrust": Thrust,
-                              "pitch_up": PitchUp, "surface": Surface}
+                              "pitch_up": PitchUp, "surface": Surface, "external": External}
 
 
 def parse_plan(items: Any, source: str = "plan", path: tuple = ()) -> tuple:
@@ -158,6 +182,8 @@ class Command:
     events: list[str] = field(default_factory=list)
     leg_started: str | None = None
     done: bool = False
+    #: An ``external`` leg: post neither goals nor thrust (someone else does).
+    external: bool = False
 
 
 #: Tolerance of time comparisons (s): ticks are sums of floats.
@@ -274,4 +300,7 @@ class Sequencer:
             cmd.depth_control = cmd.pitch_control = False
             cmd.thrust_pct = 0.0
             cmd.elevator_deg = 0.0
+        elif isinstance(leg, External):
+            cmd.external = True
+            cmd.heading_deg = cmd.depth_m = None
         return cmd

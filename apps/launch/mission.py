@@ -40,6 +40,7 @@ APP_KINDS = {
     "pitch": "apps.pitch.app:PitchApp",
     "depth": "apps.depth.app:DepthApp",
     "logger": "apps.logger.app:LoggerApp",
+    "moosbridge": "apps.moosbridge.app:MoosBridgeApp",
 }
 CONTROLLERS = ("heading", "pitch", "depth")
 MISSIONS_DIR = Path(__file__).resolve().parents[2] / "missions"
@@ -292,6 +293,12 @@ def load_mission(name_or_path: str, overrides: list[str] = ()) -> Mission:
             raw.setdefault("gains", top.gains)
         if kind == "sim":
             raw.setdefault("seed", top.seed)
+        clocks = getattr(cls, "CLOCKS", ("lockstep", "real"))
+        if top.clock.mode not in clocks:  # e.g. the MOOS bridge: a MOOSDB has no lockstep
+            why = getattr(importlib.import_module(cls.__module__), "LOCKSTEP_REFUSAL", "")
+            raise fail(ConfigError(f"apps.{name}: {kind} runs with the {' or '.join(clocks)} "
+                                   f"clock, not {top.clock.mode}" + (f": {why}" if why else ""),
+                                   ("clock", "mode")))
         try:
             cfg = from_mapping(cls.Config, raw, f"apps.{name}", at)
             cls.check_config(cfg)

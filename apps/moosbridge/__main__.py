@@ -1,0 +1,6 @@
+"""``python -m apps.moosbridge``: run the MOOS bridge (``auv bridge moos`` is the short form)."""
+
+from apps.moosbridge.app import MoosBridgeApp
+from bus.app import main_for
+
+main_for(MoosBridgeApp)
