@@ -79,7 +79,7 @@ class Recorder(App):
         for m in msgs:
             v = m.value.hex() if isinstance(m.value, bytes) else m.value
             self.f.write(json.dumps({"t": m.time, "name": m.name, "v": v, "k": m.kind,
-                                     "src": m.source, "at": self.t}) + "\n")
+                                     "src": m.source, "aux": m.aux, "at": self.t}) + "\n")
 
     def iterate(self, t: float) -> None:
         self.f.write(json.dumps({"stats": dict(self.community.stats), "at": t}) + "\n")

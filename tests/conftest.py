@@ -12,6 +12,7 @@ import uuid
 from pathlib import Path
 
 import pytest
+from moosdb import moos_bin, moosdb  # noqa: F401  (fixtures of the tests marked moos)
 
 ROOT = Path(__file__).resolve().parents[1]
 BUSAPPS = str(ROOT / "tests" / "busapps.py")

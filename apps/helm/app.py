@@ -27,7 +27,6 @@ posting.
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import dataclass, field
 
 from apps.helm.plan import EXTERNAL_GOALS, Command, External, Sequencer, parse_plan
@@ -105,38 +104,36 @@ class HelmApp(App):
         self.lost_at: dict[str, float] = {}
         self.register("NAV_DEPTH")
         self.register("NAV_HEADING")
-        #: external legs: the newest goal from outside, name -> (value, community time)
+        #: external legs: the newest goal from outside, name -> (value, community time);
+        #: written on the bus's thread (one dict store each), read in iterate
         self.outside: dict[str, tuple[float, float]] = {}
-        self._lock = threading.Lock()  # outside goals arrive on the bus's thread
         if any(isinstance(leg, External) for leg in self.config.plan):
             for name in EXTERNAL_GOALS:
                 self.register(name, callback=self.on_goal)
         if self.config.required_apps:
             self.community.watch_alive(self._on_alive)
 
-    def notify(self, name: str, value, aux: str = "") -> bool:
-        with self._lock:
-            return super().notify(name, value, aux)
-
     def on_goal(self, m) -> None:
-        """A goal posted by someone else (bus thread): keep the newest; in ALLSTOP, answer
-        a thrust at once with 0, stamped just after it."""
+        """A goal posted by someone else (the bus's thread): keep the newest; in ALLSTOP,
+        answer a thrust at once with 0, stamped just after it.
+
+        No lock is taken here: this runs on Zenoh's thread, and a lock also held by the main
+        thread around a post (which may wait for that same thread) would deadlock the app.
+        """
         if m.source == self.name:
             return
         if m.kind != "D":
             self.community.stats["rejected_goal_type"] += 1
             return
-        with self._lock:
-            if m.time >= self.outside.get(m.name, (0.0, -math.inf))[1]:
-                self.outside[m.name] = (float(m.value), m.time)
-            if m.name == "DESIRED_THRUST" and self.state == "ALLSTOP" and m.value != 0.0:
-                self.community.notify("DESIRED_THRUST", 0.0,
-                                      math.nextafter(max(m.time, self.t), math.inf))
+        if m.time >= self.outside.get(m.name, (0.0, -math.inf))[1]:
+            self.outside[m.name] = (float(m.value), m.time)
+        if m.name == "DESIRED_THRUST" and self.state == "ALLSTOP" and m.value != 0.0:
+            self.community.notify("DESIRED_THRUST", 0.0,
+                                  math.nextafter(max(m.time, self.t), math.inf))
 
     def _external_problem(self, t: float, leg: External) -> str | None:
         """Why the goals from outside cannot be flown now (None: they can)."""
-        with self._lock:
-            goals = dict(self.outside)
+        goals = dict(self.outside)
         for name in EXTERNAL_GOALS:
             if name not in goals or t - goals[name][1] > leg.stale_s:
                 return f"goals stale: no {name} from outside for more than {leg.stale_s:g} s"

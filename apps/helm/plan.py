@@ -235,6 +235,8 @@ class Sequencer:
         g = self.goals
         cmd.leg_started = (f"index={i + 1},leg={leg.leg},heading_deg={g.heading_deg},"
                            f"depth_m={g.depth_m},thrust_pct={g.thrust_pct}")
+        if isinstance(leg, External):
+            cmd.leg_started = f"index={i + 1},leg=external,goals=bus,stale_s={leg.stale_s:g}"
         if isinstance(leg, (RudderStep, ElevatorStep)):
             plane = "yaw" if isinstance(leg, RudderStep) else "pitch"
             self.step_count[plane] += 1

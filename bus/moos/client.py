@@ -214,6 +214,9 @@ class MoosClient:
             try:
                 sock = self._handshake(reader)
             except (OSError, P.ProtocolError, ValueError) as exc:
+                self.stats["handshake_failures"] += 1
+                if isinstance(exc, P.ProtocolError):
+                    self.stats["protocol_errors"] += 1
                 self._note_failure(f"cannot connect to {self.host}:{self.port}: {exc}")
                 if self._stop.wait(delay):
                     break

@@ -1,0 +1,128 @@
+"""A real MOOSDB and the foreign ``moos-client`` for the tests marked ``moos``.
+
+The session fixture :func:`moos_bin` builds MOOSDB, ``umm`` and ``moos-client`` from the vendored
+core-moos source with ``../shared/tools/build-moosdb`` (cached after the first build), so the
+README's test command needs nothing else. Where ``../shared`` is missing (a clone on its own)
+the MOOS tests skip with that reason; where it exists, a failed build fails them.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import socket
+import subprocess
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+
+SHARED = Path(__file__).parents[1] / ".." / "shared"
+BUILD = SHARED / "tools" / "build-moosdb"
+MAIL = re.compile(r"^MAIL (\S+) (\S+) (\S+) ([DSB]) (.*)$")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def moos_bin() -> Path:
+    """The folder of MOOSDB and moos-client (built on first use)."""
+    if not BUILD.exists():
+        pytest.skip(f"no {BUILD} (the shared folder beside this clone): the MOOS tests need "
+                    "it to build a real MOOSDB")
+    r = subprocess.run([str(BUILD)], capture_output=True, text=True, timeout=1200)
+    if r.returncode != 0 or not r.stdout.strip():
+        pytest.fail(f"build-moosdb failed ({r.returncode}): {r.stderr[-3000:]}")
+    return Path(r.stdout.strip().splitlines()[-1])
+
+
+class MoosDB:
+    """One MOOSDB process on a free port, started and stopped (by PID) by the test."""
+
+    def __init__(self, bin_dir: Path, tmp: Path, warp: float = 1.0) -> None:
+        self.bin, self.tmp, self.warp = bin_dir, tmp, warp
+        self.port = _free_port()
+        self.community = "m" + uuid.uuid4().hex[:8]
+        self.proc: subprocess.Popen | None = None
+        self.clients: list[subprocess.Popen] = []
+        self.starts = 0
+
+    def start(self, timeout: float = 10.0) -> MoosDB:
+        """Start (or restart) the MOOSDB and wait until it accepts connections."""
+        self.starts += 1
+        log = open(self.tmp / f"moosdb-{self.starts}.log", "w")  # noqa: SIM115
+        argv = [str(self.bin / "MOOSDB"), f"--moos_port={self.port}",
+                f"--moos_community={self.community}", "--moos_suicide_disable",
+                f"--audit_port={_free_port()}", "--moos_no_colour"]
+        if self.warp != 1.0:
+            argv.append(f"--moos_time_warp={self.warp}")
+        self.proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, cwd=self.tmp)
+        log.close()
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"MOOSDB exited with {self.proc.returncode}")
+            try:
+                with socket.create_connection(("127.0.0.1", self.port), timeout=0.2):
+                    return self
+            except OSError:
+                time.sleep(0.02)
+        raise RuntimeError("MOOSDB did not listen")
+
+    def kill(self) -> None:
+        """SIGKILL the MOOSDB (a crash) and wait for it."""
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(5)
+
+    def client(self, *args: str, name: str = "moos-client", seconds: float = 5.0,
+               rate: float = 5.0) -> subprocess.Popen:
+        """Start the foreign ``moos-client`` (posts at ``rate`` Hz, prints its mail)."""
+        out = open(self.tmp / f"{name}-{len(self.clients)}.out", "w")  # noqa: SIM115
+        p = subprocess.Popen([str(self.bin / "moos-client"), "--host", "127.0.0.1", "--port",
+                              str(self.port), "--name", name, "--seconds", str(seconds),
+                              "--rate", str(rate), *args], stdout=out,
+                             stderr=subprocess.STDOUT)
+        p.out_path = out.name  # type: ignore[attr-defined]
+        out.close()
+        self.clients.append(p)
+        return p
+
+    def stop(self) -> None:
+        """Stop the clients and the MOOSDB started here."""
+        for p in [*self.clients, self.proc]:
+            if p is not None and p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+                try:
+                    p.wait(5)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
+
+
+def mail_of(client: subprocess.Popen) -> list[tuple[str, str, float, str, str]]:
+    """The ``MAIL`` lines a moos-client printed so far: (name, source, time, kind, value)."""
+    rows = []
+    for line in Path(client.out_path).read_text(errors="replace").splitlines():
+        m = MAIL.match(line)
+        if m:
+            rows.append((m[1], m[2], float(m[3]), m[4], m[5]))
+    return rows
+
+
+def connected(client: subprocess.Popen) -> bool:
+    """True once the moos-client has printed CONNECTED."""
+    return "CONNECTED" in Path(client.out_path).read_text(errors="replace")
+
+
+@pytest.fixture
+def moosdb(moos_bin, tmp_path):
+    """A running MOOSDB on a free port (stopped at the end, with its moos-clients)."""
+    db = MoosDB(moos_bin, tmp_path).start()
+    yield db
+    db.stop()
