@@ -150,10 +150,12 @@ def encode_double(v: float, t: float, src_json: str, seq: int) -> bytes:
 
 def encode(msg: Message) -> bytes:
     """Encode ``msg`` as JSON payload bytes (NaN/inf are written as ``NaN``/``Infinity``)."""
-    if msg.kind == "D" and not msg.aux:
+    if msg.kind == "D":
         v = float(msg.value)
         if math.isfinite(v) and math.isfinite(msg.time):  # fast path: the common case
-            return encode_double(v, float(msg.time), json_text(msg.source), msg.seq)
+            body = encode_double(v, float(msg.time), json_text(msg.source), msg.seq)
+            # with aux (a relayed post): the same bytes json.dumps gives, without its cost
+            return body[:-1] + b',"aux":%s}' % json_text(msg.aux).encode() if msg.aux else body
     if msg.kind == "B":
         v: object = base64.b64encode(bytes(msg.value)).decode("ascii")
     elif msg.kind == "D":

@@ -3,6 +3,7 @@ code, no MOOSDB (the real one is in test_moos_client.py and test_moos_bridge_pro
 
 from __future__ import annotations
 
+import json
 import math
 import struct
 import time
@@ -60,6 +61,29 @@ def test_round_trip_of_random_messages_split_anywhere():
     assert reader.pending == 0
     assert got == msgs
     assert [m.value for m in got] == [m.value for m in msgs]
+    for head in (1, 2, 3, 4, 5, 9, 60):  # a few bytes, then all the rest at once
+        reader = P.PacketReader()
+        assert reader.feed(stream[:head]) == [] and reader.pending == head
+        assert [m for p in reader.feed(stream[head:]) for m in p] == msgs
+        assert reader.pending == 0
+
+
+def test_relayed_doubles_with_aux_encode_as_json_dumps_would():
+    """bus.wire's quick path for a double with aux (every post the bridge relays) gives the
+    very bytes of the general encoder."""
+    import json
+
+    from bus import wire
+
+    rng = np.random.default_rng(5)
+    for _ in range(500):
+        aux = "".join(chr(c) for c in rng.integers(0x20, 0x3000, int(rng.integers(1, 12))))
+        m = wire.Message("X", float(rng.normal() * 10.0 ** rng.integers(-5, 15)), "D",
+                         float(rng.uniform(-1e6, 1e9)), "moosbridge", aux,
+                         int(rng.integers(0, 10**9)))
+        obj = {"v": m.value, "k": "D", "t": m.time, "src": m.source, "seq": m.seq, "aux": aux}
+        assert wire.encode(m) == json.dumps(obj, separators=(",", ":")).encode()
+        assert wire.decode(m.name, wire.encode(m), 0.0) == m
 
 
 def test_trailing_bytes_of_a_longer_message_are_skipped():
@@ -184,3 +208,46 @@ def test_time_map_round_trip_and_rates(warp, moos_warp, skew):
     # community time 0 is the origin on the wall clock
     np.testing.assert_allclose((tm.to_moos(0.0) - skew) / moos_warp, origin, rtol=1e-12)
     assert math.isfinite(tm.to_community(0.0))
+
+
+def test_bridge_command_line_becomes_the_apps():
+    import argparse
+
+    from apps.commands.bridge import add_arguments, app_argv
+
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    args = p.parse_args(["moos", "--server", "10.0.0.2:9001", "--community", "c1", "--port",
+                         "7000", "--to-moos", "NAV_*", "APPCAST->CARIBOU_APPCAST",
+                         "--from-moos", "DESIRED_*@0.2", "--warp", "4", "--connect", "tcp/a:1"])
+    argv = app_argv(args)
+    cfg = json.loads(argv[argv.index("--config-json") + 1])
+    assert cfg == {"server": "10.0.0.2:9001", "to_moos": ["NAV_*", "APPCAST->CARIBOU_APPCAST"],
+                   "from_moos": ["DESIRED_*@0.2"]}
+    assert argv[:argv.index("--config-json")] == ["--community", "c1", "--port", "7000",
+                                                  "--connect", "tcp/a:1", "--warp", "4.0"]
+
+
+def test_lockstep_is_refused_by_the_mission_with_file_and_line():
+    from apps.launch.mission import MissionError, load_mission
+
+    with pytest.raises(MissionError, match=r"-D clock.mode: apps.moosbridge: moosbridge runs "
+                                           r"with the real clock, not lockstep: a MOOSDB has no "
+                                           r"lockstep clock"):
+        load_mission("moos_heading_change", ["clock.mode=lockstep"])
+    m = load_mission("moos_heading_change", ["clock.warp=5"])
+    assert m.clock.mode == "real" and "moosbridge" in [a.name for a in m.apps]
+
+
+@pytest.mark.process
+def test_lockstep_is_refused_by_the_app(community, port):
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    r = subprocess.run([sys.executable, "-m", "apps.moosbridge", "--clock", "lockstep",
+                        "--community", community, "--port", str(port)],
+                       capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert r.returncode == 2
+    assert "moosbridge: error: moosbridge: a MOOSDB has no lockstep clock" in r.stderr

@@ -6,6 +6,9 @@
   posted message counts, each app's memory growth, the warnings raised.
 - ``auv bench mission [NAME] [--json]``: lockstep real-time factor of a mission with every app a
   process (whole run, and the running part without start-up and shutdown).
+- ``auv bench moos [--json]``: one-way latency and loss MOOS client → MOOSDB → MOOS bridge →
+  Zenoh app beside MOOS client → MOOSDB → MOOS client, at 1 kHz and in a burst
+  (:mod:`apps.moosbridge.bench`).
 """
 
 from __future__ import annotations
@@ -30,6 +33,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     k = sub.add_parser("soak", help="a long lockstep mission: logged vs posted, memory growth")
     k.add_argument("--hours", type=float, default=2.0, help="mission time (h)")
     k.add_argument("--json", action="store_true", help="print one JSON object")
+    o = sub.add_parser("moos", help="MOOS bridge latency and loss beside the MOOS baseline "
+                                    "(a real MOOSDB)")
+    o.add_argument("--json", action="store_true", help="print one JSON object")
+    o.add_argument("--rate", type=float, default=1000.0, help="messages per second (Hz)")
+    o.add_argument("--count", type=int, default=5000, help="messages at that rate")
+    o.add_argument("--burst", type=int, default=10_000, help="messages in the burst")
+    o.add_argument("--moos-bin", default=None, metavar="DIR", help="folder of MOOSDB")
     s = sub.add_parser("sim", help="real-time factor of the nonlinear simulator")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per run")
@@ -82,6 +92,10 @@ def run(args: argparse.Namespace) -> int:
         res = run_bench(round_trips=args.round_trips, burst=args.burst, progress=not args.json)
     elif args.what == "mission":
         res = _bench_mission(args.name)
+    elif args.what == "moos":
+        from apps.moosbridge.bench import run_bench as run_moos
+
+        res = run_moos(args.rate, args.count, args.burst, args.moos_bin, progress=not args.json)
     elif args.what == "soak":
         from apps.commands.soak import run_soak
 

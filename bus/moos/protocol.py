@@ -131,22 +131,22 @@ def notify_msg(key: str, value: float | str | bytes, time: float, source: str,
     return MoosMsg(NOTIFY, key, DOUBLE, float(value), b"", time, source, aux, "", -1.0, msg_id)
 
 
-def _string(buf: memoryview, pos: int, end: int, what: str) -> tuple[bytes, int]:
+def _string(buf: bytes, pos: int, end: int, what: str) -> tuple[bytes, int]:
     if pos + 4 > end:
         raise ProtocolError(f"{what}: truncated length at byte {pos}")
     (n,) = _INT.unpack_from(buf, pos)
     pos += 4
     if n < 0 or pos + n > end:
         raise ProtocolError(f"{what}: length {n} at byte {pos - 4} runs past the message end")
-    return bytes(buf[pos:pos + n]), pos + n
+    return buf[pos:pos + n], pos + n
 
 
 def _name(b: bytes) -> str:
     return b.decode("utf-8", "replace")
 
 
-def decode_msg(buf: memoryview, pos: int, end: int) -> tuple[MoosMsg, int]:
-    """The message starting at ``pos`` (not beyond ``end``) and the position after it.
+def decode_msg(buf: bytes, pos: int, end: int) -> tuple[MoosMsg, int]:
+    """The message starting at ``pos`` of ``buf`` (not beyond ``end``) and the position after.
 
     Raises
     ------
@@ -174,27 +174,36 @@ def decode_msg(buf: memoryview, pos: int, end: int) -> tuple[MoosMsg, int]:
     return m, stop  # the declared length governs (as libMOOS): trailing bytes are skipped
 
 
-def decode_packet(data: bytes | memoryview) -> list[MoosMsg]:
-    """The messages of one whole packet (``data`` holds exactly the packet)."""
-    buf = memoryview(data)
-    if len(buf) < PACKET_HEADER.size:
-        raise ProtocolError(f"packet of {len(buf)} bytes is shorter than its header")
-    total, count, compressed = PACKET_HEADER.unpack_from(buf, 0)
-    if total != len(buf):
-        raise ProtocolError(f"packet says {total} bytes, holds {len(buf)}")
+def _packet_at(buf: bytes, pos: int, total: int) -> list[MoosMsg]:
+    """The messages of the packet of ``total`` bytes at ``pos`` (its length already checked)."""
+    _total, count, compressed = PACKET_HEADER.unpack_from(buf, pos)
     if compressed:
         raise ProtocolError(f"compressed packets are not supported (flag {compressed})")
     if count < 0 or count * MIN_MSG_BYTES > total - PACKET_HEADER.size:
         raise ProtocolError(f"{count} messages cannot fit in a packet of {total} bytes")
-    msgs, pos = [], PACKET_HEADER.size
+    msgs, p, end = [], pos + PACKET_HEADER.size, pos + total
     for _ in range(count):
-        m, pos = decode_msg(buf, pos, total)
+        m, p = decode_msg(buf, p, end)
         msgs.append(m)
     return msgs
 
 
+def decode_packet(data: bytes) -> list[MoosMsg]:
+    """The messages of one whole packet (``data`` holds exactly the packet)."""
+    data = bytes(data)
+    if len(data) < PACKET_HEADER.size:
+        raise ProtocolError(f"packet of {len(data)} bytes is shorter than its header")
+    (total,) = _INT.unpack_from(data, 0)
+    if total != len(data):
+        raise ProtocolError(f"packet says {total} bytes, holds {len(data)}")
+    return _packet_at(data, 0, total)
+
+
 class PacketReader:
     """Reassembles packets from a byte stream.
+
+    Bytes of an unfinished packet wait in a buffer until the packet's declared length has
+    arrived (a large packet in many reads is copied once, not once per read).
 
     Parameters
     ----------
@@ -205,6 +214,14 @@ class PacketReader:
     def __init__(self, max_packet: int = MAX_PACKET_BYTES) -> None:
         self.max_packet = int(max_packet)
         self._buf = bytearray()
+        self._need = 4  # bytes the buffer must hold before a packet can complete
+
+    def _length(self, data: bytes, pos: int) -> int:
+        (total,) = _INT.unpack_from(data, pos)
+        if total < PACKET_HEADER.size or total > self.max_packet:
+            raise ProtocolError(f"packet length {total} (from {PACKET_HEADER.size} to "
+                                f"{self.max_packet} bytes)")
+        return total
 
     def feed(self, data: bytes) -> list[list[MoosMsg]]:
         """Add ``data``; returns the packets completed by it, each a list of messages.
@@ -214,22 +231,25 @@ class PacketReader:
         ProtocolError
             The stream cannot be MOOS (the reader is then unusable: drop the connection).
         """
-        self._buf += data
-        out = []
         buf = self._buf
-        pos = 0
-        with memoryview(buf) as view:  # released before the buffer is trimmed
-            while len(buf) - pos >= 4:
-                (total,) = _INT.unpack_from(buf, pos)
-                if total < PACKET_HEADER.size or total > self.max_packet:
-                    raise ProtocolError(f"packet length {total} (from {PACKET_HEADER.size} "
-                                        f"to {self.max_packet} bytes)")
-                if len(buf) - pos < total:
-                    break
-                out.append(decode_packet(view[pos:pos + total]))
-                pos += total
-        if pos:
-            del buf[:pos]
+        if buf:
+            buf += data
+            if self._need == 4 and len(buf) >= 4:
+                self._need = self._length(buf, 0)
+            if len(buf) < self._need:
+                return []
+            data = bytes(buf)
+            buf.clear()
+        out, pos, n = [], 0, len(data)
+        while n - pos >= 4:
+            total = self._length(data, pos)
+            if n - pos < total:
+                break
+            out.append(_packet_at(data, pos, total))
+            pos += total
+        if pos < n:
+            buf += data[pos:]
+            self._need = self._length(buf, 0) if len(buf) >= 4 else 4
         return out
 
     @property
