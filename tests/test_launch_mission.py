@@ -24,7 +24,8 @@ def test_the_thesis_missions_are_all_there():
 def test_every_mission_validates(name):
     m = load_mission(name)
     kinds = {a.kind for a in m.apps}
-    assert kinds == {"sim", "helm", "heading", "pitch", "depth", "logger"}
+    assert kinds - {"moosbridge"} == {"sim", "helm", "heading", "pitch", "depth", "logger"}
+    assert ("moosbridge" in kinds) == (m.clock.mode == "real")  # moos_heading_change
     helm = next(a for a in m.apps if a.kind == "helm")
     assert len(helm.config.plan) >= 1
 

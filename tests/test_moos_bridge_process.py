@@ -59,9 +59,12 @@ def auv(*args: str, timeout: float = 30) -> subprocess.CompletedProcess:
 def test_values_cross_both_ways_with_type_time_source_and_no_echo(moosdb, procs, tmp_path):
     origin = time.time() - 100.0
     out = tmp_path / "rec.jsonl"
-    # the bridge alone first: the community's first member, as `auv bridge moos` run by hand
-    bridge = start_bridge(procs, moosdb.port, origin, to_moos=["POKED", "FX"],
-                          from_moos=["FX", "FS", "POKED", "PY_*->CAR_*"])
+    # `auv bridge moos` alone first: the community's first member, as when run by hand
+    bridge = procs.start(["-m", "apps.cli", "bridge", "moos", "--server",
+                          f"127.0.0.1:{moosdb.port}", "--to-moos", "POKED", "FX", "--from-moos",
+                          "FX", "FS", "POKED", "PY_*->CAR_*", "--warp", str(WARP),
+                          "--time-origin", str(origin), "--config-json",
+                          json.dumps({"appcast_interval": 0.5})])
     procs.busapp("recorder", "rec", json.dumps({
         "patterns": ["FX", "FS", "CAR_*", "POKED", "APPCAST"], "out": str(out)}))
     foreign = moosdb.client("--post", "FX=3.25", "--post", "FS:=a text, with commas",

@@ -23,6 +23,7 @@ import socket
 import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable, Iterable
 
 from bus.moos import protocol as P
@@ -234,10 +235,19 @@ class MoosClient:
                 self._link(True, f"connected to {self.host}:{self.port} "
                                  f"(community {self.community!r})")
                 if self.on_connect is not None:
-                    self.on_connect()
+                    try:
+                        self.on_connect()
+                    except Exception as exc:  # the link survives a bad hook
+                        self.stats["hook_errors"] += 1
+                        print(f"moos client {self.name}: on_connect failed: {exc!r}",
+                              file=sys.stderr)
                 self._read_loop(sock, reader)
             except (OSError, P.ProtocolError) as exc:
                 reason = str(exc) or type(exc).__name__
+            except Exception as exc:  # a bug here must not end the client: report, reconnect
+                self.stats["internal_errors"] += 1
+                reason = f"internal error: {exc!r}"
+                traceback.print_exc()
             finally:
                 self._up.clear()
                 self._sock = None
