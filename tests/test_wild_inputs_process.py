@@ -48,6 +48,8 @@ def garbage(value) -> list[bytes]:
 def test_garbage_on_every_input_is_rejected_and_output_unchanged(procs, community, port, kind):
     cls = app_class(kind)
     subs = [v.name for v in cls.INTERFACE.subscribes]
+    if kind == "helm":  # goals from outside are read in external legs only (test_helm_external)
+        subs = [s for s in subs if not s.startswith("DESIRED_")]
     assert set(subs) == set(GOOD[kind])
     p = procs.start(["-m", f"apps.{kind}", "--config-json", json.dumps(CONFIG[kind])],
                     name=kind)
