@@ -8,10 +8,10 @@ import json
 import pytest
 
 from apps import cli
-from vehicle.params import load_vehicle
+from vehicle.model.files import load_vehicle
 
 # A short search (a few generations): the plumbing, not the optimum (see
-# tests/test_vehicle_design_tune.py for the default search).
+# tests/test_design_tuner.py for the default search).
 QUICK = ["--maxiter", "4", "--popsize", "5", "--quiet"]
 
 

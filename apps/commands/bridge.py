@@ -23,7 +23,7 @@ NAME = "bridge"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """``auv bridge moos`` and its flags."""
-    from bus.app import common_arguments
+    from bus.process import common_arguments
 
     sub = p.add_subparsers(dest="kind", metavar="KIND", required=True)
     m = sub.add_parser("moos", help="relay variables between this community and a MOOSDB",
@@ -84,6 +84,6 @@ def app_argv(args: argparse.Namespace) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     """Run the bridge until SIGINT/SIGTERM."""
     from apps.moosbridge.app import MoosBridgeApp
-    from bus.app import run_app
+    from bus.process import run_app
 
     return run_app(MoosBridgeApp, app_argv(args))

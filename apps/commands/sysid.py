@@ -136,7 +136,8 @@ def _parse_fix(items: list[str]) -> dict:
 
 
 def _load(paths: list[str]) -> list[tuple[str, dict]]:
-    from bus.logs import LogError, load_log
+    from bus.logs import load_log
+    from bus.logs.types import LogError
     from vehicle.sysid.signals import Signal
 
     logs = []
@@ -206,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--delay-s {args.delay_s}: expected a latency within ±0.05 s")
     if args.prior_weight < 0 or (args.velocity_weight is not None and args.velocity_weight <= 0):
         raise UsageError("--prior-weight must be >= 0 and --velocity-weight > 0")
-    from apps.commands.model import pick, resolve_vehicle
+    from apps.commands.vehicles import pick, resolve_vehicle
     from vehicle.sysid.identify import Options, SysidError, identify
     from vehicle.sysid.report import to_json, to_text
 
@@ -251,7 +252,8 @@ def _set_name(base: str, U: float) -> str:
 
 
 def _write_sets(args, veh, ident) -> list[str]:
-    from vehicle.params import VehicleFileError, with_linear_set
+    from vehicle.model.files import with_linear_set
+    from vehicle.model.params import VehicleFileError
 
     names = []
     src = veh.path

@@ -1,0 +1,400 @@
+"""The stages of ``auv forward-design`` (see :mod:`apps.commands.forward_design`).
+
+:func:`pipeline` flies, fits, tunes and compares, writing the report folder as it goes, and
+returns the JSON document the command prints from. The tuning step goes through one function,
+:func:`tune_gains`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+from apps.commands.forward_design.missions import (
+    STEP_MISSIONS,
+    PipelineError,
+    approach_mean,
+    defines,
+    durations,
+    finite_or_none,
+    fly,
+    gains_dict,
+    largest_step,
+    load,
+    noise_levels,
+    signals,
+    split_set,
+    truth_overrides,
+)
+from apps.commands.forward_design.report import (
+    CLOSED_LOOP,
+    DEPTH_BAND_M,
+    HEADING_BAND_DEG,
+    markdown,
+    mission_figures,
+    plot_compare,
+)
+from apps.errors import UsageError
+from apps.jsonutil import jsonable as _jsonable
+
+__all__ = ["pipeline", "identify_planes", "tune_gains", "tune_worker", "worst_a1", "GOALS"]
+
+#: Scale of each figure for "which does A1 do worst": the §8 holding goals (heading 2°, depth
+#: 0.1 m; overshoots likewise), T11.1's pitch band of controller B (2.5°) and, for settling,
+#: the 60 s the thesis's mission legs allowed before a new goal (half a 120 s leg).
+#: A fit is adequate when its RMS rate error is at most this many times the rate noise
+#: (the threshold of H5's model-adequacy warning in :func:`vehicle.sysid.identify.identify`).
+ADEQUATE = 2.0
+GOALS = {"heading_band_deg": 2.0, "heading_rms_deg": 2.0, "pitch_band_deg": 2.5,
+         "pitch_rms_deg": 2.5, "depth_band_m": 0.1, "depth_rms_m": 0.1, "overshoot_deg": 2.0,
+         "overshoot_m": 0.1, "settling_s": 60.0}
+
+
+def _write_json(path: Path, doc: dict) -> Path:
+    path.write_text(json.dumps(doc, indent=1, default=_jsonable))
+    return path
+
+
+def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
+    """Yaw from ``rudder_steps``, then pitch from ``elevator_steps`` seeded with the yaw fit.
+
+    Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
+    """
+    from vehicle.design.forward import needs_rescale, plane_key_numbers, rescale_moment
+    from vehicle.sysid.identify import Options, SysidError, identify
+    from vehicle.sysid.report import to_json
+
+    mass = veh.linear_mass
+    seed = start
+    summaries, files = {}, []
+    for plane, mission, window in (("yaw", "rudder_steps", args.yaw_window_s),
+                                   ("pitch", "elevator_steps", args.pitch_window_s)):
+        if plane == "yaw":
+            opts = Options(plane="yaw", window_s=window, estimate_offset=args.estimate_offset,
+                           offset_deg=None if args.estimate_offset else args.offset_deg)
+        else:
+            opts = Options(plane="pitch", window_s=window, pitch_from_yaw=True)
+        say(f"fit: {plane} plane from {mission} ({window:g} s windows)")
+        try:
+            ident = identify([(mission, signals(logs[mission]))], veh, seed, opts)
+        except SysidError as exc:
+            raise PipelineError(f"{plane} fit: {exc}") from None
+        fitted = ident.fitted_set
+        notes = list(ident.warnings)
+        other = 10.0 if window < 7.5 else 5.0
+        try:  # the window length, checked against the data: the same fit with the other one
+            alt = identify([(mission, signals(logs[mission]))], veh, seed,
+                           dataclasses.replace(opts, window_s=other))
+            notes.append(f"window check: {window:g} s windows leave an RMS rate error of "
+                         f"{ident.result.rms_after:.3f} deg/s "
+                         f"({ident.result.rms_after / ident.rate_noise:.1f}× the noise), "
+                         f"{other:g} s windows {alt.result.rms_after:.3f} deg/s "
+                         f"({alt.result.rms_after / alt.rate_noise:.1f}×) at U "
+                         f"{alt.U:.2f} m/s")
+        except SysidError as exc:
+            notes.append(f"window check: {other:g} s windows do not fit ({exc})")
+        inert = "Izz" if plane == "yaw" else "Iyy"
+        if needs_rescale(fitted, plane):
+            bad = getattr(getattr(fitted, plane), inert)
+            target = getattr(getattr(start, plane), inert)
+            fitted = rescale_moment(fitted, plane, mass, target)
+            notes.append(f"the fit ended at {inert} = {bad:.0f} kg·m² (the moment equation's "
+                         "scale is not seen by rate data); moved along that direction to the "
+                         f"start model's {inert} = {target:.0f} kg·m² (same responses)")
+        key = plane_key_numbers(fitted, mass, plane)
+        res = ident.result
+        alpha = ident.accel.alpha if ident.accel is not None else float("nan")
+        summaries[plane] = {
+            "mission": mission, "window_s": window, "U": ident.U,
+            "windows": sum(w.accepted for w in ident.windows), "rms_before": ident.rms_before,
+            "rms_after": res.rms_after, "rms_windows_after": list(res.rms_windows_after),
+            "rate_noise": ident.rate_noise, "alpha": alpha,
+            "adequate": bool(res.rms_after <= ADEQUATE * ident.rate_noise),
+            "offset_deg": math.degrees(res.offset),
+            "params": {k: float(v) for k, v in vars(getattr(fitted, plane)).items()},
+            "key": key, "notes": notes}
+        doc = to_json(ident, {"pipeline_set": summaries[plane]})
+        files.append(_write_json(out / f"fit_{plane}.json", doc))
+        try:
+            from vehicle.sysid.figures import write_png
+
+            files += write_png(ident, out)
+        except ImportError:
+            pass
+        say(f"fit: {plane}: RMS rate error {ident.rms_before:.3f} -> {res.rms_after:.3f} deg/s "
+            f"at U {ident.U:.2f} m/s; poles {key['poles']}")
+        for n in notes:
+            say(f"fit: {plane}: note: {n}")
+        seed = fitted
+    return seed, summaries, files
+
+
+def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, say):
+    """The tuning step: H6's tuner, :func:`vehicle.design.search.tune`, on ``sets``.
+
+    Generation lines of the search go to ``say`` at most every 2 s. Returns its
+    ``TuneResult`` (``.gains``, ``.score(loop)``, ``.feasible``, ``.seconds``).
+    """
+    try:
+        from vehicle.design.search import tune
+    except ImportError as exc:  # pragma: no cover - the tuner ships with the package
+        raise PipelineError(f"the gain tuner (vehicle.design.search) is not available: "
+                            f"{exc}") from None
+    last = [0.0]
+
+    def progress(line: str) -> None:
+        now = time.monotonic()
+        if "generation" in line and now - last[0] < 2.0:
+            return
+        last[0] = now
+        say(f"tune: {line.strip()}")
+
+    return tune(sets, veh.linear_mass, veh.actuator, goals, seed=seed, maxiter=maxiter,
+                popsize=popsize, progress=progress, sampled=veh)
+
+
+def tune_worker(sets: dict, vehicle_path: str, goals, seed: int, maxiter: int, popsize: int,
+                quiet: bool, t0: float):
+    """:func:`tune_gains` in a worker process (spawned; progress straight to stderr, with
+    the parent's clock ``t0``, a ``time.monotonic()`` value)."""
+    from apps.commands.forward_design.missions import Say
+    from vehicle.model.files import load_vehicle
+
+    say = Say(quiet)
+    say.t0 = t0
+    return tune_gains(sets, load_vehicle(vehicle_path), goals, seed, maxiter, popsize, say)
+
+
+def _tune_doc(tuned, goals) -> dict:
+    loops = {}
+    for name in ("heading", "pitch", "depth"):
+        sc = tuned.score(name)
+        loops[name] = {"sigma": sc.sigma, "penalty": sc.penalty, "feasible": sc.feasible}
+    return {"goals": dict(vars(goals)), "seconds": tuned.seconds, "feasible": tuned.feasible,
+            "cascade": getattr(tuned, "cascade", None), "loops": loops,
+            "calibration": list(getattr(tuned, "calibration", ()))}
+
+
+def worst_a1(table: dict) -> dict:
+    """A1's worst figure relative to :data:`GOALS`, and how much the new gains improve it."""
+    from vehicle.design.performance import improvement
+
+    best = None
+    for mission, figs in table["A1"].items():
+        for metric, v in figs.items():
+            score = v / GOALS[metric]
+            if best is None or score > best[0]:
+                best = (score, mission, metric)
+    _, mission, metric = best
+    a, b = table["A1"][mission][metric], table["new"][mission][metric]
+    r = improvement(a, b)
+    return {"mission": mission, "metric": metric, "A1": a, "new": b,
+            "ratio_value": finite_or_none(r), "ratio": "inf" if math.isinf(r) else f"{r:.2f}x",
+            "relative_to_goal": best[0]}
+
+
+def _out_dir(args) -> Path:
+    out = Path(args.out) if args.out else \
+        Path("runs") / f"forward_design-{time.strftime('%Y%m%d-%H%M%S')}"
+    if out.exists() and any(out.iterdir()):
+        raise UsageError(f"--out {out}: the folder exists and is not empty")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def pipeline(args, say) -> dict:
+    """Fly, fit, tune, compare; write the report folder; return the document."""
+    from apps.commands.vehicles import pick, resolve_vehicle
+    from vehicle.design.analysis import analyse_loops
+    from vehicle.design.forward import robustness_set, tuning_sets
+    from vehicle.design.goals import TuneGoals, deflection_noise
+    from vehicle.model.files import with_gain_set, with_linear_set
+    from vehicle.model.params import VehicleFileError
+
+    vname, set_name = split_set(args.start, "--start")
+    veh = resolve_vehicle(vname)
+    start = pick(veh.linear_sets, set_name, "linear set", veh)
+    gains0 = pick(veh.gain_sets, args.gains, "gain set", veh)
+    if args.name in veh.gain_sets:
+        raise UsageError(f"--name {args.name}: {veh.name} already has a gain set of that name")
+    truth_over, truth_desc = truth_overrides(args, veh)
+    per_mission, durs = defines(args.defines), durations(args)
+    out = _out_dir(args)
+    base = [f"vehicle={veh.path}", f"seed={args.seed}", *truth_over]
+    if args.position_check:
+        base.append("apps.sim.position_check=true")
+
+    def over(m: str, extra=()) -> list[str]:
+        return [*base, *extra, *durs[m], *per_mission[m]]
+
+    say(f"truth: {truth_desc}; start: {veh.name} set {set_name}, gains {args.gains}; "
+        f"report folder {out}")
+    # 1. step missions
+    if args.reuse_steps:
+        step_logs = {}
+        for m in STEP_MISSIONS:
+            path = Path(args.reuse_steps) / "steps" / m / f"{m}.alog"
+            if not path.is_file():
+                raise UsageError(f"--reuse-steps {args.reuse_steps}: no {path}")
+            say(f"steps/{m}: reusing {path}")
+            step_logs[m] = load(path)
+    else:
+        step_logs = {m: load(fly(m, over(m, [f"gains={args.gains}"]), out / "steps" / m,
+                                   say)) for m in STEP_MISSIONS}
+    # 2. identification
+    fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say)
+    # 3. mission speed, trims, tuning sets
+    logs = list(step_logs.values())
+    speed_var = "NAV_U" if all("NAV_U" in lg for lg in logs) else "NAV_SPEED"
+    U = round(approach_mean(logs, speed_var), 2)
+    rudder = abs(approach_mean(logs, "DESIRED_RUDDER"))
+    elev = abs(approach_mean(logs, "ACTUAL_ELEVATOR"))
+    pitch = abs(approach_mean(logs, "NAV_PITCH"))
+    # The heading integral must hold the trim rudder the approach legs needed (or the offset
+    # held in the fit, if larger), plus the position check's −1° mean when it is on; the
+    # tuner adds its own margin.
+    bias = math.ceil(2.0 * (max(rudder, abs(fits["yaw"]["offset_deg"]))
+                            + (1.0 if args.position_check else 0.0))) / 2.0
+    say(f"mission speed {U:.2f} m/s ({speed_var}); trims: rudder command {rudder:.2f}°, "
+        f"elevator {elev:.2f}°, pitch {pitch:.2f}° -> integral sized for a {bias:.1f}° rudder "
+        "bias")
+    inadequate = () if args.no_start_plane else \
+        tuple(p for p in ("yaw", "pitch") if not fits[p]["adequate"])
+    sets = tuning_sets(fitted, veh, U, args.tune_speeds)
+    if inadequate:
+        # A plane the fit does not describe (H5's adequacy test: RMS rate error > 2 × noise)
+        # is not trusted alone: the goals must also hold with the start model's plane.
+        k = f"{set_name}_{'_'.join(inadequate)}_{U:.2f}".replace(".", "_")
+        sets[k] = robustness_set(fitted, start, veh, U, inadequate)
+        say(f"tune: the {' and '.join(inadequate)} fit is inadequate; the goals must also "
+            f"hold on {k} (the fit with the start model's {'/'.join(inadequate)} plane)")
+    # Fin jitter from sensor noise sets the straight-run bands near the noise floor: ask
+    # for less than the start gains cause (by --noise-margin), at the missions' noise.
+    noise = noise_levels(over("straight_run", [f"gains={args.gains}"]))
+    # §8: hold heading within 2° and depth within 10 cm — over the §9 changes flown here
+    # (20°, 1 m) that bounds the overshoot at band/step.
+    steps = {"heading": largest_step(over("heading_change"), "heading_deg"),
+             "depth": largest_step(over("depth_change"), "depth_m")}
+    overshoot = {"heading": HEADING_BAND_DEG / steps["heading"],
+                 "depth": DEPTH_BAND_M / steps["depth"]}
+    g0 = TuneGoals(rudder_bias_deg=bias, elevator_trim_deg=elev, pitch_trim_deg=pitch,
+                   trim_speed=U, overshoot=overshoot, depth_step=steps["depth"],
+                   heading_step_deg=steps["heading"], **noise)
+    jitter0 = max(deflection_noise(loop, gains0, g0) for loop in ("heading", "depth"))
+    goals = dataclasses.replace(g0, deflection_noise_deg=args.noise_margin * jitter0,
+                                desired_rate_tau_s=args.desired_rate_tau_s)
+    if args.goal:
+        try:
+            goals = dataclasses.replace(goals, **args.goal)
+        except (TypeError, ValueError) as exc:
+            raise UsageError(f"--goal: {exc}") from None
+    say("tune: overshoot at most " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in
+                                                 goals.overshoot.items())
+        + f"; fin jitter from sensor noise: {args.gains} {jitter0:.2f}° RMS, asking for at "
+        f"most {goals.deflection_noise_deg:.2f}°")
+    say(f"tune: {len(sets)} sets ({', '.join(f'{k} U {v.U:.2f}' for k, v in sets.items())})"
+        + ("" if args.serial else "; searching while the A1 missions fly"))
+    # 4. tuning, overlapped with 5a. the A1 closed-loop missions
+    table, details, cl_logs = {"A1": {}, "new": {}}, {"A1": {}, "new": {}}, {}
+
+    def fly_closed(key: str, extra: list[str]) -> None:
+        for m in CLOSED_LOOP:
+            log = load(fly(m, over(m, extra), out / key / m, say))
+            cl_logs.setdefault(m, {})[key if key == "new" else args.gains] = log
+            try:
+                table[key][m], details[key][m] = mission_figures(m, log, args.settle_s)
+            except ValueError as exc:
+                raise PipelineError(f"{key} {m}: {exc}") from None
+            say(f"{key} {m}: " + ", ".join(f"{n} {v:.3g}" for n, v in table[key][m].items()))
+
+    tune_args = (sets, veh.path, goals, args.seed, args.tune_maxiter, args.tune_popsize,
+                 args.quiet, say.t0)
+    if args.serial:
+        tuned = tune_worker(*tune_args)
+        fly_closed("A1", [f"gains={args.gains}"])
+    else:
+        with ProcessPoolExecutor(1, mp_context=get_context("spawn")) as pool:
+            job = pool.submit(tune_worker, *tune_args)
+            try:
+                fly_closed("A1", [f"gains={args.gains}"])
+            except BaseException:
+                job.cancel()
+                raise
+            tuned = job.result()
+    new = tuned.gains
+    vfile = out / f"{veh.name}_forward.yaml"
+    try:
+        with_linear_set(veh.path, "fit", fitted, vfile)
+        for k, lin in sets.items():
+            with_linear_set(vfile, k, lin, vfile)
+        with_gain_set(vfile, args.name, new, vfile)
+    except (VehicleFileError, OSError) as exc:
+        raise PipelineError(f"writing {vfile}: {exc}") from None
+    files.append(vfile)
+    nominal = next(iter(sets.values()))
+    loops = {key: {n: a.as_dict() for n, a in analyse_loops(
+        nominal, veh.linear_mass, g, veh.actuator).items()}
+        for key, g in (("start", gains0), ("new", new))}
+    say("tune: new gains " + "; ".join(
+        f"{k} " + ", ".join(f"{n} {v:.4g}" for n, v in d.items())
+        for k, d in gains_dict(new).items()))
+    # 5b. the new gains' closed-loop missions
+    ctrl_new = [f"apps.{a}.vehicle={vfile.resolve()}" for a in ("heading", "pitch", "depth")]
+    ctrl_new.append(f"apps.pitch.desired_rate_tau_s={goals.desired_rate_tau_s:g}")
+    fly_closed("new", [f"gains={args.name}", *ctrl_new])
+    for m in CLOSED_LOOP:
+        p = plot_compare(m, cl_logs[m], out)
+        if p is not None:
+            files.append(p)
+    from apps.commands.forward_design.report import agreement, noise_floors, plan_of
+
+    floors = noise_floors(details, noise)
+    from vehicle.sim.plant import Noise
+
+    plans = {m: plan_of(cl_logs[m][args.gains]) for m in ("heading_change", "depth_change")}
+    fly_kw = {"noise": Noise(noise["noise_angle_deg"], noise["noise_rate_dps"],
+                             noise["noise_depth"]), "seed": args.seed,
+              "preset": "field_faults", "position_check": bool(args.position_check)}
+    agree = agreement(veh, nominal, {"A1": gains0, "new": new}, goals, table, plans, fly_kw,
+                      {"new": goals.desired_rate_tau_s})
+    for key, loops_ in agree.items():
+        say(f"designed vs flown overshoot, {key}: " + "; ".join(
+            f"{lp} " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in row.items())
+            for lp, row in loops_.items()))
+    from vehicle.design.forward import THESIS_SPEED_SETS, speed_robustness
+
+    rob_sets = {**sets, **{k: veh.linear_sets[k] for k in THESIS_SPEED_SETS
+                           if k in veh.linear_sets}}
+    rob_gains = {"new": new, **({"B": veh.gain_sets["B"]} if "B" in veh.gain_sets else {})}
+    rob = speed_robustness(veh, rob_sets, rob_gains,
+                           {"new": goals, "B": dataclasses.replace(goals, desired_rate_tau_s=0.0)})
+    unsettled = {k: [m for m, d in details[k].items() if d.get("settled") is False]
+                 for k in details}
+    notes = [f"{k} did not settle within the band by the end of a leg in: {', '.join(v)} "
+             "(settling_s is the leg's length, a lower bound)" for k, v in unsettled.items() if v]
+    doc = {"truth": truth_desc, "start_vehicle": veh.name, "start_set": set_name,
+           "start_gains": args.gains, "gains_name": args.name,
+           "faults": "field_faults (−6° rudder zero offset)" +
+                     (" + position check" if args.position_check else ""),
+           "seed": args.seed, "settle_s": args.settle_s, "mission_speed": U,
+           "table": table, "details": details, "unsettled": unsettled,
+           "gains_new": gains_dict(new), "gains_start": gains_dict(gains0),
+           "tune": _tune_doc(tuned, goals),
+           "tuning_sets": {k: v.U for k, v in sets.items()}, "fits": fits, "loops": loops,
+           "worst_a1": worst_a1(table), "report": str(out), "notes": notes,
+           "floors": {m: dataclasses.asdict(f) for m, f in floors.items()},
+           "desired_rate_tau_s": goals.desired_rate_tau_s, "robustness": rob,
+           "agreement": agree}
+    doc["wall_time_s"] = say.elapsed
+    files += [out / "forward_design.json", out / "summary.md"]
+    doc["files"] = [str(Path(f).relative_to(out)) if Path(f).is_relative_to(out) else str(f)
+                    for f in files]
+    _write_json(out / "forward_design.json", doc)
+    (out / "summary.md").write_text(markdown(doc))
+    say(f"done: report in {out}")
+    return doc
