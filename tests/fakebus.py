@@ -10,6 +10,8 @@ from bus.wire import Message
 class FakeCommunity:
     """Records posts and registrations; ``deliver`` builds messages as the bus would."""
 
+    frame_mode = False  # as a member in real time (True: lockstep)
+
     def __init__(self, community: str = "fake") -> None:
         self.community = community
         self.posts: list[tuple[str, object, float]] = []

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
-from fakebus import make_app, msg
+from conftest import wait_for
+from fakebus import FakeCommunity, make_app, msg
 
 from apps.helm.app import HelmApp
 from apps.helm.plan import Sequencer, parse_plan
-from bus.config import ConfigError
+from bus.config import ConfigError, from_mapping
 
 PLAN = [{"leg": "hold", "heading_deg": 280, "depth_m": 4, "thrust_pct": 58, "duration_s": 1},
         {"leg": "external", "duration_s": 10, "stale_s": 1.0},
@@ -83,22 +85,31 @@ def test_goal_beyond_max_depth_and_stale_nav_stop_the_vehicle():
     assert com.last("MISSION_DONE").startswith("aborted: depth 25.00 m")
 
 
-def test_outside_thrust_is_answered_with_zero_in_allstop():
-    app, com = make_app(HelmApp, plan=PLAN, nav_stale_s=1.0)
+@pytest.mark.parametrize("lockstep", [False, True])
+def test_outside_thrust_is_answered_with_zero_in_allstop(lockstep):
+    cfg = from_mapping(HelmApp.Config, {"plan": PLAN, "nav_stale_s": 1.0}, "test")
+    com = FakeCommunity()
+    com.frame_mode = lockstep  # real time: answered by the helm's own thread, not Zenoh's
+    app = HelmApp(cfg, com)
+    app.on_start_up()
     app.step(0.0, [msg("NAV_DEPTH", 4.0, 0.0)])
     goals(app, 1.0)
     app.step(1.0, [msg("NAV_DEPTH", 4.0, 1.0)])
     n = len(com.posts)
     app.on_goal(msg("DESIRED_THRUST", 60.0, 1.05))  # flying: no answer
+    time.sleep(0.05)
     assert len(com.posts) == n
     app.step(2.5, [])  # navigation stale: all-stop
     assert com.last("HELM_STATE") == "ALLSTOP"
+    n = len(com.posts)
     app.on_goal(msg("DESIRED_THRUST", 60.0, 2.6))
+    wait_for(lambda: len(com.posts) > n, 2.0)
     name, value, t = com.posts[-1]
     assert (name, value) == ("DESIRED_THRUST", 0.0)
     assert t > 2.6 and t == math.nextafter(2.6, math.inf)  # sorts right after the outside one
     app.on_goal(msg("DESIRED_THRUST", 0.0, 2.7))  # a zero needs no answer
-    assert com.posts[-1][2] == t
+    time.sleep(0.05)
+    assert len(com.posts) == n + 1
 
 
 def test_external_leg_rejects_goals_of_its_own():

@@ -5,6 +5,7 @@ MOOSDB, and a fake MOOSDB sending hostile bytes."""
 from __future__ import annotations
 
 import json
+import signal
 import socket
 import struct
 import subprocess
@@ -134,6 +135,28 @@ def test_reconnects_when_the_moosdb_restarts(moosdb, procs, tmp_path):
     got = wait_for(lambda: [r for r in mail_of(foreign) if r[0] == "POKED"], 5)
     assert got[0][1] == "moosbridge" and float(got[0][4]) == 4.5
     assert connected(foreign)
+
+
+def test_a_hung_moosdb_is_left_and_found_again(moosdb, procs, tmp_path):
+    """SIGSTOP: the MOOSDB neither reads nor answers. The bridge stays a live member of its
+    community, reports the link down after link_timeout_s, and connects again on SIGCONT."""
+    out = tmp_path / "rec.jsonl"
+    procs.busapp("recorder", "rec", json.dumps({"patterns": ["APPCAST"], "out": str(out)}))
+    start_bridge(procs, moosdb.port, time.time(), to_moos=["POKED"], from_moos=["FX"],
+                 link_timeout_s=1.5)
+    wait_for(lambda: appcast(records(out)).get("link") == "up", 20)
+    moosdb.proc.send_signal(signal.SIGSTOP)
+    try:
+        down = wait_for(lambda: appcast(records(out)).get("link") == "down"
+                        and appcast(records(out)), 10)
+        assert "nothing from the MOOSDB for 1.5 s" in down["link_text"]
+        n = len(records(out))
+        time.sleep(1.5)
+        assert len(records(out)) > n  # its APPCAST goes on: Zenoh's side never stalled
+    finally:
+        moosdb.proc.send_signal(signal.SIGCONT)
+    wait_for(lambda: appcast(records(out)).get("moos", {}).get("connects", 0) >= 2
+             and appcast(records(out)).get("link") == "up", 20)
 
 
 class FakeDB:

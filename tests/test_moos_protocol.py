@@ -251,3 +251,29 @@ def test_lockstep_is_refused_by_the_app(community, port):
                        capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert r.returncode == 2
     assert "moosbridge: error: moosbridge: a MOOSDB has no lockstep clock" in r.stderr
+
+
+def test_outbox_sends_in_batches_and_drops_the_oldest_beyond_its_limit():
+    import threading
+
+    from bus.moos.outbox import Outbox
+
+    sent, dropped, gate = [], [], threading.Event()
+
+    def send(data, n):
+        gate.wait(5)  # a MOOSDB that does not read: the caller must not wait for it
+        sent.append([m.key for m in P.decode_packet(data)])
+
+    box = Outbox(send, lambda why, n: dropped.append((why, n)), limit=5)
+    box.put([P.notify_msg("A0", 0.0, 1.0, "me")])
+    time.sleep(0.1)  # A0 is being sent (blocked in send)
+    t0 = time.monotonic()
+    box.put([P.notify_msg(f"B{i}", float(i), 1.0, "me") for i in range(8)])
+    assert time.monotonic() - t0 < 0.05  # put never blocks
+    assert dropped == [("outbox_full", 3)] and len(box) == 5
+    gate.set()
+    deadline = time.monotonic() + 5
+    while len(sent) < 2 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert sent == [["A0"], ["B3", "B4", "B5", "B6", "B7"]]  # the waiting five: one packet
+    box.close()

@@ -21,12 +21,15 @@ older than the leg's ``stale_s`` (or never received), or a DESIRED_DEPTH beyond
 ``max_depth_m``, is an all-stop for as long as it lasts. While the helm is in ALLSTOP it
 answers every DESIRED_THRUST from outside at once with 0, stamped just after it, so the
 simulator (which takes the newest command) stays stopped although the outside goes on
-posting.
+posting. That answer is posted by a thread of its own in real time: a post from Zenoh's
+thread (where the goal arrives) waits for that same thread when the link's queue is full,
+which hung the helm on a loaded machine; in lockstep it joins the tick's frame.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 
 from apps.helm.plan import EXTERNAL_GOALS, Command, External, Sequencer, parse_plan
@@ -107,18 +110,23 @@ class HelmApp(App):
         #: external legs: the newest goal from outside, name -> (value, community time);
         #: written on the bus's thread (one dict store each), read in iterate
         self.outside: dict[str, tuple[float, float]] = {}
+        self._post_lock = threading.Lock()  # the main thread and the answering thread post
+        self._answer_at: float | None = None
+        self._answer = threading.Event()
         if any(isinstance(leg, External) for leg in self.config.plan):
+            if not self.community.frame_mode:
+                threading.Thread(target=self._answer_loop, name="helm-answer",
+                                 daemon=True).start()
             for name in EXTERNAL_GOALS:
                 self.register(name, callback=self.on_goal)
         if self.config.required_apps:
             self.community.watch_alive(self._on_alive)
 
     def on_goal(self, m) -> None:
-        """A goal posted by someone else (the bus's thread): keep the newest; in ALLSTOP,
-        answer a thrust at once with 0, stamped just after it.
+        """A goal posted by someone else (on Zenoh's thread): keep the newest; in ALLSTOP,
+        answer a thrust at once with 0, stamped just after it (see the module docstring).
 
-        No lock is taken here: this runs on Zenoh's thread, and a lock also held by the main
-        thread around a post (which may wait for that same thread) would deadlock the app.
+        Nothing here blocks: no lock, no post to Zenoh in real time.
         """
         if m.source == self.name:
             return
@@ -128,8 +136,25 @@ class HelmApp(App):
         if m.time >= self.outside.get(m.name, (0.0, -math.inf))[1]:
             self.outside[m.name] = (float(m.value), m.time)
         if m.name == "DESIRED_THRUST" and self.state == "ALLSTOP" and m.value != 0.0:
-            self.community.notify("DESIRED_THRUST", 0.0,
-                                  math.nextafter(max(m.time, self.t), math.inf))
+            t = math.nextafter(max(m.time, self.t), math.inf)
+            if self.community.frame_mode:  # lockstep: into this tick's frame, no network
+                self.community.notify("DESIRED_THRUST", 0.0, t)
+            else:
+                self._answer_at = t
+                self._answer.set()
+
+    def _answer_loop(self) -> None:
+        while True:
+            self._answer.wait()
+            self._answer.clear()
+            t, self._answer_at = self._answer_at, None
+            if t is not None:
+                with self._post_lock:
+                    self.community.notify("DESIRED_THRUST", 0.0, t)
+
+    def notify(self, name: str, value, aux: str = "") -> bool:
+        with self._post_lock:  # never taken on Zenoh's thread: it cannot hang the app
+            return super().notify(name, value, aux)
 
     def _external_problem(self, t: float, leg: External) -> str | None:
         """Why the goals from outside cannot be flown now (None: they can)."""

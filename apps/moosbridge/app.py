@@ -19,8 +19,9 @@ run warning.
 
 Relaying happens as messages arrive (on the MOOS client's thread and on the bus's thread),
 not at the app's tick: a bridge that waited for ``iterate`` would add up to a tick of delay
-to every message. ``iterate`` only keeps the link warning. A MOOSDB has no lockstep clock,
-so the bridge refuses to run in one.
+to every message. Posts to MOOS go through the client's outbox (:mod:`bus.moos.outbox`), so a
+MOOSDB that stops reading never stalls Zenoh's thread, where they arrive. ``iterate`` only
+keeps the link warning. A MOOSDB has no lockstep clock, so the bridge refuses to run in one.
 """
 
 from __future__ import annotations
@@ -130,7 +131,7 @@ class MoosBridgeApp(App):
         self.moos = MoosClient(host, port, self.moos_name, on_mail=self.from_moos,
                                on_connect=self._on_connect, on_link=self._on_link,
                                warp=c.moos_warp, retry_s=c.retry_s,
-                               link_timeout_s=c.link_timeout_s)
+                               link_timeout_s=c.link_timeout_s, outbox=True)
         for r in self.from_routes.routes:
             if r.wildcard:
                 self.moos.register_pattern(r.pattern, "*", r.period_s)

@@ -5,7 +5,9 @@ client (``MOOSAsyncCommClient``'s side of the protocol, written from its descrip
 the client's name, the MOOSDB's welcome), re-sends every registration, then reads: the
 MOOSDB pushes each notification to an asynchronous client as soon as it is posted, so mail
 is handed to ``on_mail`` from this thread at once. Posting (``notify``) sends one packet from
-the caller's thread under a lock; ``notify_many`` sends many in one packet. Every
+the caller's thread under a lock; ``notify_many`` sends many in one packet; with
+``outbox=True`` posts are queued and sent by a thread of their own (:mod:`bus.moos.outbox`),
+so that the caller never waits for the network. Every
 ``timing_period_s`` the client sends a timing message: the MOOSDB answers with its clock (the
 skew estimate, :mod:`bus.moos.clock`) and its requested outgoing delay, and the traffic
 keeps the DB from dropping a silent client. When the MOOSDB goes away (closed socket, nothing
@@ -28,10 +30,7 @@ from collections.abc import Callable, Iterable
 
 from bus.moos import protocol as P
 from bus.moos.clock import MoosClock, warp_from_db_time
-
-
-class Refused(ConnectionError):
-    """The MOOSDB refused the client (a poison message, e.g. its name is taken)."""
+from bus.moos.outbox import Outbox
 
 
 class MoosClient:
@@ -52,6 +51,8 @@ class MoosClient:
         ``on_link(up, text)`` on every connection and loss, with a reason.
     warp:
         The MOOS community's time warp; 0 reads it from the MOOSDB's clock at each handshake.
+    outbox:
+        Queue posts for a sending thread instead of sending from the caller's thread.
     """
 
     def __init__(self, host: str, port: int, name: str, *,
@@ -61,7 +62,7 @@ class MoosClient:
                  warp: float = 0.0, retry_s: float = 0.5, retry_max_s: float = 5.0,
                  connect_timeout_s: float = 2.0, link_timeout_s: float = 5.0,
                  send_timeout_s: float = 5.0, timing_period_s: float = 1.0,
-                 max_packet: int = P.MAX_PACKET_BYTES) -> None:
+                 max_packet: int = P.MAX_PACKET_BYTES, outbox: bool = False) -> None:
         if not name or any(c.isspace() for c in name):
             raise ValueError(f"bad MOOS client name {name!r} (no spaces)")
         self.host, self.port, self.name = host, int(port), name
@@ -89,6 +90,8 @@ class MoosClient:
         self._early: list[list[P.MoosMsg]] = []
         self._last_note = ""
         self._last_timing = 0.0
+        self._outbox = Outbox(self._send_counted, self._dropped, name=f"moos-out-{name}") \
+            if outbox else None
 
     # -- life ----------------------------------------------------------------------------
     def start(self) -> MoosClient:
@@ -111,6 +114,8 @@ class MoosClient:
     def close(self, timeout: float = 2.0) -> None:
         """Disconnect and stop the thread (idempotent)."""
         self._stop.set()
+        if self._outbox is not None:
+            self._outbox.close()
         self._drop_socket()
         if self._thread is not None:
             self._thread.join(timeout)
@@ -137,11 +142,23 @@ class MoosClient:
                                      self.name, aux, self._next_id))
         if not msgs:
             return 0
-        if not self._send(P.encode_packet(msgs)):
+        if not self.connected:
             self.stats["dropped_offline"] += len(msgs)
             return 0
-        self.stats["sent"] += len(msgs)
-        return len(msgs)
+        if self._outbox is not None:
+            self._outbox.put(msgs)  # counted as sent once the outbox's thread has sent them
+            return len(msgs)
+        return len(msgs) if self._send_counted(P.encode_packet(msgs), len(msgs)) else 0
+
+    def _send_counted(self, data: bytes, n: int) -> bool:
+        if not self._send(data):
+            self.stats["dropped_offline"] += n
+            return False
+        self.stats["sent"] += n
+        return True
+
+    def _dropped(self, reason: str, n: int) -> None:
+        self.stats[reason] += n
 
     def register(self, key: str, interval: float = 0.0) -> None:
         """Ask for every post of ``key``, at most one per ``interval`` s (0: all of them)."""
@@ -304,17 +321,7 @@ class MoosClient:
             raise
 
     def _welcome(self, w: P.MoosMsg) -> None:
-        text = w.string.decode("utf-8", "replace")  # a welcome is a double with a string
-        if w.type == P.POISON:
-            raise Refused(f"refused by the MOOSDB: {text}")
-        if w.type != P.WELCOME:
-            raise P.ProtocolError(f"expected a welcome message, got type {w.type!r}")
-        if text != "asynchronous":
-            raise P.ProtocolError(f"the MOOSDB does not take asynchronous clients "
-                                  f"({text!r}); core-moos 10 or later is needed")
-        self.community = w.community
-        self.db_host = next((kv.split("=", 1)[1] for kv in w.aux.split(",")
-                             if kv.startswith("hostname=")), "")
+        self.community, self.db_host = P.read_welcome(w)
         self.clock.warp = self.fixed_warp or warp_from_db_time(w.time)
         self.clock.skew.reset()
         # as libMOOS: correct our clock only when the DB runs on another machine
@@ -371,7 +378,7 @@ class MoosClient:
                 self.clock.skew.add(m.time, m.double, self.clock.local())
                 self.outgoing_delay_s = P.finite_or(m.double2, 0.0)
             elif m.type == P.POISON:
-                raise Refused(f"poisoned by the MOOSDB: {m.string.decode('utf-8', 'replace')}")
+                raise P.Refused(f"poisoned by the MOOSDB: {m.string.decode('utf-8', 'replace')}")
             elif m.type != P.NULL:
                 self.stats["ignored"] += 1
         if mail:

@@ -56,6 +56,10 @@ class ProtocolError(ValueError):
     """Bytes that are not the MOOS protocol (bad length, truncated field, oversized packet)."""
 
 
+class Refused(ConnectionError):
+    """The MOOSDB refused the client (a poison message, e.g. its name is taken)."""
+
+
 @dataclass(slots=True)
 class MoosMsg:
     """One MOOS message.
@@ -109,6 +113,29 @@ def encode_packet(msgs: list[MoosMsg]) -> bytes:
     """A packet of ``msgs`` (header, then each message)."""
     body = b"".join([encode_msg(m) for m in msgs])
     return PACKET_HEADER.pack(PACKET_HEADER.size + len(body), len(msgs), 0) + body
+
+
+def read_welcome(w: MoosMsg) -> tuple[str, str]:
+    """(community, DB host name) of the MOOSDB's answer to the handshake.
+
+    Raises
+    ------
+    Refused
+        A poison message (its reason in the text).
+    ProtocolError
+        Anything but a welcome of an asynchronous MOOSDB.
+    """
+    text = w.string.decode("utf-8", "replace")  # a welcome is a double with a string
+    if w.type == POISON:
+        raise Refused(f"refused by the MOOSDB: {text}")
+    if w.type != WELCOME:
+        raise ProtocolError(f"expected a welcome message, got type {w.type!r}")
+    if text != "asynchronous":
+        raise ProtocolError(f"the MOOSDB does not take asynchronous clients ({text!r}); "
+                            "core-moos 10 or later is needed")
+    host = next((kv.split("=", 1)[1] for kv in w.aux.split(",") if kv.startswith("hostname=")),
+                "")
+    return w.community, host
 
 
 def protocol_preamble() -> bytes:
