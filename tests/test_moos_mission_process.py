@@ -64,9 +64,11 @@ def test_moos_client_flies_the_heading_change(moosdb, tmp_path):
     err_d = d.values[dw] - ASKED["DESIRED_DEPTH"]
     assert np.abs(err_h).max() < 2.0, np.abs(err_h).max()   # the 2 deg
     assert np.abs(err_d).max() < 0.1, np.abs(err_d).max()   # and 0.1 m
-    # it really moved there: from 280 deg and 4 m (the logger may start a moment late)
-    early_h, early_d = h.values[h.times < 20.0], d.values[d.times < 20.0]
-    assert early_h.min() < 290.0 and early_d.min() < 4.5, (early_h[:3], early_d[:3])
+    # it really moved there: from 280 deg and 4 m (on a loaded machine the logger may join
+    # some seconds late: its first samples, not those of the first seconds)
+    early_h, early_d = h.values[:20], d.values[:20]
+    assert h.times[0] < 30.0 and early_h.min() < 290.0 and early_d.min() < 4.5, (
+        h.times[0], early_h[:3], early_d[:3])
     # and the MOOS side saw our navigation (pMarineViewer's NAV_HEADING)
     nav = [m for m in mail_of(foreign) if m[0] == "NAV_HEADING"]
     assert len(nav) > 100 and {m[1] for m in nav} == {"moosbridge"}
