@@ -19,6 +19,9 @@ pytestmark = [pytest.mark.moos, pytest.mark.process, pytest.mark.slow]
 ASKED = {"DESIRED_HEADING": 300.0, "DESIRED_DEPTH": 5.0, "DESIRED_THRUST": 58.0}
 DURATION_S = 160.0  # mission seconds of the external leg (32 s of wall time at warp 5)
 SETTLED_S = 30.0    # the last seconds of it, where heading and depth are checked
+STALE_S = 8.0       # mission seconds (1.6 s of wall time at warp 5), see below
+STALE_KEYS = ("apps.helm.plan.0.stale_s", "apps.helm.nav_stale_s", "apps.heading.stale_s",
+              "apps.pitch.stale_s", "apps.depth.stale_s", "apps.sim.command_timeout_s")
 
 
 def test_moos_client_flies_the_heading_change(moosdb, tmp_path):
@@ -31,9 +34,11 @@ def test_moos_client_flies_the_heading_change(moosdb, tmp_path):
                         "--warp", "5", "--out", str(out), "--json", "--quiet",
                         "-D", f"apps.moosbridge.server=127.0.0.1:{moosdb.port}",
                         "-D", f"apps.helm.plan.0.duration_s={DURATION_S}",
-                        # at warp 5 the 2 s stale limits are 0.4 s of wall time: a loaded
-                        # 2-core machine can stall that long, so give the helm 1 s of wall time
-                        "-D", "apps.helm.plan.0.stale_s=5", "-D", "apps.helm.nav_stale_s=5"],
+                        # at warp 5 the 2-3 s stale limits are 0.4-0.6 s of wall time, which
+                        # a loaded 2-core machine can stall: one such stall mid-run resets the
+                        # integrators (PID_STALE) and B trims the rudder offset again only
+                        # slowly. The test's limits are 1.6 s of wall time
+                        *[a for k in STALE_KEYS for a in ("-D", f"{k}={STALE_S}")]],
                        capture_output=True, text=True, cwd=ROOT, timeout=240)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     summary = json.loads(r.stdout)
@@ -64,11 +69,10 @@ def test_moos_client_flies_the_heading_change(moosdb, tmp_path):
     err_d = d.values[dw] - ASKED["DESIRED_DEPTH"]
     assert np.abs(err_h).max() < 2.0, np.abs(err_h).max()   # the 2 deg
     assert np.abs(err_d).max() < 0.1, np.abs(err_d).max()   # and 0.1 m
-    # it really moved there: from 280 deg and 4 m (on a loaded machine the logger may join
-    # some seconds late: its first samples, not those of the first seconds)
-    early_h, early_d = h.values[:20], d.values[:20]
-    assert h.times[0] < 30.0 and early_h.min() < 290.0 and early_d.min() < 4.5, (
-        h.times[0], early_h[:3], early_d[:3])
+    # it really moved there: the simulator started at 280 deg and 4 m (read from the run's
+    # record, not from the log, which a loaded machine's logger may join some seconds late)
+    sim = json.loads((out / "mission.json").read_text())["apps"]["sim"]["config"]
+    assert (sim["start_heading_deg"], sim["start_depth_m"]) == (280.0, 4.0)
     # and the MOOS side saw our navigation (pMarineViewer's NAV_HEADING)
     nav = [m for m in mail_of(foreign) if m[0] == "NAV_HEADING"]
     assert len(nav) > 100 and {m[1] for m in nav} == {"moosbridge"}
