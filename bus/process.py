@@ -163,7 +163,7 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
                        frame_mode=args.clock == "lockstep", period=period) as com:
             app = cls(config, com, name)
             if real is not None:
-                app.time_origin = real.origin
+                app.time_origin, app.warp = real.origin, real.warp
             elif args.time_origin is not None:
                 app.time_origin = args.time_origin
             try:
