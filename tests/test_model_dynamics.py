@@ -38,7 +38,7 @@ def _reference(state, thrust, rudder, elevator, veh):
         c.Xuu * u * abs(u),
         c.Yvv * v * abs(v) + c.Yrr * r * abs(r) + c.Yuv * u * v,
         c.Zww * w * abs(w) + c.Zqq * q * abs(q) + c.Zuw * u * w,
-        c.Kpp * p * abs(p),
+        c.Kpp * p * abs(p) + c.Kup * abs(u) * p,
         c.Mww * w * abs(w) + c.Mqq * q * abs(q) + c.Muw * u * w,
         c.Nvv * v * abs(v) + c.Nrr * r * abs(r) + c.Nuv * u * v])
     M = mass_matrix(veh)
@@ -251,3 +251,48 @@ def test_any_duct_angle_is_finite_and_matches_the_reference():
     for dr, de in ((math.pi / 2, 0.0), (0.0, math.pi / 2), (math.pi / 2, math.pi / 2)):
         assert np.all(np.isfinite(derivative(s, (0.5, dr, de), MODEL)))
         assert np.all(np.isfinite(derivative(np.stack([s, s]), (0.5, dr, de), MODEL)))
+
+
+def test_duct_crossflow_drag_is_counted_once_in_the_hull_coefficients():
+    # T4.5's Y_v|v| holds the ring fin's crossflow drag ½ρ A_eff C_Dc (= −20.7 kg/m of the
+    # derived −933, vehicle.hull.coeffs.crossflow_drag); the duct force adds its lift only.
+    f = EXT.duct
+    half_cdc = 0.5 * EXT.water.rho * f.area_eff * f.CDc
+    np.testing.assert_allclose(half_cdc, 20.67, rtol=0.01)
+    # Pure sideslip broadside (u = 0, α = 90°: no lift, no body lift): Y = Y_v|v| v|v| exactly.
+    s = np.zeros(12)
+    s[7] = 0.5
+    tau = MODEL.M @ derivative(s, (0.0, 0.0, 0.0), MODEL)[6:]
+    np.testing.assert_allclose(tau[1], EXT.coefficients.Yvv * 0.25, rtol=1e-12)
+    np.testing.assert_allclose(tau[5], EXT.coefficients.Nvv * 0.25, rtol=1e-12)
+    # And at speed the duct's share is lift: C_Dc changes nothing in the model.
+    rng = np.random.default_rng(16)
+    no_cdc = build_model(dataclasses.replace(EXT, duct=dataclasses.replace(f, CDc=0.0)))
+    for st in _random_states(rng, 10):
+        inp = tuple(rng.uniform(-0.26, 0.26, 2))
+        np.testing.assert_array_equal(derivative(st, (0.6, *inp), MODEL),
+                                      derivative(st, (0.6, *inp), no_cdc))
+    # The duct force's normal coefficient is C_Lα sinα cosα (no C_Dc sinα|sinα| term).
+    a = 0.4
+    fy = P.duct_forces([math.cos(a), -math.sin(a), 0, 0, 0, 0], 0.0, 0.0, EXT)[1]
+    k = 0.5 * EXT.water.rho * f.area_eff * f.CL_alpha
+    np.testing.assert_allclose(fy, k * math.sin(a) * math.cos(a), rtol=1e-12)
+
+
+def test_roll_damping_is_K_up_times_speed():
+    # K = K_up |u| p (the addition to T4.5, vehicle/hull/roll.py): at u = ±1.5 m/s, p = 0.3 the
+    # roll moment is K_up · 1.5 · 0.3 whatever the sign of u; zero at u = 0.
+    def with_kup(kup):
+        return dataclasses.replace(EXT, coefficients=dataclasses.replace(EXT.coefficients,
+                                                                         Kup=kup))
+
+    veh = with_kup(-0.66)
+    model, undamped = build_model(veh), build_model(with_kup(0.0))
+    for u in (1.5, -1.5, 0.0):
+        s = np.zeros(12)
+        s[6], s[9] = u, 0.3
+        np.testing.assert_allclose(derivative(s, (0.0, 0.0, 0.0), model),
+                                   _reference(s, 0.0, 0.0, 0.0, veh), rtol=1e-9, atol=1e-12)
+        tau = model.M @ derivative(s, (0.0, 0.0, 0.0), model)[6:]
+        rest = undamped.M @ derivative(s, (0.0, 0.0, 0.0), undamped)[6:]
+        np.testing.assert_allclose(tau[3] - rest[3], -0.66 * abs(u) * 0.3, atol=1e-12)

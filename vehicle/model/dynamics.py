@@ -12,12 +12,20 @@ Equations
       Inverted once when the model is built.
     * τ_hydrostatic: eq. 4.4 with W = m g, B = (m + net buoyancy) g.
     * τ_hull: crossflow drag X_u|u| u|u|, Y_v|v| v|v|, Y_r|r| r|r|, ... and Hoerner body lift
-      Y_uv uv, Z_uw uw, M_uw uw, N_uv uv (T4.5).
+      Y_uv uv, Z_uw uw, M_uw uw, N_uv uv (T4.5); roll damping K_up |u| p + K_p|p| p|p| (K_up
+      is the addition to T4.5 of :mod:`vehicle.hull.roll`: skin friction of hull and duct).
     * τ_coriolis = −[ω × P ; ω × H + v × (P − A v)] with [P; H] = M ν (Kirchhoff's equations;
       Fossen's C_RB(ν) + C_A(ν) in this right-handed frame), A = diag(−X_u̇, −Y_v̇, −Z_ẇ).
-    * τ_duct, τ_thrust: :mod:`vehicle.model.propulsion` (ring-wing duct at its local angle of
-      attack,
-      vectored propeller thrust).
+    * τ_duct, τ_thrust: :mod:`vehicle.model.propulsion` (ring-wing duct lift at its local
+      angle of attack, profile and induced drag; vectored propeller thrust).
+
+Duct crossflow drag, counted once
+    T4.2–T4.5's crossflow coefficients (Y_v|v|, N_v|v|, Y_r|r|, N_r|r| and their pitch
+    mirrors) contain the ring fin's crossflow drag ½ ρ A_eff C_Dc at x_R (the derivation,
+    :func:`vehicle.hull.coeffs.crossflow_drag`, needs it to reproduce N_v|v| and Y_r|r|). So the
+    duct force here is its lift alone, C_Lα sin α cos α, not the C_Lα + C_Dc |sin α| of a ring
+    wing in isolation; ``duct.CDc`` enters only the coefficients. (The crossflow drag of a
+    deflected duct in straight flow, C_Dc sin²δ ≈ 4 % of its lift at 15°, is not modelled.)
 
 Added-mass Coriolis decision (caribou.md §3)
     The published cross terms X_wq, X_qq, X_vr, X_rr, Y_wp, Y_pq, Z_vp, Z_rp, M_vp, M_rp, N_wp
@@ -79,19 +87,20 @@ dphi = p + dpsi * st
 dth = q * cf - r * sf
 # Coriolis-centripetal, rigid body + added mass: -[w x P; w x H + v x Q], Q = P - A v
 MOMENTUM
-# duct as a ring wing at XR: in-plane angles of attack via sin/cos of (beta -/+ flow angle)
+# duct as a ring wing at XR: in-plane angles of attack via sin/cos of (beta -/+ flow angle);
+# its lift only: its crossflow drag is in the hull's Y_v|v| ... (see the module notes)
 vR = v + XR * r; wR = w - XR * q
 sa = sbr * u - cbr * vR; ca = cbr * u + sbr * vR
-Yd = sa * (KL * ca + KC * ABS(sa))
+Yd = KL * sa * ca
 se = sbe * u + cbe * wR; ce = cbe * u - sbe * wR
-Zd = se * (NKL * ce - KC * ABS(se))
+Zd = NKL * se * ce
 U2 = u * u + vR * vR + wR * wR
 Xd = (NKD0 * U2 - (Yd * Yd + Zd * Zd) * KI / FMAX(U2)) * u / FMAX(sqrt(U2))
 # vectored propeller thrust at XP
 T = aT - bT * u
 Ty = T * ey; Tz = T * ez
 # hydrostatics (eq. 4.4) + hull crossflow drag and body lift (T4.5) + the above, per row
-uv = u * v; uw = u * w
+uv = u * v; uw = u * w; up = ABS(u) * p
 FORCES
 ACCEL
 """
@@ -119,7 +128,7 @@ _FORCES = (
      "Yd + Ty - (r * P0 - p * P2)"),
     ("Fz", (("BMW", "ctcf"), ("ZWW", "waw"), ("ZQQ", "qaq"), ("ZUW", "uw")),
      "Zd + Tz - (p * P1 - q * P0)"),
-    ("Fk", (("HK1", "ctcf"), ("HK2", "ctsf"), ("KPP", "SQ(p)")),
+    ("Fk", (("HK1", "ctcf"), ("HK2", "ctsf"), ("KPP", "SQ(p)"), ("KUP", "up")),
      "r * H1 - q * H2 + w * Q1 - v * Q2"),
     ("Fm", (("HM1", "ctcf"), ("HM2", "st"), ("MWW", "waw"), ("MQQ", "qaq"), ("MUW", "uw")),
      "p * H2 - r * H0 + u * Q2 - w * Q0 - XR * Zd - XP * Tz"),
@@ -228,9 +237,9 @@ def _constants(vehicle) -> dict[str, float]:
         "HM1": W * mp.x_cm - B * hs.x_cv, "HM2": W * mp.z_cm - B * hs.z_cv,
         "HN1": -W * mp.x_cm + B * hs.x_cv, "HN2": -W * mp.y_cm + B * hs.y_cv,
         "XUU": c.Xuu, "YVV": c.Yvv, "YRR": c.Yrr, "YUV": c.Yuv, "ZWW": c.Zww, "ZQQ": c.Zqq,
-        "ZUW": c.Zuw, "KPP": c.Kpp, "MWW": c.Mww, "MQQ": c.Mqq, "MUW": c.Muw, "NVV": c.Nvv,
-        "NRR": c.Nrr, "NUV": c.Nuv,
-        "XR": d.x, "XP": vehicle.propeller.x, "KL": half * d.CL_alpha, "KC": half * d.CDc,
+        "ZUW": c.Zuw, "KPP": c.Kpp, "KUP": c.Kup, "MWW": c.Mww, "MQQ": c.Mqq, "MUW": c.Muw,
+        "NVV": c.Nvv, "NRR": c.Nrr, "NUV": c.Nuv,
+        "XR": d.x, "XP": vehicle.propeller.x, "KL": half * d.CL_alpha,
         "KD0": half * d.Cd0, "NKL": -half * d.CL_alpha, "NKD0": -half * d.Cd0,
         "KI": 1.0 / (math.pi * d.e * d.AR * half) if half > 0 else 0.0,
         "NREV": prop.n_max / 60.0, "KT1": rho * prop.D**4 * prop.p1,

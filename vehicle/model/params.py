@@ -30,7 +30,7 @@ from vehicle.model.yamlfile import (
 
 __all__ = [
     "VehicleFileError", "Vehicle", "LinearSet", "YawParams", "PitchParams", "LinearMass",
-    "GainSet", "PIDGains", "COEFFICIENT_NAMES",
+    "GainSet", "PIDGains", "COEFFICIENT_NAMES", "OPTIONAL_COEFFICIENTS",
 ]
 
 _INF = math.inf
@@ -77,26 +77,34 @@ class Hydrostatics:
     z_cv: float = num("z_cv_m", -1.0, 1.0)
 
 
-#: Coefficient names in file order (T4.2–T4.5); the field and the YAML key are the same name.
+#: Coefficient names in file order (T4.2–T4.5, and K_up, the roll damping added to T4.5); the
+#: field and the YAML key are the same name.
 COEFFICIENT_NAMES = _COEFFS = (
     "Xuu", "Xudot", "Xwq", "Xqq", "Xvr", "Xrr",
     "Yvv", "Yrr", "Yvdot", "Yrdot", "Yur", "Ywp", "Ypq", "Yuv",
     "Zww", "Zqq", "Zwdot", "Zqdot", "Zuq", "Zvp", "Zrp", "Zuw",
-    "Kpp", "Kpdot",
+    "Kpp", "Kpdot", "Kup",
     "Mww", "Mqq", "Mwdot", "Mqdot", "Muq", "Mvp", "Mrp", "Muw",
     "Nvv", "Nrr", "Nvdot", "Nrdot", "Nur", "Nwp", "Npq", "Nuv",
 )
+#: Coefficients a vehicle file may leave out, with the value they then take: ``Kup`` (not in
+#: T4.2–T4.5) is 0, no linear roll damping, as in files written before it existed.
+OPTIONAL_COEFFICIENTS = {"Kup": 0.0}
 
 Coefficients = dataclasses.make_dataclass(
     "Coefficients",
-    [(name, float, num(name, -1e5, 1e5)) for name in _COEFFS],
-    frozen=True,
+    [(name, float, num(name, -1e5, 1e5, default=OPTIONAL_COEFFICIENTS.get(name,
+                                                                         dataclasses.MISSING)))
+     for name in _COEFFS],
+    frozen=True, kw_only=True,
 )
 Coefficients.__doc__ = (
-    "Nonlinear hydrodynamic coefficients as published (T4.2–T4.5), SI units.\n\n"
+    "Nonlinear hydrodynamic coefficients (T4.2–T4.5), SI units.\n\n"
     "``Xuu`` = X_u|u| (kg/m), ``Yvdot`` = Y_v̇ (kg), ``Muw`` = M_uw (kg), ``Nrr`` = N_r|r| "
-    "(kg·m²/rad²) ... The added-mass cross terms (Xwq ... Npq) are kept for reference; the model "
-    "builds them from the added-mass matrix instead (see :mod:`vehicle.model.dynamics`)."
+    "(kg·m²/rad²) ... ``Kup`` = K_up (kg·m), the roll damping added to T4.5: K = K_up |u| p "
+    "(:mod:`vehicle.hull.roll`). The added-mass cross terms (Xwq ... Npq) are kept for "
+    "reference; the model builds them from the added-mass matrix instead (see "
+    ":mod:`vehicle.model.dynamics`)."
 )
 
 

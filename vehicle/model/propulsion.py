@@ -33,11 +33,15 @@ Duct (§4.5)
     at the propeller (x_p, 0, 0). The duct is a ring wing at x_R with in-plane angles of attack
     α_r = β_r − atan2(v + x_R r, u) and α_e = β_e + atan2(w − x_R q, u), β the duct axis's angle
     in the yaw / pitch plane (β_e = δe, β_r = atan(tanδr / cosδe)). Normal force coefficient
-    C(α) = C_Lα sinα cosα + C_Dc sinα |sinα| (lift slope at small α, Hoerner crossflow drag
-    at large α; bounded for any flow), on the in-plane dynamic pressure ½ρA(u² + v_R²) (yaw)
-    or ½ρA(u² + w_R²) (pitch). Yaw force along +y, pitch force along −z (these reproduce the
-    tailcone parts of T5.3/T5.4); profile drag ½ρA C_d0 U² and induced drag C_L²/(π e AR)
-    along −x (small-angle approximation). Roll moment of the duct and propeller torque: none.
+    C(α) = C_Lα sinα cosα (lift slope at small α; bounded for any flow), on the in-plane
+    dynamic pressure ½ρA(u² + v_R²) (yaw) or ½ρA(u² + w_R²) (pitch). The ring's crossflow drag
+    C_Dc sinα |sinα| is *not* added here: T4.2–T4.5's Y_v|v|, N_r|r| ... carry it (the ring fin's
+    ½ρA C_Dc at x_R, see :mod:`vehicle.model.dynamics`), so it is counted once. Yaw force along
+    +y, pitch force along −z (these reproduce the tailcone parts of T5.3/T5.4); profile drag
+    ½ρA C_d0 U² and induced drag C_L²/(π e AR) along −x (small-angle approximation). Roll
+    moment of the duct: none (its force acts on the axis; a roll rate moves the ring along its
+    own surface, giving it no angle of attack, see :mod:`vehicle.hull.roll`); propeller torque:
+    none.
 """
 
 from __future__ import annotations
@@ -111,8 +115,8 @@ def duct_forces(nu, rudder: float, elevator: float, vehicle) -> np.ndarray:
     half = 0.5 * rho * d.area_eff
     a_r = beta_r - math.atan2(vr, u) if (u or vr) else beta_r
     a_e = beta_e + math.atan2(wr, u) if (u or wr) else beta_e
-    c_r = d.CL_alpha * math.sin(a_r) * math.cos(a_r) + d.CDc * math.sin(a_r) * abs(math.sin(a_r))
-    c_e = d.CL_alpha * math.sin(a_e) * math.cos(a_e) + d.CDc * math.sin(a_e) * abs(math.sin(a_e))
+    c_r = d.CL_alpha * math.sin(a_r) * math.cos(a_r)  # lift only: C_Dc is in Y_v|v| ...
+    c_e = d.CL_alpha * math.sin(a_e) * math.cos(a_e)
     fy = half * (u * u + vr * vr) * c_r
     fz = -half * (u * u + wr * wr) * c_e
     speed2 = u * u + vr * vr + wr * wr
