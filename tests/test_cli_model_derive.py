@@ -13,7 +13,7 @@ from vehicle.model.files import load_vehicle
 KEYS = ("Xuu", "Xudot", "Yvv", "Yrr", "Yvdot", "Yrdot", "Yuv", "Zww", "Zqq", "Zwdot", "Zqdot",
         "Zuw", "Mww", "Mqq", "Mwdot", "Mqdot", "Muw", "Nvv", "Nrr", "Nvdot", "Nrdot", "Nuv",
         "Xwq", "Xqq", "Xvr", "Xrr", "Yur", "Ywp", "Ypq", "Zuq", "Zvp", "Zrp", "Muq", "Mvp",
-        "Mrp", "Nur", "Nwp", "Npq", "Kpp", "Kpdot")
+        "Mrp", "Nur", "Nwp", "Npq", "Kpp", "Kpdot", "Kup")
 
 
 def _json(capsys, argv):
@@ -44,10 +44,14 @@ def test_json_keys_and_short_hull(short_json):
     np.testing.assert_allclose(d["coefficients"]["Yvv"], -624.0, rtol=0.10)  # T4.2
     np.testing.assert_allclose(d["coefficients"]["Nrr"], -229.0, rtol=0.10)  # T4.3
     assert d["sources"]["Xwq"] == "relation" and d["sources"]["Yvv"] == "formula"
-    assert d["formulas"]["Xwq"] == "Zwdot"
-    # The tables' sign convention is reported alongside.
-    assert d["thesis_table_convention"]["Xwq"] == -d["coefficients"]["Xwq"]
-    assert d["thesis_table_convention"]["Yrdot"] == -d["coefficients"]["Yrdot"]
+    assert d["formulas"]["Xwq"].startswith("Zwdot; sign of T4.2-T4.5")
+    # By default the tables' signs (T4.2: Y_rdot +32.4, X_wq +395); the other choice alongside.
+    np.testing.assert_allclose([d["coefficients"]["Yrdot"], d["coefficients"]["Xwq"]],
+                               [32.4, 395.0], rtol=0.05)
+    assert d["cross_terms"] == "tables" and d["other_cross_terms"]["choice"] == "physical"
+    assert d["other_cross_terms"]["Xwq"] == -d["coefficients"]["Xwq"]
+    assert d["other_cross_terms"]["Yrdot"] == -d["coefficients"]["Yrdot"]
+    assert "Xrr" not in d["other_cross_terms"]  # alike in both choices
     assert d["linear"]["set"] == "derived" and d["linear"]["U_mps"] == 1.5
     assert d["out"] is None
 
@@ -56,8 +60,12 @@ def test_json_basis_and_inferred_data(short_json):
     d = short_json
     basis = d["basis"]
     assert set(basis) == set(KEYS)
-    assert {k for k, v in basis.items() if v == "thesis gives as data"} == {"Muw", "Nuv"}
-    assert {v for v in basis.values()} == {"from formula", "thesis gives as data"}
+    assert {k for k, v in basis.items() if v == "addition"} == {"Kup"}
+    assert {k for k, v in basis.items() if v == "table sign"} == {
+        "Yrdot", "Nvdot", "Zqdot", "Mwdot", "Nur", "Muq", "Xwq", "Xvr", "Ywp", "Zvp", "Mrp",
+        "Npq"}
+    assert {v for v in basis.values()} == {"from formula", "table sign", "addition"}
+    np.testing.assert_allclose(d["coefficients"]["Muw"], 213.0, rtol=0.01)  # T4.3
     used = d["inferred_data"]["used"]
     assert used["c_sf"] == 0.004 and used["tail_cut_m"] == 0.1375
     np.testing.assert_allclose(used["x_t_m"], -2.511 / 2 + 0.1375, rtol=1e-12)
@@ -77,7 +85,8 @@ def test_csf_option(capsys, tmp_path):
                      str(out)]) == 0
     text = out.read_text(encoding="utf-8")
     assert "--csf schoenherr" in text and "c_sf = Schoenherr" in text
-    assert "# [formula; from formula]" in text and "[formula; thesis gives as data]" in text
+    assert "# [formula; from formula]" in text and "[formula; table sign]" in text
+    assert "[formula; addition]" in text
 
 
 def test_out_file_loads_and_feeds_model_tf(tmp_path, capsys):
@@ -93,6 +102,30 @@ def test_out_file_loads_and_feeds_model_tf(tmp_path, capsys):
     tf = _json(capsys, ["model", "tf", "--vehicle", str(out), "--set", "derived", "--plane",
                         "yaw", "--json"])
     assert tf["stability_factor"] > 0
+
+
+def test_cross_terms_option(capsys, tmp_path):
+    tables = _json(capsys, ["model", "derive", "--midbody", "1.427", "--json"])
+    phys = _json(capsys, ["model", "derive", "--midbody", "1.427", "--cross-terms", "physical",
+                          "--json"])
+    assert phys["cross_terms"] == "physical" and phys["other_cross_terms"]["choice"] == "tables"
+    for k, v in tables["coefficients"].items():
+        flipped = k in tables["other_cross_terms"]
+        assert phys["coefficients"][k] == (-v if flipped else v), k
+    np.testing.assert_allclose(phys["coefficients"]["Yrdot"], -57.1, rtol=0.02)  # −T4.5
+    assert set(phys["basis"].values()) == {"from formula", "formula sign", "addition"}
+    # N_ur U: +86 (T5.3) with the tables' sign, −86 with the formula's; N_r moves by 2·86.
+    nr_t = tables["linear"]["parts"]["Nr"]["added_mass"]
+    nr_p = phys["linear"]["parts"]["Nr"]["added_mass"]
+    np.testing.assert_allclose([nr_t, nr_p], [86.0, -86.0], rtol=0.02)
+    out = tmp_path / "p.yaml"
+    assert cli.main(["model", "derive", "--midbody", "1.427", "--cross-terms", "physical",
+                     "--out", str(out)]) == 0
+    text = out.read_text(encoding="utf-8")
+    assert "--cross-terms physical" in text and "[formula; formula sign]" in text
+    assert load_vehicle(out).coefficients.Yrdot < 0.0
+    assert cli.main(["model", "derive", "--midbody", "1", "--cross-terms", "table"]) == 2
+    assert "--cross-terms table: expected 'tables'" in capsys.readouterr().err
 
 
 def test_given_mass_and_centre(capsys):

@@ -1,8 +1,8 @@
 """Coefficients from geometry (vehicle.hull.coeffs) against T4.2–T4.5 and physical invariants.
 
-Which coefficients reproduce the tables within 10 % and which do not (with the reason) is the
-subject of these tests; see also the module docstrings of vehicle.hull.coeffs and
-vehicle.hull.added_mass.
+Every coefficient the tables print is reproduced within 10 %, sign included (the default sign
+choice follows the tables where the formulas disagree, vehicle.hull.added_mass); see also the
+module docstrings of vehicle.hull.coeffs, vehicle.hull.body and vehicle.hull.roll.
 """
 
 from __future__ import annotations
@@ -12,17 +12,21 @@ import math
 import numpy as np
 import pytest
 
-from vehicle.hull.added_mass import lamb_coefficients
+from vehicle.hull.added_mass import (
+    FIRST_MOMENT_KEYS,
+    SIGN_CHOICE_KEYS,
+    lamb_coefficients,
+    with_cross_term_choice,
+)
 from vehicle.hull.coeffs import (
+    ADDITIONS,
     COEFF_ORDER,
     CSF_THESIS,
     TAIL_CUT,
-    THESIS_GIVES_AS_DATA,
     derive_coefficients,
     schoenherr_cf,
     thesis_basis,
 )
-from vehicle.hull.derive import thesis_table_convention
 from vehicle.hull.geometry import EXTENDED_MIDBODY, SHORT_MIDBODY, Hull
 from vehicle.hull.tailcone import Tailcone
 
@@ -51,12 +55,9 @@ THESIS = {
 }
 MIDBODY = {"short": SHORT_MIDBODY, "extended": EXTENDED_MIDBODY}
 
-# Every coefficient the formulas determine (thesis sign convention for the comparison; the
-# roll terms are 0 in the tables and here, see test_roll_terms_are_zero).
-FROM_FORMULA = tuple(k for k in COEFF_ORDER
-                     if thesis_basis(k) == "from formula" and THESIS["short"][k] != 0)
-# The body moment comes from a Hoerner chart in the thesis: within 10 % on the extended hull only.
-FROM_DATA = tuple(THESIS_GIVES_AS_DATA)
+# Every coefficient the tables print (the roll terms are 0 in the tables and here, see
+# test_roll_terms_of_the_tables_are_zero; K_up is not in the tables).
+PRINTED = tuple(k for k in COEFF_ORDER if THESIS["short"].get(k, 0) != 0)
 
 
 @pytest.fixture(scope="module")
@@ -66,44 +67,107 @@ def derived():
 
 
 @pytest.fixture(scope="module")
+def physical():
+    tc = Tailcone()
+    return {cfg: derive_coefficients(Hull(mid), tc, RHO, NU, cross_terms="physical")
+            for cfg, mid in MIDBODY.items()}
+
+
+@pytest.fixture(scope="module")
 def bare():
     return {cfg: derive_coefficients(Hull(mid), None, RHO, NU) for cfg, mid in MIDBODY.items()}
 
 
 def _ratio(derived, cfg, key):
-    table = thesis_table_convention(derived[cfg].coefficients)
-    return table[key] / THESIS[cfg][key]
+    return derived[cfg].coefficients[key] / THESIS[cfg][key]
 
 
 def test_basis_of_every_coefficient():
-    # 38 of the 40 coefficients are determined by the formulas; the body moment is chart data.
-    assert set(FROM_DATA) == {"Muw", "Nuv"}
-    assert len(FROM_FORMULA) == 36 and not set(FROM_FORMULA) & set(FROM_DATA)
-    assert {thesis_basis(k) for k in ("Kpp", "Kpdot")} == {"from formula"}
+    # 38 printed coefficients, 26 from their formula, 12 with the tables' sign; K_up added.
+    assert len(PRINTED) == 38 and set(SIGN_CHOICE_KEYS) < set(PRINTED)
+    assert set(ADDITIONS) == {"Kup"} and len(COEFF_ORDER) == 41
+    bases = {k: thesis_basis(k) for k in COEFF_ORDER}
+    assert {k for k, b in bases.items() if b == "table sign"} == set(SIGN_CHOICE_KEYS)
+    assert {k for k, b in bases.items() if b == "addition"} == {"Kup"}
+    assert sum(b == "from formula" for b in bases.values()) == 28  # 26 printed + K_pp, K_pdot
+    assert {thesis_basis(k, "physical") for k in SIGN_CHOICE_KEYS} == {"formula sign"}
     with pytest.raises(KeyError, match="unknown coefficient"):
         thesis_basis("Xvv")
+    with pytest.raises(ValueError, match="cross terms must be one of tables, physical"):
+        derive_coefficients(Hull(), Tailcone(), RHO, NU, cross_terms="table")
 
 
 @pytest.mark.parametrize("cfg", ["short", "extended"])
-@pytest.mark.parametrize("key", FROM_FORMULA)
+@pytest.mark.parametrize("key", PRINTED)
 def test_reproduces_tables_within_10pct(derived, cfg, key):
-    # T4.2/T4.3 short, T4.4/T4.5 extended
+    # T4.2/T4.3 short, T4.4/T4.5 extended, by default with every sign the tables print
     np.testing.assert_allclose(_ratio(derived, cfg, key), 1.0, atol=0.10)
 
 
-def test_body_moment_from_chart_data(derived):
-    # T4.4 within 10 %; T4.2 +14 %: the thesis's Hoerner chart value is not reproduced by
-    # the Munk–Jones substitute on the short hull.
-    for key in FROM_DATA:
-        np.testing.assert_allclose(_ratio(derived, "extended", key), 1.0, atol=0.10)
-        assert 1.10 < _ratio(derived, "short", key) < 1.20
+def test_the_two_sign_choices_differ_only_in_sign(derived, physical):
+    for cfg in MIDBODY:
+        t, p = derived[cfg].coefficients, physical[cfg].coefficients
+        differ = {k for k in COEFF_ORDER if t[k] != p[k]}
+        assert differ == set(SIGN_CHOICE_KEYS)
+        for k in differ:
+            assert t[k] == -p[k], k
+        assert with_cross_term_choice(p, "tables") == t
+        assert with_cross_term_choice(t, "physical", given="tables") == p
+        assert derived[cfg].info["cross_terms"] == "tables"
 
 
-def test_roll_terms_are_zero(derived):
+def test_body_moment_is_the_thesis_arithmetic(derived):
+    # caribou.md §3 (§4.4.2): ½·1025·1.34·2.511·0.123 = 212 short, C_M interpolated in d/l
+    # (Hoerner 0.0022/deg at 0.25, 0.0020/deg at 0.10); T4.3 213, T4.5 413.
+    short, ext = (derived[c].terms["Muw"] for c in ("short", "extended"))
+    np.testing.assert_allclose(short.parts["d_over_l"], 0.533 / 2.511, rtol=1e-9)
+    np.testing.assert_allclose(short.parts["C_M_per_rad"], 0.123, atol=0.0005)
+    np.testing.assert_allclose(short.value, 0.5 * 1025 * 1.34 * 2.511 * 0.123, rtol=0.003)
+    np.testing.assert_allclose([short.value, ext.value], [213, 413], rtol=0.01)
+    assert short.parts["outside_chart"] == ext.parts["outside_chart"] == 0.0
+    # What earlier versions derived: slender-body theory with DATCOM's cut-off, +14 % short.
+    np.testing.assert_allclose(short.parts["slender_body"] / 213, 1.14, atol=0.01)
+    np.testing.assert_allclose(ext.parts["slender_body"] / 413, 0.956, atol=0.01)
+    # The ring fin's length in A_p, l and d/l instead of the streamlined length: +5 % / +3 %.
+    from vehicle.hull.body import hoerner_cm
+
+    for cfg, overall in (("short", 2.58), ("extended", 3.63)):
+        cm, _ = hoerner_cm(0.533 / overall)
+        with_fin = 0.5 * RHO * overall * 0.533 * overall * cm
+        assert 1.025 < with_fin / THESIS[cfg]["Muw"] < 1.06
+    cm, outside = hoerner_cm(0.05)  # a long payload: beyond the chart, extrapolated
+    assert outside and cm < hoerner_cm(0.10)[0]
+
+
+def test_roll_terms_of_the_tables_are_zero(derived):
     for cfg in MIDBODY:
         c = derived[cfg].coefficients
         assert c["Kpp"] == 0.0 and c["Kpdot"] == 0.0  # T4.2–T4.5: 0
         assert derived[cfg].terms["Kpp"].source == "zero"
+        assert derived[cfg].terms["Kpp"].parts["still_water_estimate"] < 0.0
+
+
+def test_roll_damping_from_skin_friction(derived):
+    # K_up = −π ρ C_f ∫R³ dx − ½ ρ A_eff C_d0 a², duct lift 0 (vehicle/hull/roll.py).
+    tc = Tailcone()
+    for cfg, mid in MIDBODY.items():
+        hull, t = Hull(mid), derived[cfg].terms["Kup"]
+        xs = np.linspace(hull.x_tail, hull.x_nose, 200001)  # an independent quadrature
+        r3 = np.trapezoid(hull.radius(xs) ** 3, xs)
+        np.testing.assert_allclose(t.parts["hull"], -math.pi * RHO * CSF_THESIS * r3, rtol=1e-4)
+        a = 0.5 * tc.duct_diameter
+        np.testing.assert_allclose(t.parts["duct_friction"],
+                                   -0.5 * RHO * 0.0498 * 0.010 * a * a, rtol=1e-12)
+        assert t.parts["duct_lift"] == 0.0
+        np.testing.assert_allclose(t.value, t.parts["hull"] + t.parts["duct_friction"],
+                                   rtol=1e-12)
+    # −0.40 short, −0.66 kg·m extended: about 1 N·m·s at 1.5 m/s on the field vehicle.
+    np.testing.assert_allclose([derived[c].coefficients["Kup"] for c in MIDBODY],
+                               [-0.403, -0.659], rtol=0.01)
+    # With Schoenherr's friction in place of the thesis's datum it follows C_f.
+    sch = derive_coefficients(Hull(EXTENDED_MIDBODY), tc, RHO, NU, csf=None)
+    ratio = sch.terms["Kup"].parts["hull"] / derived["extended"].terms["Kup"].parts["hull"]
+    np.testing.assert_allclose(ratio, sch.terms["Xuu"].parts["c_sf"] / CSF_THESIS, rtol=1e-9)
 
 
 def test_every_coefficient_has_a_source_and_formula(derived):
@@ -197,29 +261,29 @@ def test_ring_fin_added_mass_is_not_in_the_tables(derived):
         np.testing.assert_allclose(-t["Zwdot"].parts["ring_fin_not_added"], tc.added_mass(RHO),
                                    rtol=1e-12)
         with_duct = derive_coefficients(Hull(mid), tc, RHO, NU, duct_added_mass=True)
-        table = thesis_table_convention(with_duct.coefficients)
-        assert 0.65 < table["Yrdot"] / THESIS[cfg]["Yrdot"] < 0.8
+        assert 0.65 < with_duct.coefficients["Yrdot"] / THESIS[cfg]["Yrdot"] < 0.8
         np.testing.assert_allclose(with_duct.coefficients["Zwdot"] - t["Zwdot"].value,
                                    -tc.added_mass(RHO), rtol=1e-9)
     with_duct = derive_coefficients(Hull(SHORT_MIDBODY), tc, RHO, NU, duct_added_mass=True)
     assert with_duct.coefficients["Mqdot"] / THESIS["short"]["Mqdot"] > 1.08
 
 
-def test_first_moment_sign_follows_the_centre_of_volume(derived):
+def test_first_moment_sign_follows_the_centre_of_volume(derived, physical):
     # x_CV > 0 (forward, T2.2): accelerating in yaw, the forward-heavy added mass pushes back,
-    # Y_rdot = −∫ x m_a dx < 0. The tables print +32.4 / +57.1: the sign of a centroid aft of
-    # the origin (thesis_table_convention flips it for the comparison).
+    # Y_rdot = −∫ x m_a dx < 0 (the formula, cross_terms="physical"). The tables print +32.4 /
+    # +57.1, the sign of a centroid aft of the origin, and so does the default.
     for cfg in MIDBODY:
-        c = derived[cfg].coefficients
+        c = physical[cfg].coefficients
         assert Hull(MIDBODY[cfg]).x_cv > 0
         assert c["Yrdot"] < 0
         assert c["Yrdot"] == c["Nvdot"] == -c["Zqdot"] == -c["Mwdot"]
-        assert THESIS[cfg]["Yrdot"] > 0
+        t = derived[cfg].coefficients
+        assert {np.sign(t[k]) for k in FIRST_MOMENT_KEYS[:2]} == {np.sign(THESIS[cfg]["Yrdot"])}
 
 
 @pytest.mark.parametrize("cfg", ["short", "extended"])
-def test_thesis_sign_convention_reproduces_every_table_sign(derived, cfg):
-    table = thesis_table_convention(derived[cfg].coefficients)
+def test_default_reproduces_every_table_sign(derived, cfg):
+    table = derived[cfg].coefficients
     for key, val in THESIS[cfg].items():
         if val != 0:
             assert np.sign(table[key]) == np.sign(val), key
@@ -240,12 +304,14 @@ def _added_mass_coriolis(c, nu):
     ])
 
 
-def test_cross_terms_do_no_work(derived):
+def test_cross_terms_do_no_work(derived, physical):
     # C_A(ν) is skew-symmetric: the added-mass Coriolis forces never change the kinetic energy.
+    # The physical choice's cross terms are C_A's; the tables' are not (the model does not
+    # read them, vehicle/model/dynamics.py builds C_A from the added-mass matrix).
     rng = np.random.default_rng(11)
     for cfg in MIDBODY:
-        c = derived[cfg].coefficients
-        table = thesis_table_convention(c)
+        c = physical[cfg].coefficients
+        table = derived[cfg].coefficients
         worst_table = 0.0
         for nu in rng.normal(0.0, 1.0, (50, 6)):
             power = float(nu @ _added_mass_coriolis(c, nu))
@@ -277,8 +343,7 @@ def test_small_crossflow_moments_are_cancellations(derived):
             t = derived[cfg].terms[key]
             assert np.sign(t.parts["hull"]) != np.sign(t.parts["duct"])
             assert abs(t.parts["hull"]) > 2.0 * abs(t.value) < abs(t.parts["duct"]) * 2.5
-        tip = thesis_table_convention(
-            derive_coefficients(Hull(mid), Tailcone(), RHO, NU, tail_cut=0.0).coefficients)
+        tip = derive_coefficients(Hull(mid), Tailcone(), RHO, NU, tail_cut=0.0).coefficients
         assert tip["Nvv"] / THESIS[cfg]["Nvv"] < 0.55
         assert tip["Yrr"] / THESIS[cfg]["Yrr"] < 0.30
         # The rest of the strip families notice x_t much less (< 7 % between tip and x_t).
@@ -311,9 +376,9 @@ def test_sensitivity_to_the_aft_limit():
     # d(ratio)/d(x_t) of the ill-conditioned pair, per cm: Y_r|r| short ≈ 16 %, N_v|v| ≈ 4–6 %
     # (why x_t has to be known to a few mm to hold them to 10 %).
     for cfg, mid in MIDBODY.items():
-        lo, hi = (thesis_table_convention(derive_coefficients(
-            Hull(mid), Tailcone(), RHO, NU, tail_cut=TAIL_CUT + dx).coefficients)
-            for dx in (-0.005, 0.005))
+        lo, hi = (derive_coefficients(Hull(mid), Tailcone(), RHO, NU,
+                                      tail_cut=TAIL_CUT + dx).coefficients
+                  for dx in (-0.005, 0.005))
         slope = {k: (hi[k] - lo[k]) / THESIS[cfg][k] for k in ("Yrr", "Nvv")}
         assert slope["Nvv"] > 0.03 and slope["Yrr"] > 0.05
     assert slope["Yrr"] < slope["Nvv"] * 2  # extended: ≈ 8 % and 5 % per cm
@@ -321,23 +386,32 @@ def test_sensitivity_to_the_aft_limit():
 
 # ----------------------------------------------------------------------------- body lift/moment
 def test_body_moment_parts(derived):
+    from vehicle.hull.body import slender_body_moment
+
     for cfg in MIDBODY:
         t = derived[cfg].terms["Muw"]
         hull = Hull(MIDBODY[cfg])
+        np.testing.assert_allclose(t.value, 0.5 * RHO * hull.length**2 * hull.diameter
+                                   * t.parts["C_M_per_rad"], rtol=1e-12)
+        # Slender body with the cut-off: less than the full Munk moment ρ (k2 − k1) V.
         k1, k2, _ = lamb_coefficients(hull.length / hull.diameter)
+        sb = slender_body_moment(hull, RHO)
         np.testing.assert_allclose(t.parts["munk_full"], RHO * (k2 - k1) * hull.volume,
                                    rtol=1e-9)
-        np.testing.assert_allclose(t.value, t.parts["munk_full"] + t.parts["viscous_cutoff"],
-                                   rtol=1e-12)
-        assert 0.0 < t.value < t.parts["munk_full"]
-        assert hull.x_tail < t.parts["x0"] < t.parts["x1"] + 0.6 < 0.0 + 0.6
+        assert 0.0 < t.parts["slender_body"] == sb["value"] < t.parts["munk_full"]
+        assert hull.x_tail < sb["x0"] < sb["x1"] + 0.6 < 0.0 + 0.6
         np.testing.assert_allclose(derived[cfg].coefficients["Nuv"], -t.value, rtol=1e-12)
 
 
-def test_body_lift_is_linear_in_fineness(derived):
-    # Hoerner: Y_uv = −½ρ (π d²/4) 0.003 (l/d) /deg, so Y_uv ∝ l; the tables' ratio is 128/90.
+def test_body_lift_is_linear_in_length(derived):
+    # §4.4.1: Y_uv = −½ρ (l d) 0.0023/deg, so Y_uv ∝ l; the tables' ratio is 128/90, and
+    # Prestero's −½ρ (π d²/4) 0.003 (l/d) /deg is the same within 3 %.
     ys = {cfg: derived[cfg].coefficients["Yuv"] for cfg in MIDBODY}
     ls = {cfg: Hull(MIDBODY[cfg]).length for cfg in MIDBODY}
     np.testing.assert_allclose(ys["extended"] / ys["short"], ls["extended"] / ls["short"],
                                rtol=1e-12)
     np.testing.assert_allclose(ys["extended"] / ys["short"], 128 / 90, rtol=0.01)
+    np.testing.assert_allclose(ys["short"], -0.5 * 1025 * 1.34 * 0.131, rtol=0.005)  # = −90
+    for cfg in MIDBODY:
+        prestero = derived[cfg].terms["Yuv"].parts["prestero_form"]
+        np.testing.assert_allclose(prestero / ys[cfg], 1.0, atol=0.03)

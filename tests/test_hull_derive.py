@@ -49,7 +49,7 @@ def test_file_loads_back_to_the_same_vehicle(payload, payload_file):
     text = payload_file.read_text(encoding="utf-8")
     # Every coefficient line carries its source and formula.
     lines = [ln for ln in text.splitlines() if ln.startswith("  ") and "# [" in ln]
-    assert len(lines) == 40
+    assert len(lines) == 41
     assert "Command: test" in text
 
 
@@ -144,17 +144,16 @@ def test_extended_buildup_against_T5_3(extended):
     np.testing.assert_allclose(lin.Yr, 308.0, rtol=0.03)
     np.testing.assert_allclose(lin.Ydr, 294.0 + tp, rtol=0.03)
     np.testing.assert_allclose(lin.Ndr, -524.0 - 1.78 * tp, rtol=0.03)
-    # N_r: the added-mass part N_ur U = Y_rdot U has the other sign than T5.3's +86 (the
-    # tables' sign of Y_rdot), so the derived yaw damping is larger (reported).
+    # N_r: with the tables' sign of Y_rdot (the default) the added-mass part N_ur U = Y_rdot U
+    # is T5.3's +86, and the whole of T5.3's N_r = −597 comes back: crossflow −62, tailcone
+    # −621 (caribou.md §5). With the formula's sign (--cross-terms physical) it would be −86.
     parts = extended.notes["buildup_parts"]["Nr"]
-    assert parts["added_mass"] < 0.0 < 86.0
-    assert lin.Nr < -597.0
-    # Its size is T5.3's (|Y_rdot| = 57 as T4.5), and with the tables' sign the whole of T5.3's
-    # N_r = −597 comes back: crossflow −62, tailcone −621 (caribou.md §5) reproduced as well.
-    np.testing.assert_allclose(parts["added_mass"], -86.0, rtol=0.05)
+    np.testing.assert_allclose(parts["added_mass"], 86.0, rtol=0.05)
     np.testing.assert_allclose(parts["crossflow"], -62.0, rtol=0.05)
     np.testing.assert_allclose(parts["tailcone"], -621.0, rtol=0.02)
-    np.testing.assert_allclose(lin.Nr - 2.0 * parts["added_mass"], -597.0, rtol=0.02)
+    np.testing.assert_allclose(lin.Nr, -597.0, rtol=0.02)
+    np.testing.assert_allclose(lin.Yv, -501.0, rtol=0.03)
+    np.testing.assert_allclose(lin.Nv, -275.0, rtol=0.03)  # N_uv U = −615 (T5.3 −620)
 
 
 def test_nonlinear_open_loop_straight_run(payload):

@@ -24,6 +24,19 @@
   of §4.3.4 except N_pq = M_q̇ − K_ṗ (Euler's equations for the added inertia; §4.3.4 prints
   K_ṗ − M_q̇). See :data:`THESIS_TABLE_FLIPS` for the entries T4.2–T4.5 print with the other
   sign.
+
+Two sign choices (:data:`CROSS_TERM_CHOICES`, ``auv model derive --cross-terms``):
+
+- ``"tables"`` (the default): the signs T4.2–T4.5 print. The first moments Y_ṙ = N_v̇ =
+  +∫ x m_a, Z_q̇ = M_ẇ = −∫ x m_a (+32.4 / +57.1 and −32.4 / −57.1), i.e. those of an added-mass
+  centroid *aft* of the origin, although eq. 4.19 with x forward puts this hull's forward
+  (x_CV > 0); the cross terms re-derived from them, with :data:`THESIS_TABLE_FLIPS` printed
+  reversed. The field favours these signs where they matter: N_ur = Y_ṙ enters N_r, and the
+  tables' sign gives the build-up's N_r = −525 at 1.3 m/s (T5.12), the day-2 fit −520 (T9.3
+  C1_3); the formula's sign would give ≈ −670. (The model never reads the flipped cross terms:
+  it builds C_A from the added-mass matrix, :mod:`vehicle.model.dynamics`.)
+- ``"physical"``: the formulas' signs: first moments from eq. 4.19 as written, every cross term
+  from its relation.
 """
 
 from __future__ import annotations
@@ -31,7 +44,8 @@ from __future__ import annotations
 import math
 
 __all__ = ["lamb_coefficients", "spheroid_axial_added_mass", "strip_added_mass",
-           "cross_terms", "THESIS_TABLE_FLIPS", "CROSS_TERM_RELATIONS"]
+           "cross_terms", "with_cross_term_choice", "THESIS_TABLE_FLIPS",
+           "CROSS_TERM_RELATIONS", "CROSS_TERM_CHOICES", "FIRST_MOMENT_KEYS", "SIGN_CHOICE_KEYS"]
 
 #: Cross terms and the relation that defines each (§4.3.4, N_pq corrected).
 CROSS_TERM_RELATIONS = {
@@ -46,6 +60,14 @@ CROSS_TERM_RELATIONS = {
 #: Xwq, Xqq, Xvr, Xrr and the roll couplings; Npq follows the misprinted K_ṗ − M_q̇.
 THESIS_TABLE_FLIPS = ("Xwq", "Xqq", "Xvr", "Xrr", "Ywp", "Ypq", "Zvp", "Zrp", "Mvp", "Mrp",
                       "Nwp", "Npq")
+#: Added-mass terms proportional to ∫ x m_a dx, whose sign T4.2–T4.5 print reversed.
+FIRST_MOMENT_KEYS = ("Yrdot", "Nvdot", "Zqdot", "Mwdot")
+#: The sign choices of the first moments and cross terms: the tables' (default), the formulas'.
+CROSS_TERM_CHOICES = ("tables", "physical")
+#: Every coefficient whose sign depends on the choice: the first moments, the u-terms built
+#: from them (N_ur = Y_ṙ, M_uq = −Z_q̇) and the table flips that do not involve them. (X_rr,
+#: X_qq, Y_pq, Z_rp, M_vp, N_wp come out alike: their relation and the table's reversal cancel.)
+SIGN_CHOICE_KEYS = FIRST_MOMENT_KEYS + ("Nur", "Muq", "Xwq", "Xvr", "Ywp", "Zvp", "Mrp", "Npq")
 
 
 def lamb_coefficients(l_over_d: float) -> tuple[float, float, float]:
@@ -143,3 +165,38 @@ def cross_terms(c: dict) -> dict:
         "Muq": -c["Zqdot"], "Mvp": -c["Yrdot"], "Mrp": c["Kpdot"] - c["Nrdot"],
         "Nur": c["Yrdot"], "Nwp": c["Zqdot"], "Npq": c["Mqdot"] - c["Kpdot"],
     }
+
+
+def with_cross_term_choice(coeffs: dict, choice: str, given: str = "physical") -> dict:
+    """Coefficients with the added-mass first moments and cross terms of ``choice``.
+
+    Parameters
+    ----------
+    coeffs : dict
+        Coefficients with the signs of ``given``; must hold ``Xudot, Yvdot, Zwdot, Kpdot, Mqdot,
+        Nrdot, Yrdot, Zqdot``.
+    choice, given : str
+        ``"tables"`` or ``"physical"`` (:data:`CROSS_TERM_CHOICES`): the signs wanted and the
+        signs ``coeffs`` has.
+
+    Returns
+    -------
+    dict
+        A copy. ``"physical"``: the first moments of eq. 4.19 and every cross term from its
+        relation (:func:`cross_terms`); ``"tables"``: the first moments reversed, the cross
+        terms re-derived from them and :data:`THESIS_TABLE_FLIPS` reversed — every sign of
+        T4.2–T4.5.
+    """
+    for what in (choice, given):
+        if what not in CROSS_TERM_CHOICES:
+            raise ValueError(f"cross-term choice must be one of {', '.join(CROSS_TERM_CHOICES)}, "
+                             f"got {what!r}")
+    out = dict(coeffs)
+    if choice == given:
+        return out
+    for k in FIRST_MOMENT_KEYS:
+        out[k] = -coeffs[k]
+    flips = THESIS_TABLE_FLIPS if choice == "tables" else ()
+    for k, v in cross_terms(out).items():
+        out[k] = -v if k in flips else v
+    return out

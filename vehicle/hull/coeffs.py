@@ -24,39 +24,40 @@ Formulas
   so they hinge on x_t: with the strips run to the very tip they come out −6.6 / −16.4 and
   +3.0 / −9.1 (T4.2/T4.4: −16 / −33 and −8 / −34).
 - **Added mass**: :mod:`vehicle.hull.added_mass`.
-- **Body lift** (eq. 4.29–4.32, Hoerner): Y_uv = Z_uw = −½ ρ A_f c_ydβ with
-  c_ydβ = 0.003 (l/d) per degree (Hoerner's coefficient is on the frontal area π d²/4).
-- **Body moment** (eq. 4.33–4.37; "includes the Munk moment"): the thesis reads a Hoerner moment
-  coefficient against d/l; that chart is not available here. Instead the same physics is taken
-  from slender-body theory with a viscous cut-off (Munk–Jones, as in USAF DATCOM §4.2.1.1):
-  potential flow carries a normal force ρ U² α (k2 − k1) dS/dx per unit length from the nose
-  back to the station x0 where the flow separates, and nothing aft of it; x0 lies 0.378 l +
-  0.527 x1 from the nose, with x1 the station of steepest area decrease. About the origin,
-  M_uw = −N_uv = ρ (k2 − k1) [V(x > x0) + S(x0) x0] (x0 < 0 in body axes), where k2 − k1 is
-  Lamb's Munk factor of the spheroid of the same l/d. This is the full Munk moment
-  ρ (k2 − k1) V minus the moment of the aft potential loads the separation removes.
+- **Body lift and moment** (eq. 4.29–4.37, Hoerner as §4.4 evaluates it, the moment with
+  the Munk moment in it): :mod:`vehicle.hull.body`.
+- **Roll damping**: :mod:`vehicle.hull.roll` (K_up, an addition to T4.5).
+- **Signs of the added-mass first moments and cross terms**: the tables' by default, the
+  formulas' with ``cross_terms="physical"``
+  (:func:`vehicle.hull.added_mass.with_cross_term_choice`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 from scipy.optimize import brentq
 
 from vehicle.hull.added_mass import (
+    CROSS_TERM_CHOICES,
     CROSS_TERM_RELATIONS,
-    cross_terms,
+    FIRST_MOMENT_KEYS,
+    SIGN_CHOICE_KEYS,
+    THESIS_TABLE_FLIPS,
     lamb_coefficients,
     spheroid_axial_added_mass,
     strip_added_mass,
+    with_cross_term_choice,
 )
+from vehicle.hull.added_mass import cross_terms as relation_terms
+from vehicle.hull.body import body_lift, body_moment
+from vehicle.hull.roll import KPP_FORMULA, KUP_FORMULA, roll_damping
+from vehicle.hull.terms import HullDerivation, Term
 from vehicle.model.params import COEFFICIENT_NAMES
 
 __all__ = ["Term", "HullDerivation", "schoenherr_cf", "axial_drag", "crossflow_drag",
-           "body_lift", "body_moment", "derive_coefficients", "CDC_CYLINDER",
-           "HOERNER_CYDB_PER_DEG", "COEFF_ORDER", "CSF_THESIS", "TAIL_CUT",
-           "THESIS_GIVES_AS_DATA", "INFERRED_DATA", "thesis_basis"]
+           "derive_coefficients", "CDC_CYLINDER", "COEFF_ORDER", "CSF_THESIS", "TAIL_CUT",
+           "ADDITIONS", "INFERRED_DATA", "thesis_basis", "BASES"]
 
 #: Hoerner's crossflow drag coefficient of a circular cylinder (Prestero eq. 4.10).
 CDC_CYLINDER = 1.1
@@ -73,22 +74,16 @@ CSF_THESIS = 0.0040
 #: aft of x_t carries the ducted thruster and lies inside/ahead of the duct, whose own crossflow
 #: drag is added at x_R.
 TAIL_CUT = 0.1375
-#: Hoerner's body-lift slope per degree, per unit l/d, on the frontal area (eq. 4.30).
-HOERNER_CYDB_PER_DEG = 0.003
-#: DATCOM §4.2.1.1 separation station: x0 = X0_A l + X0_B x1 (from the nose).
-X0_A, X0_B = 0.378, 0.527
 #: Coefficients in vehicle-file order (the vehicle file's own list).
 COEFF_ORDER = COEFFICIENT_NAMES
 
-#: Coefficients whose T4.2–T4.5 value the thesis takes from data rather than from a formula it
-#: states, with the reason; every other coefficient is "from formula" (reproduced within 10 %
-#: on both hulls, tests/test_hull_coeffs.py).
-THESIS_GIVES_AS_DATA = {
-    "Muw": "Hoerner's body-moment coefficient read off a chart against d/l (eq. 4.33-4.37); "
-           "the chart is not available, the value here is Munk-Jones with a viscous cut-off "
-           "(extended -4 %, short +14 % against T4.4/T4.2)",
-    "Nuv": "= -M_uw: Hoerner chart (see Muw)",
+#: Coefficients that T4.2–T4.5 do not have, with where they come from.
+ADDITIONS = {
+    "Kup": "roll damping K = K_up |u| p from the skin friction of hull and duct "
+           "(vehicle/hull/roll.py); T4.5's roll row is zero",
 }
+#: What :func:`thesis_basis` can say of a coefficient.
+BASES = ("from formula", "table sign", "formula sign", "addition")
 #: Data the formulas need that the thesis does not print, inferred from its tables.
 INFERRED_DATA = {
     "c_sf": f"{CSF_THESIS:g}: skin friction of eq. 4.8, one value for both hulls (T4.2/T4.4)",
@@ -97,38 +92,22 @@ INFERRED_DATA = {
 }
 
 
-def thesis_basis(key: str) -> str:
-    """``"from formula"`` or ``"thesis gives as data"`` for a coefficient key."""
+def thesis_basis(key: str, cross_terms: str = "tables") -> str:
+    """How a coefficient relates to T4.2–T4.5 (one of :data:`BASES`).
+
+    ``"from formula"``: the formula gives the table's value and sign (within 10 %, both
+    hulls, tests/test_hull_coeffs.py); ``"table sign"``: the formula's magnitude with the sign
+    the table prints, where the two disagree (``cross_terms="tables"``); ``"formula sign"``:
+    the same coefficients with the formula's sign (``cross_terms="physical"``); ``"addition"``:
+    not in the tables (:data:`ADDITIONS`).
+    """
     if key not in COEFF_ORDER:
         raise KeyError(f"unknown coefficient {key!r}")
-    return "thesis gives as data" if key in THESIS_GIVES_AS_DATA else "from formula"
-
-
-@dataclass(frozen=True)
-class Term:
-    """One derived coefficient: value (SI), formula, kind and parts.
-
-    ``source`` is ``"formula"`` (computed from the geometry), ``"relation"`` (an added-mass
-    cross term, §4.3.4) or ``"zero"`` (identically zero for a body of revolution).
-    """
-
-    value: float
-    formula: str
-    source: str = "formula"
-    parts: dict = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class HullDerivation:
-    """All coefficients of one hull: ``terms[key]`` (:class:`Term`) and helpers."""
-
-    terms: dict
-    info: dict
-
-    @property
-    def coefficients(self) -> dict:
-        """``{key: value}`` in :data:`COEFF_ORDER`."""
-        return {k: self.terms[k].value for k in COEFF_ORDER}
+    if key in ADDITIONS:
+        return "addition"
+    if key in SIGN_CHOICE_KEYS:
+        return "table sign" if cross_terms == "tables" else "formula sign"
+    return "from formula"
 
 
 def schoenherr_cf(reynolds: float) -> float:
@@ -210,36 +189,11 @@ def crossflow_drag(hull, tailcone, rho: float, cdc: float = CDC_CYLINDER,
             "Nrr": nrr, "Mqq": mirror(nrr, 1.0, "= N_r|r| (axisymmetric)")}
 
 
-def body_lift(hull, rho: float) -> Term:
-    """Y_uv = Z_uw (kg/m), Hoerner: −½ ρ A_f c_ydβ, c_ydβ = 0.003 (l/d) per degree."""
-    cydb = HOERNER_CYDB_PER_DEG * (hull.length / hull.diameter) * 180.0 / math.pi
-    val = -0.5 * rho * hull.frontal_area * cydb
-    return Term(val, "-1/2 rho (pi d^2/4) c_ydb, c_ydb = 0.003 (l/d) /deg (Hoerner)",
-                parts={"c_ydb_per_rad": cydb})
-
-
-def body_moment(hull, rho: float) -> Term:
-    """M_uw (kg), body moment including the Munk moment (Munk–Jones with viscous cut-off)."""
-    k1, k2, _ = lamb_coefficients(hull.length / hull.diameter)
-    x1 = hull.steepest_tail_station()
-    s0 = X0_A * hull.length + X0_B * (hull.x_nose - x1)
-    x0 = hull.x_nose - s0
-    area0 = float(hull.section_area(x0))
-    vol0 = hull.integrate(lambda x: float(hull.section_area(x)), lo=x0)
-    val = rho * (k2 - k1) * (vol0 + area0 * x0)
-    munk_full = rho * (k2 - k1) * hull.volume
-    return Term(val, "rho (k2 - k1) [V(x > x0) + S(x0) x0], x0 = 0.378 l + 0.527 x1 from the "
-                     "nose (Munk-Jones / DATCOM 4.2.1.1)",
-                parts={"k2_minus_k1": k2 - k1, "x1": x1, "x0": x0, "S0": area0, "V0": vol0,
-                       "munk_full": munk_full, "viscous_cutoff": val - munk_full,
-                       "potential_force": -rho * (k2 - k1) * area0})
-
-
 def derive_coefficients(hull, tailcone, rho: float, nu: float, speed: float = 1.5,
                         cdc: float = CDC_CYLINDER, csf: float | None = CSF_THESIS,
-                        tail_cut: float = TAIL_CUT,
-                        duct_added_mass: bool = False) -> HullDerivation:
-    """Every coefficient of T4.2–T4.5 for ``hull`` with ``tailcone`` (``None``: bare hull).
+                        tail_cut: float = TAIL_CUT, duct_added_mass: bool = False,
+                        cross_terms: str = "tables") -> HullDerivation:
+    """Every coefficient of T4.2–T4.5 (and K_up) for ``hull`` with ``tailcone`` (``None``: bare).
 
     Parameters
     ----------
@@ -257,11 +211,17 @@ def derive_coefficients(hull, tailcone, rho: float, nu: float, speed: float = 1.
         Aft limit x_t of the strip integrals, m forward of the Gertler tip (:data:`TAIL_CUT`).
     duct_added_mass : bool
         Add the ring fin's own added mass to the strip integrals (not in the thesis).
+    cross_terms : str
+        Signs of the added-mass first moments and cross terms: ``"tables"`` (T4.2–T4.5, the
+        default) or ``"physical"`` (the formulas'); see :mod:`vehicle.hull.added_mass`.
 
     Returns
     -------
     HullDerivation
     """
+    if cross_terms not in CROSS_TERM_CHOICES:
+        raise ValueError(f"cross terms must be one of {', '.join(CROSS_TERM_CHOICES)}, "
+                         f"got {cross_terms!r}")
     if not speed > 0.0:
         raise ValueError(f"reference speed must be positive, got {speed}")
     aft, _ = hull.x_midbody
@@ -294,20 +254,49 @@ def derive_coefficients(hull, tailcone, rho: float, nu: float, speed: float = 1.
                              ("duct" if duct_added_mass else "ring_fin_not_added"):
                                  sign * duct_m[k]})
     t["Kpdot"] = Term(0.0, "0 (body of revolution with a ring: no roll added mass)", "zero")
-    t["Kpp"] = Term(0.0, "0 (no fins: no roll drag modelled; thesis 0)", "zero")
+    roll = roll_damping(hull, tailcone, rho, t["Xuu"].parts["c_sf"])
+    t["Kup"] = Term(roll["Kup"], KUP_FORMULA, parts={
+        k: roll[k] for k in ("hull", "duct_friction", "duct_lift", "C_f", "int_R3")})
+    t["Kpp"] = Term(0.0, KPP_FORMULA, "zero",
+                    parts={"still_water_estimate": roll["Kpp_still_water"]})
     lift = body_lift(hull, rho)
     t["Yuv"] = lift
     t["Zuw"] = Term(lift.value, "= Y_uv (axisymmetric)", parts=dict(lift.parts))
     mom = body_moment(hull, rho)
     t["Muw"] = mom
     t["Nuv"] = Term(-mom.value, "= -M_uw (axisymmetric)",
-                    parts={k: -mom.parts[k] for k in ("munk_full", "viscous_cutoff")})
+                    parts={k: -mom.parts[k] for k in ("slender_body", "munk_full")})
     base = {k: t[k].value for k in ("Xudot", "Yvdot", "Zwdot", "Kpdot", "Mqdot", "Nrdot",
                                     "Yrdot", "Zqdot")}
-    for key, val in cross_terms(base).items():
+    for key, val in relation_terms(base).items():
         t[key] = Term(val, CROSS_TERM_RELATIONS[key].replace("_", ""), "relation")
+    if cross_terms == "tables":
+        _table_signs(t)
     info = {"speed_mps": speed, "cdc": cdc, "rho": rho, "nu": nu, "csf": csf,
             "tail_cut_m": tail_cut, "x_t_m": x_t, "duct_added_mass": duct_added_mass,
+            "cross_terms": cross_terms,
             "x_duct_m": tailcone.x_duct(hull) if tailcone is not None else None,
             "x_prop_m": tailcone.x_prop(hull) if tailcone is not None else None}
     return HullDerivation(terms={k: t[k] for k in COEFF_ORDER}, info=info)
+
+
+def _table_signs(t: dict) -> None:
+    """Turn the formula-signed Terms of :data:`SIGN_CHOICE_KEYS` into the tables' (in place)."""
+    physical = {k: term.value for k, term in t.items()}
+    tables = with_cross_term_choice(physical, "tables")
+    for key in SIGN_CHOICE_KEYS:
+        old = t[key]
+        if key in FIRST_MOMENT_KEYS:
+            why = "sign of T4.2-T4.5 (an added-mass centroid aft of the origin)"
+        elif key in THESIS_TABLE_FLIPS:
+            why = "sign of T4.2-T4.5, opposite to the relation; not used by the model"
+        else:
+            why = "from the table-signed first moment"
+        t[key] = Term(tables[key], f"{old.formula}; {why}; formula: {physical[key]:.4g}",
+                      old.source, parts={k: -v if key in FIRST_MOMENT_KEYS else v
+                                         for k, v in old.parts.items()})
+    for key, rel in CROSS_TERM_RELATIONS.items():
+        if key not in SIGN_CHOICE_KEYS and ("Y_rdot" in rel or "Z_qdot" in rel):
+            t[key] = Term(t[key].value, t[key].formula + " with the formula-signed first moment "
+                          "(= T4.2-T4.5: their relation of the table-signed one, reversed)",
+                          t[key].source, parts=dict(t[key].parts))

@@ -10,7 +10,10 @@
   them equal), z_CM = −0.021 m unless given (T2.2; ballast, not a property of the hull shape);
   the inertia is the homogeneous body's about its centre, scaled by m / (ρ V) and moved to the
   origin with the parallel-axis terms of x_CM, z_CM;
-- every coefficient of T4.2–T4.5 from :func:`vehicle.hull.coeffs.derive_coefficients`;
+- every coefficient of T4.2–T4.5 from :func:`vehicle.hull.coeffs.derive_coefficients`, with
+  the tables' signs of the added-mass first moments and cross terms unless
+  ``cross_terms="physical"`` (:mod:`vehicle.hull.added_mass`), and the roll damping K_up
+  (:mod:`vehicle.hull.roll`, an addition to T4.5);
 - the tailcone (:class:`vehicle.hull.tailcone.Tailcone`) placed behind the hull: duct x_R,
   propeller x_p; the ring-wing data of §4.5.1;
 - the propeller: the template's hardware (diameter, n_max, wake) with p1, p2 calibrated
@@ -37,7 +40,12 @@ from dataclasses import dataclass
 
 import yaml
 
-from vehicle.hull.added_mass import THESIS_TABLE_FLIPS
+from vehicle.hull.added_mass import (
+    CROSS_TERM_CHOICES,
+    FIRST_MOMENT_KEYS,
+    SIGN_CHOICE_KEYS,
+    THESIS_TABLE_FLIPS,
+)
 from vehicle.hull.coeffs import (
     COEFF_ORDER,
     CSF_THESIS,
@@ -51,8 +59,8 @@ from vehicle.hull.geometry import EXTENDED_MIDBODY, Hull
 from vehicle.hull.tailcone import Tailcone
 from vehicle.model.yamlfile import render_entry, to_plain
 
-__all__ = ["DerivedVehicle", "derive_vehicle", "render_vehicle_file", "thesis_table_convention",
-           "NET_BUOYANCY_KG", "Z_CM_DEFAULT", "LINEAR_SET_NAME", "FIRST_MOMENT_KEYS"]
+__all__ = ["DerivedVehicle", "derive_vehicle", "render_vehicle_file", "NET_BUOYANCY_KG",
+           "Z_CM_DEFAULT", "LINEAR_SET_NAME"]
 
 #: Net buoyancy (B − W)/g of the Caribou, kg (§2).
 NET_BUOYANCY_KG = 2.2
@@ -60,8 +68,6 @@ NET_BUOYANCY_KG = 2.2
 Z_CM_DEFAULT = -0.021
 #: Name of the linear set the derivation adds.
 LINEAR_SET_NAME = "derived"
-#: Added-mass terms proportional to ∫ x m_a dx, whose sign T4.2–T4.5 print reversed.
-FIRST_MOMENT_KEYS = ("Yrdot", "Nvdot", "Zqdot", "Mwdot")
 
 
 @dataclass(frozen=True)
@@ -124,7 +130,7 @@ def derive_vehicle(midbody: float, *, mass: float | None = None, x_cm: float | N
                    z_cm: float | None = None, speed: float = 1.5,
                    template: str = "caribou_extended", name: str | None = None,
                    tailcone: Tailcone | None = None, csf: float | None = CSF_THESIS,
-                   tail_cut: float = TAIL_CUT) -> DerivedVehicle:
+                   tail_cut: float = TAIL_CUT, cross_terms: str = "tables") -> DerivedVehicle:
     """Derive a complete vehicle for a mid-body (payload) length.
 
     Parameters
@@ -148,6 +154,9 @@ def derive_vehicle(midbody: float, *, mass: float | None = None, x_cm: float | N
     tail_cut : float
         Aft limit of the strip integrals, m forward of the Gertler tip
         (:data:`vehicle.hull.coeffs.TAIL_CUT`).
+    cross_terms : str
+        ``"tables"`` (default: the signs T4.2–T4.5 print) or ``"physical"`` (the formulas'
+        signs) for the added-mass first moments and cross terms.
 
     Returns
     -------
@@ -164,11 +173,16 @@ def derive_vehicle(midbody: float, *, mass: float | None = None, x_cm: float | N
     rho, nu = tpl.water.rho, tpl.water.nu
     hull = Hull(midbody)
     name = name or f"caribou_mid{round(midbody * 1000):04d}"
-    deriv = derive_coefficients(hull, tc, rho, nu, speed, csf=csf, tail_cut=tail_cut)
+    if cross_terms not in CROSS_TERM_CHOICES:
+        raise ValueError(f"cross terms must be one of {', '.join(CROSS_TERM_CHOICES)}, "
+                         f"got {cross_terms!r}")
+    deriv = derive_coefficients(hull, tc, rho, nu, speed, csf=csf, tail_cut=tail_cut,
+                                cross_terms=cross_terms)
     veh = _assemble(tpl, hull, tc, deriv, mass, x_cm, z_cm, name)
     # Propeller calibration on the extended hull (field-test configuration), derived alike.
     ext_hull = Hull(EXTENDED_MIDBODY)
-    ext_deriv = derive_coefficients(ext_hull, tc, rho, nu, speed, csf=csf, tail_cut=tail_cut)
+    ext_deriv = derive_coefficients(ext_hull, tc, rho, nu, speed, csf=csf, tail_cut=tail_cut,
+                                    cross_terms=cross_terms)
     ext = _assemble(tpl, ext_hull, tc, ext_deriv, None, None, None, "extended")
     p1, p2 = calibrate_propeller(ext)
     veh = dataclasses.replace(veh, propeller=dataclasses.replace(veh.propeller, p1=p1, p2=p2))
@@ -185,30 +199,10 @@ def derive_vehicle(midbody: float, *, mass: float | None = None, x_cm: float | N
     notes = {"template": tpl.path, "speed_mps": speed, "trim_thrust_N": trim_T,
              "trim_thrust_pct": trim_pct, "propeller_calibrated_on": "extended hull "
              f"(midbody {EXTENDED_MIDBODY:g} m), 1.5 m/s at 60 %, 10 s rise",
-             "buildup_parts": b.parts, "mass_default": mass is None}
+             "buildup_parts": b.parts, "mass_default": mass is None,
+             "cross_terms": cross_terms}
     return DerivedVehicle(vehicle=veh, hull=hull, tailcone=tc, derivation=deriv,
                           geometry=geometry, notes=notes)
-
-
-def thesis_table_convention(coeffs: dict) -> dict:
-    """The coefficients with the signs T4.2–T4.5 print (for comparison only).
-
-    The tables (i) give the ∫ x m_a terms (Y_ṙ, N_v̇, Z_q̇, M_ẇ) the sign of an added-mass centroid
-    *aft* of the origin, although the hull's is forward (x_CV > 0), and (ii) print the
-    entries of :data:`vehicle.hull.added_mass.THESIS_TABLE_FLIPS` with the opposite sign of their
-    relation. Re-deriving the cross terms from (i) and then applying (ii) gives every sign of the
-    tables.
-    """
-    from vehicle.hull.added_mass import cross_terms
-
-    out = dict(coeffs)
-    for k in FIRST_MOMENT_KEYS:
-        out[k] = -coeffs[k]
-    base = {k: out[k] for k in ("Xudot", "Yvdot", "Zwdot", "Kpdot", "Mqdot", "Nrdot",
-                                "Yrdot", "Zqdot")}
-    for k, v in cross_terms(base).items():
-        out[k] = -v if k in THESIS_TABLE_FLIPS else v
-    return out
 
 
 # ----------------------------------------------------------------------------- file rendering
@@ -286,19 +280,13 @@ def render_vehicle_file(dv: DerivedVehicle, command: str = "") -> str:
         "  z_cv_m: 0.0",
         "",
         "coefficients:",
-        "  # Derived (see vehicle/hull/coeffs.py); [source; thesis basis]: 'from formula' ones",
-        "  # reproduce T4.2-T4.5 within 10 %, 'thesis gives as data' ones are not obtainable from",
-        "  # the thesis's stated formulas. The added-mass cross terms follow the §4.3.4",
-        "  # relations with N_pq = M_qdot - K_pdot; the thesis tables print",
-        "  # " + ", ".join(THESIS_TABLE_FLIPS),
-        "  # with the other sign, and Y_rdot, N_vdot, Z_qdot, M_wdot with the sign of an",
-        "  # added-mass centroid aft of the origin (this hull's is forward). Muw/Nuv include the",
-        "  # Munk moment.",
+        *coefficient_header(d.info["cross_terms"]),
     ]
     for k in COEFF_ORDER:
         t = d.terms[k]
         note = f"{t.formula}" + (f" | {_parts(t)}" if _parts(t) else "")
-        lines.append(f"  {k}: {_g(t.value)}    # [{t.source}; {thesis_basis(k)}] {note}")
+        basis = thesis_basis(k, d.info["cross_terms"])
+        lines.append(f"  {k}: {_g(t.value)}    # [{t.source}; {basis}] {note}")
     lines += ["", "model:                     # from the template",
               f"  roll_compensation: {'true' if v.model.roll_compensation else 'false'}",
               f"  cos_theta_min: {_g(v.model.cos_theta_min)}", "",
@@ -323,6 +311,33 @@ def render_vehicle_file(dv: DerivedVehicle, command: str = "") -> str:
     for nm, gs in v.gain_sets.items():
         lines.append("  " + render_entry(nm, to_plain(gs), 2))
     return "\n".join(lines) + "\n"
+
+
+def coefficient_header(cross_terms: str) -> list[str]:
+    """Comment lines opening the coefficient block of a derived vehicle file."""
+    lines = [
+        "  # Derived (see vehicle/hull/coeffs.py); [source; basis]: 'from formula' reproduces",
+        "  # T4.2-T4.5 within 10 %, sign included; 'addition' is not in the tables (Kup: roll",
+        "  # damping, vehicle/hull/roll.py). Muw/Nuv include the Munk moment (Hoerner).",
+    ]
+    keys = ", ".join(SIGN_CHOICE_KEYS)
+    if cross_terms == "tables":
+        lines += [
+            "  # 'table sign' (" + keys + "):",
+            "  # the formula's magnitude with the sign T4.2-T4.5 print, where the two disagree:",
+            "  # the tables put the added-mass centroid (" + ", ".join(FIRST_MOMENT_KEYS) + ")",
+            "  # aft of the origin and print " + ", ".join(THESIS_TABLE_FLIPS),
+            "  # against their relations; the field's N_r favours the tables (T5.12 -525 at",
+            "  # 1.3 m/s, T9.3 C1_3 fit -520). --cross-terms physical gives the formulas' signs.",
+        ]
+    else:
+        lines += [
+            "  # 'formula sign' (" + keys + "):",
+            "  # the formulas' signs (--cross-terms physical), opposite to T4.2-T4.5's.",
+        ]
+    lines += ["  # The model builds the added-mass Coriolis terms from the added-mass matrix",
+              "  # (vehicle/model/dynamics.py): it reads none of the cross terms below."]
+    return lines
 
 
 def _flow(plain: dict) -> str:

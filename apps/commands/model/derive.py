@@ -1,8 +1,8 @@
 """``auv model derive``: a vehicle file for any payload length, from the hull geometry (Ch. 4).
 
     auv model derive --midbody LENGTH [--mass KG --xcm M --zcm M] [--speed U]
-                     [--csf C|schoenherr] [--template NAME|PATH] [--name NAME]
-                     [--out FILE] [--json]
+                     [--csf C|schoenherr] [--cross-terms tables|physical]
+                     [--template NAME|PATH] [--name NAME] [--out FILE] [--json]
 
 ``--midbody`` is the cylindrical mid-body inserted at the Gertler hull's maximum radius (m):
 0.377 is the short Caribou, 1.427 the extended (field-test) one. The command derives the
@@ -12,10 +12,19 @@ plus a linear set built up at ``--speed`` and writes a complete vehicle file in 
 comment —
 to ``--out`` (or prints it). ``--json`` prints ``{"coefficients": {...}, "geometry": {...}, ...}``
 instead; its ``basis`` says for every coefficient whether it is ``from formula`` (reproduces
-T4.2–T4.5 within 10 %) or one the ``thesis gives as data``, and ``inferred_data`` lists the data
-the formulas need that the thesis does not print (c_sf, the strip integrals' aft limit). The file
-written is loaded back with :func:`vehicle.model.files.load_vehicle` before the command reports
-success.
+T4.2–T4.5 within 10 %, sign included), has the ``table sign`` (or, with ``--cross-terms
+physical``, the ``formula sign``) or is an ``addition`` to the tables (K_up, roll damping);
+``inferred_data`` lists the data the formulas need that the thesis does not print (c_sf, the
+strip integrals' aft limit), ``other_cross_terms`` the coefficients of the other sign choice.
+The file written is loaded back with :func:`vehicle.model.files.load_vehicle` before the
+command reports success.
+
+``--cross-terms``: where the thesis's formulas and its tables disagree — the sign of the
+added-mass first moments Y_ṙ = N_v̇, Z_q̇ = M_ẇ and of the cross terms built from them or
+printed against their relations — ``tables`` (the default) gives T4.2–T4.5's signs, which the
+field data support (with them the build-up's N_r is −525 at 1.3 m/s, T5.12, against the day-2
+fit's −520, T9.3; the formulas' sign would give ≈ −670); ``physical`` gives the formulas' (eq.
+4.19 with x forward: this hull's added mass lies forward of mid-length, so Y_ṙ < 0).
 """
 
 from __future__ import annotations
@@ -45,6 +54,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--csf", default=None, metavar="C|schoenherr",
                    help="skin-friction coefficient of the axial drag (default 0.004, the "
                         "thesis's; 'schoenherr': flat plate at U l / nu)")
+    p.add_argument("--cross-terms", default="tables", metavar="tables|physical",
+                   help="signs of the added-mass first moments (Y_rdot = N_vdot, Z_qdot = "
+                        "M_wdot) and cross terms where the thesis's formulas and tables "
+                        "disagree: 'tables' (default) as T4.2-T4.5 print them, which the field "
+                        "fit supports (build-up N_r -525 at 1.3 m/s, T5.12, vs the day-2 fit's "
+                        "-520, T9.3; the formula's sign gives about -670); 'physical' as the "
+                        "formulas give them (this hull's added mass lies forward of mid-length, "
+                        "so Y_rdot < 0)")
     p.add_argument("--template", default="caribou_extended", metavar="NAME|PATH",
                    help="vehicle file for water, actuator, propeller hardware and gains")
     p.add_argument("--name", default=None, help="vehicle name (default caribou_mid<mm>)")
@@ -68,6 +85,9 @@ def _check(args: argparse.Namespace) -> None:
     if not (math.isfinite(args.speed) and 0.0 < args.speed <= 10.0):
         raise UsageError(f"--speed {args.speed}: expected a forward speed in (0, 10] m/s")
     _csf(args)
+    if args.cross_terms not in ("tables", "physical"):
+        raise UsageError(f"--cross-terms {args.cross_terms}: expected 'tables' (T4.2-T4.5's "
+                         "signs) or 'physical' (the formulas')")
     if args.name is not None and not (args.name and all(c.isalnum() or c in "_-."
                                                          for c in args.name)):
         raise UsageError(f"--name {args.name!r}: expected letters, digits, '_', '-' or '.'")
@@ -102,6 +122,8 @@ def _command_line(args: argparse.Namespace) -> str:
         parts += ["--speed", f"{args.speed:g}"]
     if args.csf is not None:
         parts += ["--csf", str(args.csf)]
+    if args.cross_terms != "tables":
+        parts += ["--cross-terms", args.cross_terms]
     if args.template != "caribou_extended":
         parts += ["--template", args.template]
     if args.name:
@@ -126,13 +148,17 @@ def _validate(text: str, args: argparse.Namespace) -> None:
 
 def summary(dv) -> dict:
     """The JSON object of ``--json`` for a :class:`vehicle.hull.derive.DerivedVehicle`."""
+    from vehicle.hull.added_mass import SIGN_CHOICE_KEYS, with_cross_term_choice
     from vehicle.hull.coeffs import INFERRED_DATA, thesis_basis
-    from vehicle.hull.derive import LINEAR_SET_NAME, thesis_table_convention
+    from vehicle.hull.derive import LINEAR_SET_NAME
     from vehicle.model.yamlfile import to_plain
 
     v, d = dv.vehicle, dv.derivation
     coeffs = d.coefficients
     lin = v.linear_sets[LINEAR_SET_NAME]
+    choice = d.info["cross_terms"]
+    other = "physical" if choice == "tables" else "tables"
+    other_values = with_cross_term_choice(coeffs, other, given=choice)
     return {
         "vehicle": v.name,
         "midbody_m": dv.hull.midbody,
@@ -143,14 +169,16 @@ def summary(dv) -> dict:
         "duct": to_plain(v.duct),
         "propeller": to_plain(v.propeller),
         "sources": {k: t.source for k, t in d.terms.items()},
-        "basis": {k: thesis_basis(k) for k in d.terms},
+        "cross_terms": choice,
+        "basis": {k: thesis_basis(k, choice) for k in d.terms},
         "inferred_data": {**INFERRED_DATA, "used": {
             "c_sf": d.terms["Xuu"].parts["c_sf"], "tail_cut_m": d.info["tail_cut_m"],
             "x_t_m": d.info["x_t_m"]}},
         "formulas": {k: t.formula for k, t in d.terms.items()},
         "parts": {k: {p: x for p, x in t.parts.items() if isinstance(x, float)}
                   for k, t in d.terms.items() if t.parts},
-        "thesis_table_convention": thesis_table_convention(coeffs),
+        "other_cross_terms": {"choice": other, **{k: other_values[k]
+                                                  for k in SIGN_CHOICE_KEYS}},
         "linear": {"set": LINEAR_SET_NAME, **to_plain(lin),
                    "parts": dv.notes["buildup_parts"],
                    "trim_thrust_N": dv.notes["trim_thrust_N"]},
@@ -169,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         dv = derive_vehicle(args.midbody, mass=args.mass, x_cm=args.xcm, z_cm=args.zcm,
                             speed=args.speed, template=args.template, name=args.name,
-                            csf=_csf(args))
+                            csf=_csf(args), cross_terms=args.cross_terms)
     except VehicleFileError as exc:
         raise UsageError(str(exc)) from None
     except ValueError as exc:
