@@ -32,7 +32,10 @@ mass:
   y_cm_m: 0.0
   z_cm_m: -0.021           # centre of mass BELOW the centre of buoyancy (z up): roll/pitch stable
   # Ixx is not published for the extended hull: the short hull's 12 kg·m² (T2.3) scaled by mass
-  # (12 × 632/401.7 ≈ 19). An estimate; it only sets the (undamped) roll period.
+  # (12 × 632/401.7 ≈ 19). An estimate; with the keel W z_cm and Kup it sets the roll period
+  # (2.4 s) and damping ratio (0.01 at 1.5 m/s). `auv model derive --midbody 1.427` (homogeneous
+  # water-density solid of the hull, eq. 3.20-3.21): m 641 kg (rho V - 2.2), x_CM 0.084 m,
+  # Ixx 20.9, Iyy 475, Izz 475 kg·m².
   Ixx_kgm2: 19.0
   Iyy_kgm2: 469.0          # T9.3 set A
   Izz_kgm2: 469.0          # T9.3 set A
@@ -43,59 +46,74 @@ hydrostatics:              # eq. 4.4; B − W = 2.2 kg × g ≈ 22 N (floats up 
   y_cv_m: 0.0
   z_cv_m: 0.0
 
-coefficients:              # T4.4 / T4.5, extended configuration
-  Xuu: -15.0
-  Xudot: -26.2
-  # Added-mass cross terms: kept as published for reference, but NOT used by the model.
-  # vehicle/model/dynamics.py builds the added-mass Coriolis–centripetal terms from the added-mass
-  # matrix (Fossen's C_A(nu), energy conserving), which gives the §4.3.4 relations
-  # X_wq = Z_wdot, X_qq = Z_qdot, X_vr = -Y_vdot, X_rr = -Y_rdot, Y_ur = X_udot, Y_wp = -Z_wdot,
-  # Y_pq = -Z_qdot, Z_uq = -X_udot, Z_vp = Y_vdot, Z_rp = Y_rdot, M_uq = -Z_qdot, M_vp = -Y_rdot,
-  # M_rp = K_pdot - N_rdot, N_ur = Y_rdot, N_wp = Z_qdot, and N_pq = M_qdot - K_pdot (Euler's
-  # equations for the added inertia; §4.3.4 prints K_pdot - M_qdot, a sign slip).
-  # This OVERRIDES the table's signs of Xwq, Xqq, Xvr, Xrr, Ywp, Ypq, Zvp, Zrp, Mvp, Mrp, Nwp
-  # and Npq (the table's X signs would make a turn cost no speed; the vehicle slowed from
-  # 1.5 to 1.3 m/s in the field). Yur, Zuq, Muq, Nur agree with the model.
-  # C_A's Munk moment (u·w in M, u·v in N) is LEFT OUT: the body-lift moments Muw, Nuv below
-  # already contain it (Hoerner), so Muw, Nuv are used as published.
-  Xwq: 632.0
-  Xqq: 57.0
-  Xvr: -632.0
-  Xrr: 57.0
-  Yvv: -944.0
-  Yrr: -34.0
-  Yvdot: -632.0
-  Yrdot: 57.1
-  Yur: -26.0
-  Ywp: -632.0
-  Ypq: -57.0
-  Yuv: -128.0              # body lift
-  Zww: -944.0
-  Zqq: 34.0
-  Zwdot: -632.0
-  Zqdot: -57.1
-  Zuq: 26.0
-  Zvp: 632.0
-  Zrp: -57.0
-  Zuw: -128.0              # body lift
-  Kpp: 0.0                 # no roll damping published: roll is undamped in the model
-  Kpdot: 0.0
-  Mww: 33.0
-  Mqq: -1027.0
-  Mwdot: -57.1
-  Mqdot: -458.0
-  Muq: 57.0
-  Mvp: 57.0
-  Mrp: -458.0
-  Muw: 413.0               # body lift moment, includes the Munk moment
-  Nvv: -33.0
-  Nrr: -1027.0
-  Nvdot: 57.1
-  Nrdot: -458.0
-  Nur: 57.0
-  Nwp: 57.0
-  Npq: 458.0
-  Nuv: -413.0              # body lift moment, includes the Munk moment
+coefficients:              # T4.4 / T4.5 as published (extended configuration), signs included
+  # `auv model derive --midbody 1.427` derives every one of them within 10 % with these signs;
+  # each line gives the derived value and its difference (tests/test_vehicle_files.py checks
+  # them). The file keeps the published values; Kup, not in the tables, is the derived value.
+  # Where the thesis's formulas and tables disagree the tables' sign is kept ("table sign"):
+  # the added-mass first moments Yrdot = Nvdot, Zqdot = Mwdot (the formula, eq. 4.19 with x
+  # forward, gives the other sign: this hull's added mass lies forward of mid-length) and the
+  # cross terms marked below; the field supports the tables (N_ur U = Y_rdot U enters N_r:
+  # build-up -525 at 1.3 m/s, T5.12, day-2 fit -520, T9.3 C1_3; the formula's sign, -670).
+  # `auv model derive --cross-terms physical` gives the formulas' signs.
+  # The added-mass cross terms (Xwq ... Npq) are NOT read by the model: vehicle/model/dynamics.py
+  # builds the added-mass Coriolis-centripetal terms from the added-mass matrix (Fossen's
+  # C_A(nu), energy conserving), i.e. from Xudot, Yvdot, Zwdot, Kpdot, Mqdot, Nrdot, Yrdot,
+  # Zqdot by the §4.3.4 relations with N_pq = M_qdot - K_pdot (§4.3.4 prints K_pdot - M_qdot).
+  # So the table's signs of Xwq, Xvr, Ywp, Zvp, Mrp, Npq (opposite to their relations; with them
+  # a turn would cost no speed, but the vehicle slowed from 1.5 to 1.3 m/s in the field) stay
+  # here for reference only; Yur, Zuq, Muq, Nur and the rest agree with what the model uses.
+  # C_A's Munk moment (u·w in M, u·v in N) is LEFT OUT: the body-lift moments Muw, Nuv already
+  # contain it (Hoerner), and are used as published.
+  # Duct crossflow drag, counted once: the crossflow coefficients Yvv, Nvv, Yrr, Nrr (and their
+  # pitch mirrors) contain the ring fin's 1/2 rho A_eff C_Dc = 20.7 kg/m at the duct (x_R);
+  # the model's duct force is its lift alone (vehicle/model/dynamics.py).
+  Xuu: -15.0    # derive -14.89 (-0.8 %)
+  Xudot: -26.2    # derive -26.5 (+1.1 %)
+  Xwq: 632.0    # derive 642 (+1.6 %); table sign
+  Xqq: 57.0    # derive 56.93 (-0.1 %)
+  Xvr: -632.0    # derive -642 (+1.6 %); table sign
+  Xrr: 57.0    # derive 56.93 (-0.1 %)
+  Yvv: -944.0    # derive -932.8 (-1.2 %); with the ring fin's crossflow drag
+  Yrr: -34.0    # derive -33.36 (-1.9 %)
+  Yvdot: -632.0    # derive -642 (+1.6 %)
+  Yrdot: 57.1    # derive 56.93 (-0.3 %); table sign
+  Yur: -26.0    # derive -26.5 (+1.9 %)
+  Ywp: -632.0    # derive -642 (+1.6 %); table sign
+  Ypq: -57.0    # derive -56.93 (-0.1 %)
+  Yuv: -128.0    # derive -128.2 (+0.1 %); body lift
+  Zww: -944.0    # derive -932.8 (-1.2 %); with the ring fin's crossflow drag
+  Zqq: 34.0    # derive 33.36 (-1.9 %)
+  Zwdot: -632.0    # derive -642 (+1.6 %)
+  Zqdot: -57.1    # derive -56.93 (-0.3 %); table sign
+  Zuq: 26.0    # derive 26.5 (+1.9 %)
+  Zvp: 632.0    # derive 642 (+1.6 %); table sign
+  Zrp: -57.0    # derive -56.93 (-0.1 %)
+  Zuw: -128.0    # derive -128.2 (+0.1 %); body lift
+  Kpp: 0.0    # derived 0; T4.5 0; the quadratic skin friction is not needed (vehicle/hull/roll.py)
+  Kpdot: 0.0    # derived 0; a body of revolution with a ring has no roll added mass
+  # Roll damping, an ADDITION to T4.5 (whose roll row is zero, so an hour of
+  # bang-bang deflections spun the roll up to 20 rad/s): K = K_up |u| p with K_up =
+  # -pi rho C_f int R^3 dx (hull skin friction; C_f = c_sf = 0.004 of eq. 4.8) - 1/2 rho
+  # A_eff C_d0 a^2 (duct friction at its radius a); the ring's lift gives none: a roll
+  # moves it along its own surface (vehicle/hull/roll.py). The derived value, exactly.
+  Kup: -0.658658355173803
+  Mww: 33.0    # derive 30.75 (-6.8 %)
+  Mqq: -1027.0    # derive -1016 (-1.1 %)
+  Mwdot: -57.1    # derive -56.93 (-0.3 %); table sign
+  Mqdot: -458.0    # derive -461.6 (+0.8 %)
+  Muq: 57.0    # derive 56.93 (-0.1 %); table sign
+  Mvp: 57.0    # derive 56.93 (-0.1 %)
+  Mrp: -458.0    # derive -461.6 (+0.8 %); table sign
+  Muw: 413.0    # derive 410.1 (-0.7 %); body lift moment, includes the Munk moment
+  Nvv: -33.0    # derive -30.75 (-6.8 %)
+  Nrr: -1027.0    # derive -1016 (-1.1 %)
+  Nvdot: 57.1    # derive 56.93 (-0.3 %); table sign
+  Nrdot: -458.0    # derive -461.6 (+0.8 %)
+  Nur: 57.0    # derive 56.93 (-0.1 %); table sign
+  Nwp: 57.0    # derive 56.93 (-0.1 %)
+  Npq: 458.0    # derive 461.6 (+0.8 %); table sign
+  Nuv: -413.0    # derive -410.1 (-0.7 %); body lift moment, includes the Munk moment
 
 model:
   # Desired deflections are turned into gimbal commands with eq. 3.40 (roll compensation)

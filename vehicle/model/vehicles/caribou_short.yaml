@@ -28,6 +28,8 @@ mass:
   x_cm_m: 0.082            # T2.2
   y_cm_m: 0.0
   z_cm_m: -0.021           # T2.2: centre of mass BELOW the centre of buoyancy (z up)
+  # `auv model derive --midbody 0.377` (homogeneous water-density solid of the hull, eq.
+  # 3.20-3.21): m 401.3 kg (rho V - 2.2), x_CM 0.079 m, Ixx 12.3, Iyy 135, Izz 135 kg·m².
   Ixx_kgm2: 12.0           # T2.3
   Iyy_kgm2: 133.0          # T2.3
   Izz_kgm2: 133.0          # T2.3
@@ -38,59 +40,74 @@ hydrostatics:              # eq. 4.4; B − W = 2.2 kg × g ≈ 22 N (floats up 
   y_cv_m: 0.0
   z_cv_m: 0.0
 
-coefficients:              # T4.2 / T4.3, short configuration
-  Xuu: -13.8
-  Xudot: -26.2
-  # Added-mass cross terms: kept as published for reference, but NOT used by the model.
-  # vehicle/model/dynamics.py builds the added-mass Coriolis–centripetal terms from the added-mass
-  # matrix (Fossen's C_A(nu), energy conserving), which gives the §4.3.4 relations
-  # X_wq = Z_wdot, X_qq = Z_qdot, X_vr = -Y_vdot, X_rr = -Y_rdot, Y_ur = X_udot, Y_wp = -Z_wdot,
-  # Y_pq = -Z_qdot, Z_uq = -X_udot, Z_vp = Y_vdot, Z_rp = Y_rdot, M_uq = -Z_qdot, M_vp = -Y_rdot,
-  # M_rp = K_pdot - N_rdot, N_ur = Y_rdot, N_wp = Z_qdot, and N_pq = M_qdot - K_pdot (Euler's
-  # equations for the added inertia; §4.3.4 prints K_pdot - M_qdot, a sign slip).
-  # This OVERRIDES the table's signs of Xwq, Xqq, Xvr, Xrr, Ywp, Ypq, Zvp, Zrp, Mvp, Mrp, Nwp
-  # and Npq (the table's X signs would make a turn cost no speed; the vehicle slowed from
-  # 1.5 to 1.3 m/s in the field). Yur, Zuq, Muq, Nur agree with the model.
-  # C_A's Munk moment (u·w in M, u·v in N) is LEFT OUT: the body-lift moments Muw, Nuv below
-  # already contain it (Hoerner), so Muw, Nuv are used as published.
-  Xwq: 395.0
-  Xqq: 32.0
-  Xvr: -395.0
-  Xrr: 32.0
-  Yvv: -624.0
-  Yrr: -8.0
-  Yvdot: -395.0
-  Yrdot: 32.4
-  Yur: -26.0
-  Ywp: -395.0
-  Ypq: -32.0
-  Yuv: -90.0              # body lift
-  Zww: -624.0
-  Zqq: 8.0
-  Zwdot: -395.0
-  Zqdot: -32.4
-  Zuq: 26.0
-  Zvp: 395.0
-  Zrp: -32.0
-  Zuw: -90.0              # body lift
-  Kpp: 0.0                 # no roll damping published: roll is undamped in the model
-  Kpdot: 0.0
-  Mww: 16.0
-  Mqq: -229.0
-  Mwdot: -32.4
-  Mqdot: -127.0
-  Muq: 32.0
-  Mvp: 32.0
-  Mrp: -127.0
-  Muw: 213.0               # body lift moment, includes the Munk moment
-  Nvv: -16.0
-  Nrr: -229.0
-  Nvdot: 32.4
-  Nrdot: -127.0
-  Nur: 32.0
-  Nwp: 32.0
-  Npq: 127.0
-  Nuv: -213.0              # body lift moment, includes the Munk moment
+coefficients:              # T4.2 / T4.3 as published (short configuration), signs included
+  # `auv model derive --midbody 0.377` derives every one of them within 10 % with these signs;
+  # each line gives the derived value and its difference (tests/test_vehicle_files.py checks
+  # them). The file keeps the published values; Kup, not in the tables, is the derived value.
+  # Where the thesis's formulas and tables disagree the tables' sign is kept ("table sign"):
+  # the added-mass first moments Yrdot = Nvdot, Zqdot = Mwdot (the formula, eq. 4.19 with x
+  # forward, gives the other sign: this hull's added mass lies forward of mid-length) and the
+  # cross terms marked below; the field supports the tables (N_ur U = Y_rdot U enters N_r:
+  # build-up -525 at 1.3 m/s, T5.12, day-2 fit -520, T9.3 C1_3; the formula's sign, -670).
+  # `auv model derive --cross-terms physical` gives the formulas' signs.
+  # The added-mass cross terms (Xwq ... Npq) are NOT read by the model: vehicle/model/dynamics.py
+  # builds the added-mass Coriolis-centripetal terms from the added-mass matrix (Fossen's
+  # C_A(nu), energy conserving), i.e. from Xudot, Yvdot, Zwdot, Kpdot, Mqdot, Nrdot, Yrdot,
+  # Zqdot by the §4.3.4 relations with N_pq = M_qdot - K_pdot (§4.3.4 prints K_pdot - M_qdot).
+  # So the table's signs of Xwq, Xvr, Ywp, Zvp, Mrp, Npq (opposite to their relations; with them
+  # a turn would cost no speed, but the vehicle slowed from 1.5 to 1.3 m/s in the field) stay
+  # here for reference only; Yur, Zuq, Muq, Nur and the rest agree with what the model uses.
+  # C_A's Munk moment (u·w in M, u·v in N) is LEFT OUT: the body-lift moments Muw, Nuv already
+  # contain it (Hoerner), and are used as published.
+  # Duct crossflow drag, counted once: the crossflow coefficients Yvv, Nvv, Yrr, Nrr (and their
+  # pitch mirrors) contain the ring fin's 1/2 rho A_eff C_Dc = 20.7 kg/m at the duct (x_R);
+  # the model's duct force is its lift alone (vehicle/model/dynamics.py).
+  Xuu: -13.8    # derive -13.67 (-1.0 %)
+  Xudot: -26.2    # derive -26.5 (+1.1 %)
+  Xwq: 395.0    # derive 401.9 (+1.7 %); table sign
+  Xqq: 32.0    # derive 33.87 (+5.9 %)
+  Xvr: -395.0    # derive -401.9 (+1.7 %); table sign
+  Xrr: 32.0    # derive 33.87 (+5.9 %)
+  Yvv: -624.0    # derive -617.3 (-1.1 %); with the ring fin's crossflow drag
+  Yrr: -8.0    # derive -8.539 (+6.7 %)
+  Yvdot: -395.0    # derive -401.9 (+1.7 %)
+  Yrdot: 32.4    # derive 33.87 (+4.5 %); table sign
+  Yur: -26.0    # derive -26.5 (+1.9 %)
+  Ywp: -395.0    # derive -401.9 (+1.7 %); table sign
+  Ypq: -32.0    # derive -33.87 (+5.9 %)
+  Yuv: -90.0    # derive -90.39 (+0.4 %); body lift
+  Zww: -624.0    # derive -617.3 (-1.1 %); with the ring fin's crossflow drag
+  Zqq: 8.0    # derive 8.539 (+6.7 %)
+  Zwdot: -395.0    # derive -401.9 (+1.7 %)
+  Zqdot: -32.4    # derive -33.87 (+4.5 %); table sign
+  Zuq: 26.0    # derive 26.5 (+1.9 %)
+  Zvp: 395.0    # derive 401.9 (+1.7 %); table sign
+  Zrp: -32.0    # derive -33.87 (+5.9 %)
+  Zuw: -90.0    # derive -90.39 (+0.4 %); body lift
+  Kpp: 0.0    # derived 0; T4.5 0; the quadratic skin friction is not needed (vehicle/hull/roll.py)
+  Kpdot: 0.0    # derived 0; a body of revolution with a ring has no roll added mass
+  # Roll damping, an ADDITION to T4.3 (whose roll row is zero, so an hour of
+  # bang-bang deflections spun the roll up to 20 rad/s): K = K_up |u| p with K_up =
+  # -pi rho C_f int R^3 dx (hull skin friction; C_f = c_sf = 0.004 of eq. 4.8) - 1/2 rho
+  # A_eff C_d0 a^2 (duct friction at its radius a); the ring's lift gives none: a roll
+  # moves it along its own surface (vehicle/hull/roll.py). The derived value, exactly.
+  Kup: -0.40267024627565784
+  Mww: 16.0    # derive 16.53 (+3.3 %)
+  Mqq: -229.0    # derive -228.2 (-0.4 %)
+  Mwdot: -32.4    # derive -33.87 (+4.5 %); table sign
+  Mqdot: -127.0    # derive -127.6 (+0.4 %)
+  Muq: 32.0    # derive 33.87 (+5.9 %); table sign
+  Mvp: 32.0    # derive 33.87 (+5.9 %)
+  Mrp: -127.0    # derive -127.6 (+0.4 %); table sign
+  Muw: 213.0    # derive 212.1 (-0.4 %); body lift moment, includes the Munk moment
+  Nvv: -16.0    # derive -16.53 (+3.3 %)
+  Nrr: -229.0    # derive -228.2 (-0.4 %)
+  Nvdot: 32.4    # derive 33.87 (+4.5 %); table sign
+  Nrdot: -127.0    # derive -127.6 (+0.4 %)
+  Nur: 32.0    # derive 33.87 (+5.9 %); table sign
+  Nwp: 32.0    # derive 33.87 (+5.9 %)
+  Npq: 127.0    # derive 127.6 (+0.4 %); table sign
+  Nuv: -213.0    # derive -212.1 (-0.4 %); body lift moment, includes the Munk moment
 
 model:
   # Desired deflections are turned into gimbal commands with eq. 3.40 (roll compensation)
