@@ -97,3 +97,22 @@ def test_elevator_step_settles_to_a_pitch_of_the_linear_sign(cruise):
     assert np.sign(delta) == -np.sign(dc)      # NAV_PITCH = -θ: positive elevator, nose up
     assert 0.3 < abs(delta) / abs(dc) < 3.0    # degrees per degree, same order as model A
     assert -traj[-1, 2] < -cruise[2]           # and the vehicle rises
+
+
+def test_free_roll_decays_at_the_damping_ratio_of_K_up(cruise):
+    # Released at 10° of roll in the straight run: period 2π √(I_xx / W|z_G|) = 2.40 s and
+    # damping ratio ζ = −K_up U / (2 √(W|z_G| I_xx)) ≈ 0.010 (vehicle/hull/roll.py; T4.5 has
+    # no roll damping, ζ = 0). Measured 0.0106: the sway–roll coupling of z_G adds a little.
+    s = cruise.copy()
+    s[3] = math.radians(10.0)
+    phi = _run(s, (0.58, 0.0, 0.0), 120.0)[:, 3]
+    t = np.arange(len(phi)) * H
+    peaks = [i for i in range(1, len(phi) - 1) if phi[i - 1] < phi[i] >= phi[i + 1] > 0.0]
+    slope = np.polyfit(t[peaks], np.log(phi[peaks]), 1)[0]
+    period = np.mean(np.diff(t[peaks]))
+    zeta = -slope / math.hypot(slope, 2 * math.pi / period)
+    keel = -EXT.weight * EXT.mass.z_cm
+    np.testing.assert_allclose(period, 2 * math.pi * math.sqrt(EXT.mass.Ixx / keel), rtol=0.01)
+    expect = -EXT.coefficients.Kup * cruise[6] / (2.0 * math.sqrt(keel * EXT.mass.Ixx))
+    np.testing.assert_allclose(expect, 0.0097, rtol=0.03)
+    np.testing.assert_allclose(zeta, expect, rtol=0.15)
