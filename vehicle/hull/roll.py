@@ -37,9 +37,10 @@ W |z_G| = 130 N·m/rad and I_xx = 19 kg·m², a roll damping ratio ζ = K_up U /
 **Quadratic term (K_p|p|).** When p R ≫ U the slip is the wall speed itself and the same
 friction gives K = −π ρ C_f p|p| ∫ R⁴ dx, i.e. K_p|p| = −π ρ C_f ∫ R⁴ dx ≈ −0.17 kg·m²
 (extended). It is *not* added: the combined form p ∫ R³ √(U² + p²R²) dx exceeds the linear one
-by at most √(1 + (p R_max / U)²) − 1, 14 % at 5 rad/s and 2 m/s (the fastest rolls of the
-bang-bang hour, tests/test_sim_abuse.py), and only a vehicle at rest, where nothing drives roll,
-needs it. T4.5's K_p|p| = 0 stands; the estimate is reported as a part.
+by 6 % at 2 rad/s and 1.5 m/s and by 21 % at 5.3 rad/s and 2 m/s (the fastest roll of the
+bang-bang hour, tests/test_sim_abuse.py, whose bound has more margin than that), and only a
+vehicle at rest, where nothing drives roll, needs it. T4.5's K_p|p| = 0 stands; the estimate
+is reported as a part.
 
 **Not included**: the propeller's torque derivative (the motor holds the shaft speed relative
 to the hull, so the water sees n ± p/2π; ∂Q/∂ω ≈ K_Q ρ n D⁵/π ≈ 0.15–0.3 N·m·s at 60 %),
