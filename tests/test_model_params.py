@@ -85,7 +85,7 @@ def test_name_or_path_resolution(tmp_path):
 @pytest.mark.parametrize(
     ("old", "new", "needle", "pattern"),
     [
-        ("  Xuu: -15.0\n", "  Xuu: -15.0\n  Xuuu: 3.0\n", "Xuuu",
+        ("  Xuu: -15.0    #", "  Xuuu: 3.0\n  Xuu: -15.0    #", "Xuuu",
          r"coefficients\.Xuuu: unknown key; expected one of Xuu, Xudot"),
         ("  mass_kg: 632.0\n", "  mass_kg: heavy\n", "mass_kg: heavy",
          r"mass\.mass_kg: expected a number, got 'heavy'"),
@@ -151,7 +151,7 @@ def test_with_linear_set_replaces_and_adds_keeping_the_rest(tmp_path):
         dataclasses.replace(v, path="")
     text = out.read_text()
     assert "# T9.3 — yaw and pitch plane parameter sets" in text
-    assert "OVERRIDES the table's signs" in text
+    assert "# Duct crossflow drag, counted once" in text
     assert text.count("\n") == EXT.read_text().count("\n") + 3
 
 
