@@ -153,6 +153,7 @@ def test_human_summary_with_out(capsys, tmp_path):
     text = capsys.readouterr().out
     assert str(out) in text and "3.63 m with ring fin" in text
     assert "linear set 'derived' at 1.5 m/s" in text
+    assert "Y_rdot 56.93" in text and "the signs of T4.2-T4.5" in text and "K_up -0.659" in text
 
 
 @pytest.mark.parametrize("argv, msg", [

@@ -19,6 +19,8 @@ Formulas
   Y_v|v| = Z_w|w| = −½ρ c_dc ∫2R − D, N_v|v| = −M_w|w| = −½ρ c_dc ∫2R x − D x_R,
   Y_r|r| = −Z_q|q| = −½ρ c_dc ∫2R x|x| − D x_R|x_R|, N_r|r| = M_q|q| = −½ρ c_dc ∫2R x²|x| − D |x_R|³
   (D = ½ ρ A_eff C_Dc). The x²|x| weight keeps the rate damping dissipative fore and aft.
+  D is the duct's whole crossflow drag in the model: its force there is lift alone
+  (:mod:`vehicle.model.dynamics`, "counted once").
   x_t is :data:`TAIL_CUT` forward of the Gertler profile's tip. N_v|v| and Y_r|r| are
   differences of a forward-heavy hull part and the aft ring fin's part (each 2–5 × the total),
   so they hinge on x_t: with the strips run to the very tip they come out −6.6 / −16.4 and

@@ -231,6 +231,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"  X_u|u| {c['Xuu']:.4g}  Y_v|v| {c['Yvv']:.4g}  N_r|r| {c['Nrr']:.4g}  "
           f"Y_vdot {c['Yvdot']:.4g}  N_rdot {c['Nrdot']:.4g}  Y_uv {c['Yuv']:.4g}  "
           f"N_uv {c['Nuv']:.4g}")
+    print(f"  Y_rdot {c['Yrdot']:.4g}  M_wdot {c['Mwdot']:.4g}: "
+          + ("the signs of T4.2-T4.5 (--cross-terms physical: the formulas')"
+             if args.cross_terms == "tables" else "the formulas' signs (--cross-terms physical)")
+          + f"; roll damping K_up {c['Kup']:.3g} kg·m (added to T4.5)")
     lin = v.linear_sets["derived"]
     print(f"  linear set 'derived' at {lin.U:g} m/s, {lin.thrust_pct:.4g} % thrust (trim)")
     return 0
