@@ -110,7 +110,12 @@ Coefficients.__doc__ = (
 
 @dataclass(frozen=True)
 class Duct:
-    """Ducted tailcone as a ring wing (§4.5): position (m), area (m²), lift slope (1/rad) ..."""
+    """Ducted tailcone as a ring wing (§4.5): position (m), area (m²), lift slope (1/rad) ...
+
+    ``CDc`` (crossflow drag coefficient) is data for the hull coefficients, which carry the
+    duct's crossflow drag (½ ρ A_eff C_Dc at x_R in Y_v|v| ...); the model's duct force is its
+    lift alone, so that drag is counted once (:mod:`vehicle.model.dynamics`).
+    """
 
     x: float = num("x_m", -10.0, 0.0)
     area_eff: float = num("area_eff_m2", 0.0, 1.0)

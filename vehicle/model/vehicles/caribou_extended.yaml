@@ -130,7 +130,7 @@ duct:                      # §4.5: the duct as a ring wing
   Cd0: 0.010
   oswald_e: 0.9
   aspect_ratio: 3.458
-  CDc: 0.81                # crossflow drag coefficient (Hoerner), the nonlinear part of C_L
+  CDc: 0.81                # crossflow drag (Hoerner): counted once, in Yvv, Nvv, Yrr, Nrr above
 
 propeller:                 # §4.5.2: T = K_T rho n² D⁴, K_T = p1 - p2 J, J = u(1 - w)/(n D)
   x_m: -1.78
