@@ -82,6 +82,8 @@ class App:
         self._last_appcast = -1e18
         #: Wall-clock epoch (s) of community time 0 (set by :func:`bus.process.run_app`).
         self.time_origin = time.time()
+        #: The real-time clock's warp (community s per wall s; set by :func:`run_app`).
+        self.warp = 1.0
 
     # -- hooks ---------------------------------------------------------------------------
     @classmethod

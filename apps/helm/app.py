@@ -19,13 +19,26 @@ ALLSTOP for as long as the cause lasts, and the plan goes on when the app is bac
 app) or navigation is fresh. In ALLSTOP the helm posts thrust 0, every loop off, rudder and
 elevator 0 (the positive buoyancy brings the vehicle up) every tick; the reason is posted as
 HELM_ALLSTOP, and HELM_ALLSTOP = "cleared" when it ends.
+
+In an ``external`` leg the goals come from someone else (a MOOS-IvP helm through the MOOS
+bridge): the helm posts no DESIRED_HEADING/DEPTH/THRUST, only the loop enables, and the
+controllers follow the goals on the bus. The safety stays the helm's: a goal from outside
+older than the leg's ``stale_s`` (or never received), or a DESIRED_DEPTH beyond
+``max_depth_m``, is an all-stop for as long as it lasts. While the helm is in ALLSTOP it
+answers every DESIRED_THRUST from outside at once with 0, stamped just after it, so the
+simulator (which takes the newest command) stays stopped although the outside goes on
+posting. That answer is posted by a thread of its own in real time: a post from Zenoh's
+thread (where the goal arrives) waits for that same thread when the link's queue is full,
+which hung the helm on a loaded machine; in lockstep it joins the tick's frame.
 """
 
 from __future__ import annotations
 
+import math
+import threading
 from dataclasses import dataclass, field
 
-from apps.helm.plan import Command, Sequencer, parse_plan
+from apps.helm.plan import EXTERNAL_GOALS, Command, External, Sequencer, parse_plan
 from bus.app import App, BaseConfig, Interface, VarSpec
 
 
@@ -62,6 +75,12 @@ class HelmApp(App):
                     "change the current leg's goals (heading deg, depth m, thrust %)"),
             VarSpec("NAV_DEPTH", "double", "m", 4.0, "for settling, safety and staleness"),
             VarSpec("NAV_HEADING", "double", "deg", 280.0, "for settling"),
+            VarSpec("DESIRED_HEADING", "double", "deg", 300.0,
+                    "from outside, in external legs (checked for staleness)"),
+            VarSpec("DESIRED_DEPTH", "double", "m", 5.0,
+                    "from outside, in external legs (staleness, max depth)"),
+            VarSpec("DESIRED_THRUST", "double", "%", 58.0,
+                    "from outside, in external legs (staleness; answered with 0 in ALLSTOP)"),
         ),
         publishes=(
             VarSpec("DESIRED_HEADING", "double", "deg", 280.0, "heading goal"),
@@ -99,8 +118,65 @@ class HelmApp(App):
         self.lost_at: dict[str, float] = {}
         self.register("NAV_DEPTH")
         self.register("NAV_HEADING")
+        #: external legs: the newest goal from outside, name -> (value, community time);
+        #: written on the bus's thread (one dict store each), read in iterate
+        self.outside: dict[str, tuple[float, float]] = {}
+        self._post_lock = threading.Lock()  # the main thread and the answering thread post
+        self._answer_at: float | None = None
+        self._answer = threading.Event()
+        if any(isinstance(leg, External) for leg in self.config.plan):
+            if not self.community.frame_mode:
+                threading.Thread(target=self._answer_loop, name="helm-answer",
+                                 daemon=True).start()
+            for name in EXTERNAL_GOALS:
+                self.register(name, callback=self.on_goal)
         if self.config.required_apps:
             self.community.watch_alive(self._on_alive)
+
+    def on_goal(self, m) -> None:
+        """A goal posted by someone else (on Zenoh's thread): keep the newest; in ALLSTOP,
+        answer a thrust at once with 0, stamped just after it (see the module docstring).
+
+        Nothing here blocks: no lock, no post to Zenoh in real time.
+        """
+        if m.source == self.name:
+            return
+        if m.kind != "D":
+            self.community.stats["rejected_goal_type"] += 1
+            return
+        if m.time >= self.outside.get(m.name, (0.0, -math.inf))[1]:
+            self.outside[m.name] = (float(m.value), m.time)
+        if m.name == "DESIRED_THRUST" and self.state == "ALLSTOP" and m.value != 0.0:
+            t = math.nextafter(max(m.time, self.t), math.inf)
+            if self.community.frame_mode:  # lockstep: into this tick's frame, no network
+                self.community.notify("DESIRED_THRUST", 0.0, t)
+            else:
+                self._answer_at = t
+                self._answer.set()
+
+    def _answer_loop(self) -> None:
+        while True:
+            self._answer.wait()
+            self._answer.clear()
+            t, self._answer_at = self._answer_at, None
+            if t is not None:
+                with self._post_lock:
+                    self.community.notify("DESIRED_THRUST", 0.0, t)
+
+    def notify(self, name: str, value, aux: str = "") -> bool:
+        with self._post_lock:  # never taken on Zenoh's thread: it cannot hang the app
+            return super().notify(name, value, aux)
+
+    def _external_problem(self, t: float, leg: External) -> str | None:
+        """Why the goals from outside cannot be flown now (None: they can)."""
+        goals = dict(self.outside)
+        for name in EXTERNAL_GOALS:
+            if name not in goals or t - goals[name][1] > leg.stale_s:
+                return f"goals stale: no {name} from outside for more than {leg.stale_s:g} s"
+        depth = goals["DESIRED_DEPTH"][0]
+        if depth > self.config.max_depth_m:
+            return f"goal DESIRED_DEPTH {depth:g} m beyond max_depth_m {self.config.max_depth_m:g}"
+        return None
 
     def _on_alive(self, app: str, alive: bool, _t: float) -> None:
         if app in self.config.required_apps:  # acted on in iterate (main thread)
@@ -152,7 +228,8 @@ class HelmApp(App):
                 self.notify("DESIRED_HEADING", cmd.heading_deg)
             if cmd.depth_m is not None:
                 self.notify("DESIRED_DEPTH", cmd.depth_m)
-        self.notify("DESIRED_THRUST", cmd.thrust_pct)
+        if not cmd.external:
+            self.notify("DESIRED_THRUST", cmd.thrust_pct)
         self.notify("HEADING_CONTROL", _b(cmd.heading_control))
         self.notify("DEPTH_CONTROL", _b(cmd.depth_control))
         self.notify("PITCH_CONTROL", _b(cmd.pitch_control))
@@ -208,13 +285,17 @@ class HelmApp(App):
             self._all_stop(f"depth {self.nav['NAV_DEPTH']:.2f} m beyond max_depth_m "
                            f"{c.max_depth_m:g}", latch=True)
             return
-        self._clear()
         was_done = self.seq.done
         cmd = self.seq.update(t, self.nav)
         for e in cmd.events:
             self.notify("SYSID_STEP", e)
         if cmd.leg_started:
             self.notify("HELM_LEG", cmd.leg_started)
+        problem = self._external_problem(t, self.seq.leg) if cmd.external else None
+        if problem:
+            self._all_stop(problem, latch=False)
+            return
+        self._clear()
         if cmd.done:
             self._set_state("DONE")
             self._post(cmd, goals=False)
