@@ -66,3 +66,20 @@ def test_model_tf_states_the_bus_sign_convention():
     j = subprocess.run([sys.executable, "-m", "apps.cli", "model", "tf", "--plane", "pitch",
                         "--json"], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert "NAV_PITCH increases" in json.loads(j.stdout)["signs"]
+
+
+@pytest.mark.parametrize("ended, failures, want", [
+    ("true", [], "finished"),
+    ("true", ["heading exited with status 1"], "finished, with failures"),
+    ("aborted: depth 101.00 m beyond max_depth_m 100", [], "aborted (depth 101.00 m beyond "
+                                                          "max_depth_m 100)"),
+    ("timeout after 40 s of mission time", [], "stopped (timeout after 40 s of mission time)"),
+    ("stopped after a failure: sim exited", ["sim exited"], "stopped after a failure: sim exited"),
+    ("interrupted", [], "interrupted"),
+])
+def test_launch_result_line_says_how_the_run_ended(ended, failures, want):
+    from types import SimpleNamespace
+
+    from apps.commands.launch import outcome
+
+    assert outcome(SimpleNamespace(ended=ended, failures=failures)) == want

@@ -59,6 +59,8 @@ def outcome(res) -> str:
         return "finished" if not res.failures else "finished, with failures"
     if res.ended.startswith("aborted: "):
         return f"aborted ({res.ended[len('aborted: '):]})"
+    if res.ended.startswith(("stopped", "interrupted")):
+        return res.ended
     return f"stopped ({res.ended})"
 
 
