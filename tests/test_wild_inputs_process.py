@@ -25,7 +25,7 @@ GOOD = {
               "NAV_PITCH_RATE": 0.0},
     "depth": {"DEPTH_CONTROL": "true", "DESIRED_DEPTH": 5.0, "NAV_DEPTH": 4.0},
     "sim": {"DESIRED_RUDDER": 2.0, "DESIRED_ELEVATOR": 1.0, "DESIRED_THRUST": 50.0},
-    "helm": {"NAV_DEPTH": 4.0, "NAV_HEADING": 280.0},
+    "helm": {"NAV_DEPTH": 4.0, "NAV_HEADING": 280.0, "HELM_UPDATE": "thrust=58"},
 }
 OUTPUT = {"heading": "DESIRED_RUDDER", "pitch": "DESIRED_ELEVATOR", "depth": "DESIRED_PITCH",
           "sim": "ACTUAL_THRUST", "helm": "DESIRED_THRUST"}
