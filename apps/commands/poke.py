@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 
 from apps.commands.netargs import add_community_arguments, net_from_args, resolve_run, where
@@ -105,8 +106,6 @@ def _wait_for_members(c, own: str, timeout: float) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Wait for a member, post the assignments and print what was posted."""
-    import sys
-
     from bus.community import Community
 
     resolve_run(args)
