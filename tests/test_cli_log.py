@@ -104,14 +104,10 @@ def test_info_reads_an_rrd_too(tmp_path, capsys):
 def test_errors_exit_2_with_one_clear_message(tmp_path, capsys):
     rc, _, err = run(capsys, "log", "info", str(tmp_path / "nope.alog"))
     assert rc == 2 and "nope.alog: no such file" in err
-    bad = tmp_path / "bad.alog"
-    bad.write_text("%% LOGSTART 0\n1.0 A x 1\nthis is not a log line\n")
-    rc, _, err = run(capsys, "log", "info", str(bad))
-    assert rc == 2 and "bad.alog:3: not an alog line" in err
     junk = tmp_path / "junk.alog"
     junk.write_bytes(b"\x00\xff" * 100)
     rc, _, err = run(capsys, "log", "csv", str(junk), "A")
-    assert rc == 2 and "junk.alog: binary data" in err
+    assert rc == 2 and "junk.alog:1: binary data" in err and err.count("\n") == 1
     rc, out, err = run(capsys, "log", "csv", str(_small(tmp_path)), "A", "NAV_Q")
     assert rc == 2 and out == ""
     assert "no variable 'NAV_Q'" in err and err.count("\n") == 1

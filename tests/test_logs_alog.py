@@ -31,9 +31,15 @@ def test_real_log_loads_every_line_with_plain_counts():
     assert log.lines == len(lines) == sum(plain.values())
     assert {n: len(s) for n, s in log.series.items()} == dict(plain)
     assert len(log.series) == 135
-    assert log.warnings == []
-    assert log.logstart == pytest.approx(1628104076.48, abs=1e-6)
+    # the real file's oddities, counted independently: lines out of time order, one time < 0
+    first = 6  # data starts on line 6, after the 5-line banner
     raw_t = np.array([float(ln.split()[0]) for ln in lines])
+    late = np.flatnonzero(raw_t < np.maximum.accumulate(raw_t))
+    assert [(w.kind, w.count, w.line) for w in log.warnings] == [
+        ("out_of_order", len(late), first + int(late[0])),
+        ("before_start", 1, first + int(np.flatnonzero(raw_t < 0)[0]))]
+    assert log.dropped == {} and log.continuation_lines == 0
+    assert log.logstart == pytest.approx(1628104076.48, abs=1e-6)
     assert np.any(np.diff(raw_t) < 0), "the real file has lines out of time order"
     for s in log.series.values():
         assert np.all(np.diff(s.times) >= 0), s.name
@@ -214,15 +220,26 @@ def test_bad_files_name_file_and_line(tmp_path):
     with pytest.raises(LogError, match="directory"):
         load_log(tmp_path)
     junk = tmp_path / "junk.alog"
-    junk.write_bytes(bytes(range(256)) * 4)
-    with pytest.raises(LogError, match="binary data"):
+    junk.write_bytes(b"%% LOGSTART 0\n" + bytes(range(256)) * 4)
+    with pytest.raises(LogError, match=r"junk\.alog:2: binary data") as err:
         load_log(junk)
-    bad = tmp_path / "bad.alog"
-    bad.write_text(format_header("x", 0.0, "now") + format_line(1.0, "A", 1.0, "s")
-                   + "hello world this is not a log\n" + format_line(2.0, "A", 2.0, "s"))
-    with pytest.raises(LogError, match=r"bad\.alog:7: not an alog line") as err:
-        load_log(bad)
-    assert err.value.line == 7
+    assert err.value.line == 2
+
+
+def test_a_line_that_is_not_an_entry_continues_the_value_before_it(tmp_path):
+    """MOOS-IvP's rule (getNextRawALogEntry): a line whose first field is not a time is no entry;
+    pLogger writes a multi-line string verbatim, so such lines belong to the value above."""
+    p = tmp_path / "multi.alog"
+    p.write_text(format_header("x", 0.0, "now") + format_line(1.0, "A", 1.0, "s")
+                 + "hello world this is not a log\n" + format_line(1.5, "NOTE", "first", "s")[:-2]
+                 + "\n  second line\n\nthird \n" + format_line(2.0, "A", 2.0, "s"))
+    log = load_log(p)
+    assert log.lines == 3 and list(log["A"].values) == [1.0, 2.0]
+    assert list(log["NOTE"].values) == ["first\n  second line\n\nthird"]
+    assert log.continuation_lines == 3
+    kinds = {w.kind: (w.count, w.line) for w in log.warnings}
+    assert kinds == {"stray_line": (1, 7), "continuation": (3, 8)}
+    assert "multi.alog:7:" in log.warnings[0] and "hello world" in log.warnings[0]
 
 
 def test_cut_last_line_is_a_warning_not_an_error(tmp_path):

@@ -14,6 +14,7 @@ import numpy as np
 #: Value kinds of a series. MOOS has doubles, strings and binary strings.
 KINDS = ("double", "string", "binary")
 
+
 class LogError(ValueError):
     """A log file that cannot be read: the message names the file (and line, where known).
 
@@ -33,6 +34,83 @@ class LogError(ValueError):
         self.reason = message
         where = f"{self.path}:{line}" if line is not None else self.path
         super().__init__(f"{where}: {message}")
+
+
+class LogWarning(str):
+    """One kind of oddity met while reading a log: the text a person reads, plus its parts.
+
+    It is a ``str`` (``"run.alog:278: 3 values of NAV_HEADING are not numbers: dropped ..."``),
+    so it prints and compares as text; :meth:`as_dict` gives the parts for ``--json``.
+
+    Attributes
+    ----------
+    kind : str
+        What happened, e.g. ``"bad_value"``, ``"out_of_order"``, ``"continuation"``.
+    count : int
+        How many lines (or entries) it concerns.
+    line : int or None
+        1-based line of the first of them (None when not about lines).
+    variable : str or None
+        The variable concerned, when there is one.
+    """
+
+    kind: str
+    count: int
+    line: int | None
+    variable: str | None
+
+    def __new__(cls, text: str, kind: str, count: int = 1, line: int | None = None,
+                variable: str | None = None) -> LogWarning:
+        self = super().__new__(cls, text)
+        self.kind, self.count, self.line, self.variable = kind, int(count), line, variable
+        return self
+
+    def as_dict(self) -> dict:
+        """``kind``, ``count``, ``line`` (first), ``variable`` and ``message`` (the text)."""
+        return {"kind": self.kind, "count": self.count, "line": self.line,
+                "variable": self.variable, "message": str(self)}
+
+
+class WarningSet:
+    """Collects oddities by (kind, variable): a count, the first line and the first detail.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, named in every warning's text.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = str(path)
+        self._seen: dict[tuple[str, str | None], list] = {}
+
+    def add(self, kind: str, line: int | None = None, variable: str | None = None,
+            detail: str = "", count: int = 1) -> None:
+        """Count ``count`` occurrences; the first one's line and detail are kept."""
+        slot = self._seen.get((kind, variable))
+        if slot is None:
+            self._seen[(kind, variable)] = [count, line, detail]
+        else:
+            slot[0] += count
+            if slot[1] is None or (line is not None and line < slot[1]):
+                slot[1], slot[2] = line, detail
+
+    def __len__(self) -> int:
+        return len(self._seen)
+
+    def finish(self, texts: dict[str, str]) -> list[LogWarning]:
+        """The warnings in order of first line, each worded by ``texts[kind]``.
+
+        ``texts[kind]`` is a format string with the fields ``n`` (count), ``var``, ``detail``,
+        and ``s``/``ies`` for plurals (``value{s}``, ``entr{ies}``).
+        """
+        out = []
+        for (kind, var), (n, line, detail) in self._seen.items():
+            where = f"{self.path}:{line}" if line is not None else self.path
+            body = texts.get(kind, "{n} x " + kind + ": {detail}").format(
+                n=n, var=var, detail=detail, s="" if n == 1 else "s", ies="y" if n == 1 else "ies")
+            out.append(LogWarning(f"{where}: {body}", kind, n, line, var))
+        return sorted(out, key=lambda w: (w.line is None, w.line or 0))
 
 
 @dataclass(frozen=True)
@@ -130,8 +208,14 @@ class Log:
         Data lines (``.alog``) or samples (``.rrd``) read.
     header : dict of str to str
         Header fields as text (``.alog``: ``"file"``, ``"opened"``, ``"logstart"``).
-    warnings : list of str
-        Things worth telling the user that did not stop the load (e.g. a cut last line).
+    warnings : list of LogWarning
+        Things worth telling the user that did not stop the load (a cut last line, values
+        dropped, times out of order, ...): text with kind, count and first line.
+    dropped : dict of str to int
+        Per variable, entries read but left out of its series (a garbage value in a numeric
+        variable, an unusable time); each is named in a warning.
+    continuation_lines : int
+        Lines that continue a multi-line value (``.alog``), joined to their entry's value.
     """
 
     path: Path
@@ -141,6 +225,8 @@ class Log:
     lines: int = 0
     header: dict[str, str] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    dropped: dict[str, int] = field(default_factory=dict)
+    continuation_lines: int = 0
 
     def __getitem__(self, name: str) -> Series:
         try:
@@ -181,7 +267,8 @@ class Log:
 
 
 def series_from_lists(
-    names: list[str], times: list[float], values: list, sources: list[str], kinds: dict[str, str]
+    names: list[str], times: list[float] | np.ndarray, values: list, sources: list[str],
+    kinds: dict[str, str],
 ) -> dict[str, Series]:
     """Group parallel per-message lists into time-sorted :class:`Series`.
 
@@ -197,24 +284,47 @@ def series_from_lists(
     dict of str to Series
         In order of first appearance; each sorted stably by time.
     """
+    m = len(names)
     t = np.asarray(times, dtype=np.float64)
     order = np.argsort(t, kind="stable")
-    seq_of = np.empty(len(t), dtype=np.int64)
-    seq_of[order] = np.arange(len(t), dtype=np.int64)
-    by_name: dict[str, list[int]] = {}
-    for i, n in enumerate(names):
-        by_name.setdefault(n, []).append(i)
-    out: dict[str, Series] = {}
-    vals = np.empty(len(values), dtype=object)
+    seq_of = np.empty(m, dtype=np.int64)
+    seq_of[order] = np.arange(m, dtype=np.int64)
+    index, ids = name_ids(names)
+    grouped = order[np.argsort(ids[order], kind="stable")]  # by variable, then time order
+    bounds = np.concatenate([[0], np.cumsum(np.bincount(ids, minlength=len(index)))])
+    vals = np.empty(m, dtype=object)
     vals[:] = values
-    srcs = np.empty(len(sources), dtype=object)
+    srcs = np.empty(m, dtype=object)
     srcs[:] = sources
-    for n, idx_list in by_name.items():
-        idx = np.asarray(idx_list, dtype=np.int64)
-        idx = idx[np.argsort(seq_of[idx], kind="stable")]
+    out: dict[str, Series] = {}
+    for k, n in enumerate(index):
+        idx = grouped[bounds[k]:bounds[k + 1]]
         kind = kinds[n]
         v = vals[idx].astype(np.float64) if kind == "double" else vals[idx]
         out[n] = Series(n, kind, t[idx], v, srcs[idx], seq_of[idx])
     return out
 
 
+def name_ids(names: list[str]) -> tuple[dict[str, int], np.ndarray]:
+    """Number the distinct names in order of first appearance.
+
+    Returns
+    -------
+    index : dict of str to int
+        Name to its number.
+    ids : numpy.ndarray, shape (m,), int64
+        The number of each name.
+    """
+    index: dict[str, int] = dict.fromkeys(names, 0)
+    for k, n in enumerate(index):
+        index[n] = k
+    ids = np.fromiter(map(index.__getitem__, names), dtype=np.int64, count=len(names))
+    return index, ids
+
+
+def positions_by_name(names: list[str]) -> dict[str, np.ndarray]:
+    """Positions (file order) of each name's entries, names in order of first appearance."""
+    index, ids = name_ids(names)
+    grouped = np.argsort(ids, kind="stable")
+    bounds = np.concatenate([[0], np.cumsum(np.bincount(ids, minlength=len(index)))])
+    return {n: grouped[bounds[k]:bounds[k + 1]] for k, n in enumerate(index)}

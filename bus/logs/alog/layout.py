@@ -20,13 +20,37 @@ TIME_DECIMALS = 3
 DOUBLE_DECIMALS = 5
 BANNER = "%" * 59
 
-FIELDS = re.compile(r"([^ \t]+)[ \t]+([^ \t]+)[ \t]+([^ \t]+)")
-DOUBLE = re.compile(r"[-+]?(?:\d+(?:\.\d*)?|nan|inf)\Z", re.IGNORECASE)
+#: A number as a time token or a double's text: optional sign, digits with an optional point
+#: (or a point and digits), an optional exponent (pLogger before ``ios::fixed``: ``1e+06``).
+NUMBER = r"[-+]?+(?:\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
+DOUBLE = re.compile(rf"(?:{NUMBER}|[-+]?(?:nan|inf))\Z", re.IGNORECASE)
+#: One physical line of an ``.alog``; ``findall`` over the whole text gives one tuple a line:
+#: ``(time, name, source, space, rest, other)``. An entry line fills the first five (its time a
+#: number, then a name and a source, each ended by a space or tab; ``space`` is the run of
+#: blanks after the source and ``rest`` everything after it, ``\r`` included); any other line
+#: (header, continuation of a multi-line value, garbage) is ``other``.
+LINE = re.compile(
+    rf"^(?:({NUMBER})[ \t]++([^ \t\r\n]++)[ \t]++([^ \t\r\n]++)([ \t]*+)([^\n]*+)"
+    r"|([^\n]*+))$", re.MULTILINE)
+_PADDED = (rf"(?:(?=[^\n]{{12}}(?:\n|\Z))(?:{NUMBER}|[-+]?(?:nan|inf)) *+"
+           rf"|(?=[^\n]{{13}})(?:{NUMBER}|[-+]?(?:nan|inf)))")
+#: Values joined by newlines that are all in pLogger's double layout (see :func:`is_double_text`).
+ALL_DOUBLES = re.compile(rf"(?:{_PADDED}\n)*+{_PADDED}", re.IGNORECASE)
+#: One value in pLogger's double layout, as a line of values joined by newlines.
+DOUBLE_LINES = re.compile(rf"^{_PADDED}$", re.IGNORECASE | re.MULTILINE)
 BINARY_REF = re.compile(r"<MOOS_BINARY>File=(.*),Offset=(\d+),Bytes=(\d+)</MOOS_BINARY>\Z")
 HEADER_FILE = "%% LOG FILE:"
 HEADER_OPENED = "%% FILE OPENED ON"
 HEADER_LOGSTART = "%% LOGSTART"
 HEADER_MARKING = "%% DATATYPE MARKING ON"
+#: Header lines of every pLogger generation: ``%% LOG FILE:`` (``%% LOGFILE`` in old ones),
+#: ``%% FILE OPENED ON``, ``%% LOGSTART``, ``%% DATATYPE MARKING ON``; any spacing or colons.
+HEADERS = {
+    "file": re.compile(r"%%+\s*LOG\s*FILE\s*:?\s*(.*?)\s*\Z", re.IGNORECASE),
+    "opened": re.compile(r"%%+\s*FILE\s*OPENED\s*ON\s*:?\s*(.*?)\s*\Z", re.IGNORECASE),
+    "logstart": re.compile(r"%%+\s*LOG\s*START\s*:?\s*(\S*)", re.IGNORECASE),
+    "datatype_marking": re.compile(r"%%+\s*DATATYPE\s*MARKING\s*(ON)\b", re.IGNORECASE),
+}
 
 
 def is_double_text(text: str) -> bool:

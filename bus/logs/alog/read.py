@@ -2,32 +2,62 @@
 
 from __future__ import annotations
 
+import gc
 import gzip
 import math
+import zlib
 from pathlib import Path
 
-from bus.logs.alog.layout import (
-    BINARY_REF,
-    FIELDS,
-    HEADER_FILE,
-    HEADER_LOGSTART,
-    HEADER_MARKING,
-    HEADER_OPENED,
-    SOURCE_WIDTH,
-    is_double_text,
-)
-from bus.logs.types import Log, LogError, series_from_lists
+import numpy as np
+
+from bus.logs.alog.kinds import classify
+from bus.logs.alog.records import split_records
+from bus.logs.alog.times import bad_times, check_times
+from bus.logs.types import Log, LogError, Series, WarningSet, positions_by_name
+
+#: How each kind of warning reads (fields: n, var, detail; s and ies for plurals).
+TEXTS = {
+    "bad_value": "{n} value{s} of {var} not of its kind, dropped (first: {detail})",
+    "bad_time": "{n} entr{ies} of {var} with an unusable time, dropped (first: {detail})",
+    "continuation": "{n} continuation line{s} of multi-line values of {var}, joined to them",
+    "stray_line": "{n} line{s} that belong to no entry, ignored (first: {detail})",
+    "cut_line": "cut last line ignored: {detail}",
+    "no_newline": "last line has no newline (file may have been cut)",
+    "second_header": "a second header (logs joined?) with LOGSTART {detail}; times kept as written",
+    "before_start": "{n} entr{ies} before LOGSTART (negative time), {detail}",
+    "time_outlier": "{n} entr{ies} far outside the log's times (first: {detail})",
+    "out_of_order": "{n} entr{ies} earlier than an entry above them, sorted by time "
+                    "(largest step back {detail})",
+    "blog_missing": "binary data refers to {detail}, which cannot be read",
+    "blog_short": "{detail} is shorter than a reference needs",
+    "bad_logstart": "LOGSTART {detail} is not a number",
+    "nul": "{n} NUL byte{s} in the text, kept",
+}
+
+#: Share of control bytes in the first 64 KiB beyond which a file is binary, not an ``.alog``.
+BINARY_SHARE = 0.1
 
 
-def _parse_header(line: str, header: dict[str, str]) -> None:
-    for key, label in (("file", HEADER_FILE), ("opened", HEADER_OPENED)):
-        if line.startswith(label):
-            header[key] = line[len(label) :].strip()
-            return
-    if line.startswith(HEADER_LOGSTART):
-        header["logstart"] = line[len(HEADER_LOGSTART) :].strip()
-    elif line.startswith(HEADER_MARKING):
-        header["datatype_marking"] = "on"
+def _read(p: Path) -> bytes:
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise LogError(p, "no such file") from None
+    except IsADirectoryError:
+        raise LogError(p, "is a directory, not a log file") from None
+    except OSError as exc:
+        raise LogError(p, f"cannot read: {exc.strerror or exc}") from None
+    if raw[:2] == b"\x1f\x8b":  # pLogger's CompressAlogs writes .alog.gz
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError, zlib.error) as exc:
+            raise LogError(p, f"bad gzip data: {exc}") from None
+    head = raw[:65536]
+    ctrl = sum(head.count(bytes([c])) for c in (*range(9), 11, 12, *range(14, 32), 127))
+    if head and ctrl > BINARY_SHARE * len(head):
+        first = next((i for i, c in enumerate(head) if c < 9 or 13 < c < 32 or c in (11, 12)), 0)
+        raise LogError(p, "binary data, not a text .alog", head[:first].count(b"\n") + 1)
+    return raw
 
 
 def read_alog(path: str | Path, *, resolve_binary: bool = True) -> Log:
@@ -43,135 +73,71 @@ def read_alog(path: str | Path, *, resolve_binary: bool = True) -> Log:
     Returns
     -------
     Log
-        Every data line, grouped per variable and sorted stably by time.
+        Every entry, grouped per variable and sorted stably by time; warnings (kind, count,
+        first line) for whatever was odd, dropped or joined.
 
     Raises
     ------
     LogError
-        Missing or unreadable file, binary garbage, or a line that is neither a ``%%`` header
-        line nor ``TIME NAME SOURCE [VALUE]`` with a finite number as TIME (file and line given).
+        Missing or unreadable file, bad gzip data, or a binary file (file and line given).
     """
     p = Path(path)
+    raw = _read(p)
+    collecting = gc.isenabled()
+    gc.disable()  # millions of small objects, none cyclic: the collector would only slow it
     try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise LogError(p, "no such file") from None
-    except IsADirectoryError:
-        raise LogError(p, "is a directory, not a log file") from None
-    except OSError as exc:
-        raise LogError(p, f"cannot read: {exc.strerror or exc}") from None
-    if raw[:2] == b"\x1f\x8b":  # pLogger's CompressAlogs writes .alog.gz
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError) as exc:
-            raise LogError(p, f"bad gzip data: {exc}") from None
-    if b"\x00" in raw[:65536]:
-        raise LogError(p, "binary data, not a text .alog")
-    text = raw.decode("utf-8", "surrogateescape")
-    lines = text.split("\n")
-    complete = True
-    if lines and lines[-1] == "":
-        lines.pop()
-    elif lines:
-        complete = False
-    header: dict[str, str] = {}
-    warnings: list[str] = []
-    names: list[str] = []
-    times: list[float] = []
-    texts: list[str] = []
-    sources: list[str] = []
-    numeric: dict[str, bool] = {}
-    marked = False
-    last = len(lines)
-    for lineno, line in enumerate(lines, 1):
-        if line.endswith("\r"):
-            line = line[:-1]
-        if line.startswith("%%"):
-            _parse_header(line, header)
-            marked = marked or "datatype_marking" in header
-            continue
-        if not line.strip():
-            continue
-        m = FIELDS.match(line)
-        t = math.nan
-        if m is not None:
-            try:
-                t = float(m.group(1))
-            except ValueError:
-                t = math.nan
-        if m is None or not math.isfinite(t):
-            if lineno == last and not complete:
-                warnings.append(f"{p}:{lineno}: cut last line ignored")
-                break
-            got = line if len(line) <= 60 else line[:57] + "..."
-            raise LogError(p, f"not an alog line (want TIME NAME SOURCE VALUE): {got!r}", lineno)
-        name, src = m.group(2), m.group(3)
-        rest = line[m.end() :]
-        pad = max(SOURCE_WIDTH - len(src), 0) + 1
-        value = rest[pad:] if rest[:pad] == " " * pad else rest.lstrip(" \t")
-        if value.endswith(" "):
-            value = value[:-1]
-        if marked and value[:2] in ("D:", "S:"):
-            numeric[name] = numeric.get(name, True) and value[0] == "D"
-            value = value[2:]
-        elif numeric.get(name, True):
-            numeric[name] = is_double_text(value)
-        names.append(name)
-        times.append(t)
-        texts.append(value)
-        sources.append(src)
-        if lineno == last and not complete:
-            warnings.append(f"{p}:{lineno}: last line has no newline (file may have been cut)")
-    kinds = _kinds(names, texts, numeric)
-    values: list = texts
+        return _read_text(p, raw, resolve_binary)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _read_text(p: Path, raw: bytes, resolve_binary: bool) -> Log:
+    warn = WarningSet(p)
+    nul = raw.count(b"\x00")
+    if nul:
+        warn.add("nul", raw[: raw.index(b"\x00")].count(b"\n") + 1, count=nul)
+    rec = split_records(raw.decode("utf-8", "surrogateescape"), warn)
+    del raw
+    m = len(rec.times)
+    t = np.fromiter(map(float, rec.times), dtype=np.float64, count=m)
+    keep = bad_times(t, rec.lines, rec.names, warn)
+    marked = "datatype_marking" in rec.header
+    groups = positions_by_name(rec.names)
     blogs: dict[Path, bytes | None] = {}
-    for i, n in enumerate(names):
-        kind = kinds[n]
-        if kind == "double":
-            values[i] = float(texts[i])
-        elif kind == "binary":
-            values[i] = _binary_payload(p, texts[i], resolve_binary, warnings, blogs)
+    parts, joined = {}, 0
+    for name, pos in groups.items():
+        kind, values, good, n_joined = classify(rec, pos, marked, warn, p, resolve_binary, blogs)
+        keep[pos] &= good
+        parts[name] = (kind, values)
+        joined += n_joined
+    check_times(t[keep], rec.lines[keep], warn)
+    kept = np.flatnonzero(keep)
+    seq_of = np.full(m, -1, dtype=np.int64)
+    seq_of[kept[np.argsort(t[kept], kind="stable")]] = np.arange(len(kept), dtype=np.int64)
+    sources = np.empty(m, dtype=object)
+    sources[:] = rec.sources
+    series: dict[str, Series] = {}
+    dropped: dict[str, int] = {}
+    for name, pos in groups.items():
+        kind, values = parts[name]
+        good = keep[pos]
+        if not good.all():
+            dropped[name] = int(len(good) - good.sum())
+            pos, values = pos[good], values[good]
+        if len(pos) == 0:
+            continue
+        order = np.argsort(t[pos], kind="stable")
+        pos = pos[order]
+        series[name] = Series(name, kind, t[pos], values[order], sources[pos], seq_of[pos])
     logstart = None
-    if "logstart" in header:
+    if "logstart" in rec.header:
         try:
-            logstart = float(header["logstart"])
+            logstart = float(rec.header["logstart"])
         except ValueError:
-            warnings.append(f"{p}: LOGSTART {header['logstart']!r} is not a number")
-    series = series_from_lists(names, times, values, sources, kinds)
-    return Log(p, "alog", series, logstart, len(names), header, warnings)
-
-
-def _kinds(names: list[str], texts: list[str], numeric: dict[str, bool]) -> dict[str, str]:
-    kinds = {n: ("double" if ok else "string") for n, ok in numeric.items()}
-    binary: dict[str, bool] = {}
-    for n, v in zip(names, texts, strict=True):
-        if kinds[n] == "string" and binary.get(n, True):
-            binary[n] = v.startswith("<MOOS_BINARY>") and BINARY_REF.match(v) is not None
-    for n, ok in binary.items():
-        if ok:
-            kinds[n] = "binary"
-    return kinds
-
-
-def _binary_payload(
-    alog: Path, ref: str, resolve: bool, warnings: list[str], blogs: dict[Path, bytes | None]
-) -> bytes | None:
-    if not resolve:
-        return None
-    m = BINARY_REF.match(ref)
-    assert m is not None
-    blog = alog.parent / m.group(1)
-    if blog not in blogs:
-        try:
-            blogs[blog] = blog.read_bytes()
-        except OSError:
-            blogs[blog] = None
-            warnings.append(f"{alog}: binary data refers to {blog.name}, which cannot be read")
-    data = blogs[blog]
-    if data is None:
-        return None
-    off, n = int(m.group(2)), int(m.group(3))
-    if off + n > len(data):
-        warnings.append(f"{alog}: {blog.name} is shorter than a reference needs ({off}+{n})")
-        return None
-    return data[off : off + n]
+            logstart = math.nan
+        if not math.isfinite(logstart):
+            warn.add("bad_logstart", detail=repr(rec.header["logstart"][:40]))
+            logstart = None
+    return Log(p, "alog", series, logstart, len(kept), rec.header, warn.finish(TEXTS),
+               dropped, joined)

@@ -1,0 +1,165 @@
+"""An ``.alog``'s text cut into entries, header lines and continuation lines.
+
+The rules (MOOS-IvP's, with the deviations) are described in :mod:`bus.logs.alog`; this module
+applies them to a whole decoded text at once: one regular-expression pass gives a tuple per
+physical line (:data:`bus.logs.alog.layout.LINE`), and list operations do the rest, so that a
+100 MB log is cut in a few seconds.
+"""
+
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass, field
+from itertools import compress
+
+import numpy as np
+
+from bus.logs.alog.layout import HEADERS, LINE, SOURCE_WIDTH
+from bus.logs.types import WarningSet
+
+
+@dataclass
+class Records:
+    """The entries of a log in file order, and what else its lines held.
+
+    Attributes
+    ----------
+    lines : numpy.ndarray, shape (m,), int64
+        1-based line number of each entry.
+    times : list of str
+        Time token of each entry (a number by construction).
+    names, sources : list of str
+        Variable name and source (``src``, ``src:aux``) of each entry.
+    texts : numpy.ndarray, shape (m,), object
+        Value text of each entry's own line: after the source field's padding, without a final
+        ``\\r`` and without pLogger's final separator space.
+    cont : dict of int to (str, list of (int, str))
+        For an entry (by position) followed by continuation lines: its line's value text before
+        the final space was taken off, and the continuation lines (line number, text).
+    header : dict of str to str
+        Header fields (``file``, ``opened``, ``logstart``, ``datatype_marking``).
+    complete : bool
+        False when the file does not end with a newline (it may have been cut).
+    """
+
+    lines: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    times: list[str] = field(default_factory=list)
+    names: list[str] = field(default_factory=list)
+    sources: list[str] = field(default_factory=list)
+    texts: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=object))
+    cont: dict[int, tuple[str, list[tuple[int, str]]]] = field(default_factory=dict)
+    header: dict[str, str] = field(default_factory=dict)
+    complete: bool = True
+
+
+def _pad(src: str) -> int:
+    """Blanks pLogger puts after a source: its field's padding plus the separator."""
+    return SOURCE_WIDTH + 1 - len(src) if len(src) < SOURCE_WIDTH else 1
+
+
+def value_text(src: str, space: str, rest: str, strip: bool = True) -> str:
+    """The value of an entry line from its source, the blanks after it and the rest.
+
+    The value starts where the source field's padding ends (a string keeps leading spaces of
+    its own); with tabs or fewer blanks than the padding it starts at the first non-blank.
+    One final ``\\r`` goes, and with ``strip`` pLogger's final separator space.
+    """
+    if rest.endswith("\r"):
+        rest = rest[:-1]
+    n = len(space)
+    if n > 1 and "\t" not in space:
+        pad = _pad(src)
+        if n > pad:
+            rest = space[pad:] + rest
+    if strip and rest.endswith(" "):
+        return rest[:-1]
+    return rest
+
+
+def _texts(ss: tuple[str, ...], ww: tuple[str, ...], rest: tuple[str, ...], cr: bool
+           ) -> list[str]:
+    """:func:`value_text` of every entry, fast for lines in pLogger's layout."""
+    if cr:
+        rest = tuple(r[:-1] if r[-1:] == "\r" else r for r in rest)
+    pads = {s: _pad(s) for s in set(ss)}
+    return [(r[:-1] if r[-1:] == " " else r) if len(w) <= pads[s] else value_text(s, w, r)
+            for s, w, r in zip(ss, ww, rest, strict=True)]
+
+
+def _header(line: str, header: dict[str, str], seen_entry: bool, lineno: int,
+            warn: WarningSet) -> None:
+    for key, rx in HEADERS.items():
+        m = rx.match(line)
+        if m is None:
+            continue
+        val = m.group(1) if key != "datatype_marking" else "on"
+        if key not in header:
+            header[key] = val
+        elif key == "logstart" and val != header[key] and seen_entry:
+            warn.add("second_header", lineno, detail=val)
+        return
+
+
+def split_records(text: str, warn: WarningSet) -> Records:
+    """Cut a decoded ``.alog`` into :class:`Records`; oddities go to ``warn``.
+
+    Parameters
+    ----------
+    text : str
+        The whole file (``surrogateescape``-decoded UTF-8).
+    warn : WarningSet
+        Receives ``stray_line``, ``cut_line``, ``no_newline``, ``second_header``.
+    """
+    rows = LINE.findall(text)
+    rec = Records()
+    rec.complete = text == "" or text.endswith("\n")
+    if rows and rec.complete:
+        rows.pop()  # the empty piece after the final newline
+    is_entry = [r[0] != "" for r in rows]
+    entries = list(compress(range(len(rows)), is_entry))
+    if entries:
+        tt, nn, ss, ww, rest, _ = zip(*compress(rows, is_entry), strict=True)
+        rec.lines = np.asarray(entries, dtype=np.int64) + 1
+        rec.times, rec.names, rec.sources = list(tt), list(nn), list(ss)
+        rec.texts = np.empty(len(entries), dtype=object)
+        rec.texts[:] = _texts(ss, ww, rest, "\r" in text)
+    if len(entries) == len(rows):
+        _last_line(rec, rows, warn)
+        return rec
+    last_data = len(rows) - 1
+    while last_data >= 0 and not rows[last_data][0] and not rows[last_data][5].strip():
+        last_data -= 1  # blank lines at the end of the file belong to nothing
+    header = rec.header
+    others = np.ones(len(rows), dtype=bool)
+    others[entries] = False
+    for i in np.flatnonzero(others).tolist():
+        line = rows[i][5]
+        if line.endswith("\r"):
+            line = line[:-1]
+        k = bisect.bisect_left(entries, i) - 1  # the entry before this line, if any
+        if line.startswith("%%") or (k < 0 and line.startswith("%")):
+            _header(line, header, k >= 0, i + 1, warn)
+        elif i > last_data:
+            continue
+        elif i == len(rows) - 1 and not rec.complete:
+            warn.add("cut_line", i + 1, detail=short_text(line))
+        elif k < 0:
+            if line.strip():
+                warn.add("stray_line", i + 1, detail=short_text(line))
+        else:
+            slot = rec.cont.get(k)
+            if slot is None:
+                r = rows[entries[k]]
+                slot = rec.cont[k] = (value_text(r[2], r[3], r[4], strip=False), [])
+            slot[1].append((i + 1, line))
+    _last_line(rec, rows, warn)
+    return rec
+
+
+def _last_line(rec: Records, rows: list[tuple], warn: WarningSet) -> None:
+    if not rec.complete and rows and rows[-1][0]:
+        warn.add("no_newline", len(rows))
+
+
+def short_text(text: str, n: int = 40) -> str:
+    return repr(text if len(text) <= n else text[: n - 3] + "...")
