@@ -125,7 +125,7 @@ def test_odd_variable_names_and_binary_in_rrd(tmp_path):
         w.log_message("BLOB", 0.6, b"\x00\x01", "cam")
     log = read_rrd(p)
     assert log["A/B"].values[0] == 2.0
-    assert log["BLOB"].kind == "string" and log["BLOB"].values[0] == "<binary 2 bytes>"
+    assert log["BLOB"].kind == "binary" and log["BLOB"].values[0] == b"\x00\x01"
 
 
 def test_unreadable_rrd_is_a_log_error(tmp_path):

@@ -1,7 +1,10 @@
 """``auv log``: inspect and export logs (``.alog`` or ``.rrd``).
 
 - ``auv log info LOG [--json]``: variables with type, count, first and last time, sources;
-  the file's time span, LOGSTART and line count.
+  the file's time span, LOGSTART and entry count; continuation lines joined to multi-line
+  values, entries dropped (a garbage value in a numeric variable, an unusable time), and the
+  warnings: each a kind, a count and the line of the first case (``--json``: ``warnings`` is a
+  list of ``{kind, count, line, variable, message}``).
 - ``auv log csv LOG VAR... [--wide] > out.csv``: the variables' samples as CSV. Long form (one row
   per message: ``time,variable,value,source``, in time order) or ``--wide`` (one row per message
   of any chosen variable: ``time`` and the latest value of every chosen variable, empty before
@@ -23,7 +26,7 @@ from pathlib import Path
 
 from apps.errors import UsageError
 from bus.logs import load_log
-from bus.logs.types import Log, LogError
+from bus.logs.types import Log, LogError, LogWarning
 
 NAME = "log"
 
@@ -54,9 +57,11 @@ def info(log: Log) -> dict:
     Returns
     -------
     dict
-        ``file``, ``format``, ``logstart`` (unix s or None), ``lines``, ``start``/``end`` (s since
-        the log's start, None if empty), ``warnings`` and ``variables``: per name ``type``,
-        ``count``, ``first``, ``last`` (s) and ``sources`` (in order of first appearance).
+        ``file``, ``format``, ``logstart`` (unix s or None), ``lines`` (entries read),
+        ``start``/``end`` (s since the log's start, None if empty), ``continuation_lines``,
+        ``dropped`` (entries left out), ``warnings`` (``kind``, ``count``, ``line`` of the
+        first, ``variable``, ``message``) and ``variables``: per name ``type``, ``count``,
+        ``first``, ``last`` (s), ``sources`` (in order of first appearance) and ``dropped``.
     """
     span = log.span
     return {
@@ -66,7 +71,9 @@ def info(log: Log) -> dict:
         "lines": log.lines,
         "start": None if span is None else span[0],
         "end": None if span is None else span[1],
-        "warnings": list(log.warnings),
+        "continuation_lines": log.continuation_lines,
+        "dropped": sum(log.dropped.values()),
+        "warnings": [_warning(w) for w in log.warnings],
         "variables": {
             n: {
                 "type": s.kind,
@@ -74,10 +81,17 @@ def info(log: Log) -> dict:
                 "first": float(s.times[0]),
                 "last": float(s.times[-1]),
                 "sources": s.unique_sources(),
+                "dropped": log.dropped.get(n, 0),
             }
             for n, s in log.series.items()
         },
     }
+
+
+def _warning(w: str) -> dict:
+    if isinstance(w, LogWarning):
+        return w.as_dict()
+    return {"kind": "note", "count": 1, "line": None, "variable": None, "message": str(w)}
 
 
 def _print_info(d: dict) -> None:
@@ -89,18 +103,28 @@ def _print_info(d: dict) -> None:
     out.write(f"lines      {d['lines']}\n")
     if d["start"] is not None:
         dur = d["end"] - d["start"]
-        out.write(f"span       {d['start']:.3f} .. {d['end']:.3f} s ({dur:.3f} s)\n")
+        out.write(f"span       {_t(d['start'])} .. {_t(d['end'])} s ({_t(dur)} s)\n")
     out.write(f"variables  {len(d['variables'])}\n")
+    if d["continuation_lines"]:
+        out.write(f"continued  {d['continuation_lines']} continuation lines joined to "
+                  "multi-line values\n")
+    if d["dropped"]:
+        out.write(f"dropped    {d['dropped']} entries (see the warnings)\n")
     for w in d["warnings"]:
-        out.write(f"warning    {w}\n")
+        out.write(f"warning    {w['message']}\n")
     if not d["variables"]:
         return
     width = max(20, *(len(n) for n in d["variables"]))
     out.write(f"\n{'VARIABLE':<{width}} {'TYPE':<6} {'COUNT':>7} {'FIRST':>10} {'LAST':>10}  "
               "SOURCES\n")
     for n, v in sorted(d["variables"].items()):
-        out.write(f"{n:<{width}} {v['type']:<6} {v['count']:>7} {v['first']:>10.3f} "
-                  f"{v['last']:>10.3f}  {','.join(v['sources'])}\n")
+        out.write(f"{n:<{width}} {v['type']:<6} {v['count']:>7} {_t(v['first']):>10} "
+                  f"{_t(v['last']):>10}  {','.join(v['sources'])}\n")
+
+
+def _t(x: float) -> str:
+    """A time (s) for a table: ms, or 7 significant digits when it is huge or tiny."""
+    return f"{x:.3f}" if abs(x) < 1e7 else f"{x:.7g}"
 
 
 def _cell(value: object) -> str:

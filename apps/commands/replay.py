@@ -6,7 +6,11 @@
 - ``--web`` serves the web viewer instead, bound to 127.0.0.1 only (the ``rerun`` CLI binds
   0.0.0.0 unless told otherwise), prints its URL on stdout and serves until stopped (Ctrl-C or
   SIGTERM, which also stop the viewer server).
-- ``--save OUT.rrd`` converts (an ``.rrd`` is copied) and opens nothing.
+- ``--save OUT.rrd`` converts (an ``.rrd`` is copied) and opens nothing. The ``.rrd`` is then
+  read back and compared with the log, variable by variable (samples, kind, sources, times,
+  values): whatever Rerun dropped or changed is printed and the exit status is 1. Times beyond
+  the ns timeline and text that is not UTF-8 are stored so that nothing is dropped (see
+  :mod:`bus.logs.rrd`).
 
 The viewer is the ``rerun`` binary itself (see
 :func:`bus.logs.rrd.layout.rerun_binary`; ``$RERUN_CLI_PATH``
@@ -96,12 +100,49 @@ def _sniff(path: Path, sniff) -> str:
         raise UsageError(str(exc)) from None
 
 
-def _convert(src: Path, out: Path) -> None:
+def _convert(src: Path, out: Path, log=None) -> list[str]:
+    """Convert ``src`` (already loaded as ``log``, if given) to ``out``; returns what Rerun
+    warned about while writing (a warning means data left out)."""
+    import warnings
+
+    from rerun.error_utils import RerunWarning
+
     from apps.commands.log import open_log
     from apps.logger import recording
 
+    log = open_log(src) if log is None else log
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RerunWarning)
+        recording.convert(log, out, run_id=src.stem)
+    return [f"rerun: {w.message}" for w in caught if issubclass(w.category, RerunWarning)]
+
+
+def _save(src: Path, out: Path) -> int:
+    """``--save``: convert, read the copy back, print what it lacks; 0 when nothing."""
+    from apps.commands.log import open_log
+    from bus.logs.compare import differences
+    from bus.logs.rrd.read import read_rrd
+    from bus.logs.types import LogError
+
     log = open_log(src)
-    recording.convert(log, out, run_id=src.stem)
+    problems = _convert(src, out, log)
+    try:
+        back = read_rrd(out)
+    except LogError as exc:
+        problems.append(str(exc))
+    else:
+        problems += differences(log, back)
+    if log.warnings:
+        print(f"auv replay: {len(log.warnings)} warnings reading {src} "
+              "(`auv log info` lists them)", file=sys.stderr)
+    if problems:
+        print(f"auv replay: {out} does not hold everything in {src}:", file=sys.stderr)
+        for line in problems:
+            print(f"  {line}", file=sys.stderr)
+        return 1
+    print(f"wrote {out} ({len(log.series)} variables, {log.lines} samples, checked)",
+          file=sys.stderr)
+    return 0
 
 
 def _wait_listening(port: int, proc: subprocess.Popen, timeout: float) -> bool:
@@ -188,9 +229,8 @@ def _run(args: argparse.Namespace) -> int:
 
         if _sniff(path, sniff_format) == "rrd":
             shutil.copyfile(path, out)
-        else:
-            _convert(path, out)
-        print(f"wrote {out}", file=sys.stderr)
-        return 0
+            print(f"wrote {out}", file=sys.stderr)
+            return 0
+        return _save(path, out)
     with _as_rrd(path) as rrd:
         return _show(rrd, args)

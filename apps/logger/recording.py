@@ -64,6 +64,7 @@ def _send_derived(
     pose: tuple[np.ndarray, np.ndarray],
     track_start: np.ndarray | None,
     steps: tuple[list, list, list],
+    offset_s: float = 0.0,
 ) -> np.ndarray | None:
     """Send derived entities in columns; returns the last track point (or ``track_start``).
 
@@ -73,28 +74,30 @@ def _send_derived(
     pose : (times (n,), nav (n, 6)) with columns in :data:`POSE_VARS` order
     track_start : the previous batch's last point (3,), or None
     steps : (times, texts, marker values) of SYSID_STEP
+    offset_s : the recording's time offset (:meth:`RrdWriter.set_time_offset`)
     """
     if depth[0]:
-        rr.send_columns(DEPTH_X10, indexes=[time_column(depth[0])],
+        rr.send_columns(DEPTH_X10, indexes=[time_column(depth[0], offset_s=offset_s)],
                         columns=rr.Scalars.columns(scalars=10.0 * np.asarray(depth[1])),
                         recording=rec)
     t, nav = pose
     if len(t):
         tr, q = nav_pose(*nav.T)
-        rr.send_columns(VEHICLE, indexes=[time_column(t)],
+        rr.send_columns(VEHICLE, indexes=[time_column(t, offset_s=offset_s)],
                         columns=rr.Transform3D.columns(translation=tr, quaternion=q),
                         recording=rec)
         pts = tr if track_start is None else np.vstack([track_start, tr])
         if len(pts) > 1:
             strips = np.stack([pts[:-1], pts[1:]], axis=1)
-            rr.send_columns(TRACK, indexes=[time_column(t[len(t) - len(strips):])],
+            tail = t[len(t) - len(strips):]
+            rr.send_columns(TRACK, indexes=[time_column(tail, offset_s=offset_s)],
                             columns=rr.LineStrips3D.columns(strips=strips), recording=rec)
         track_start = tr[-1]
     if steps[0]:
-        rr.send_columns(STEP_EVENTS, indexes=[time_column(steps[0])],
+        rr.send_columns(STEP_EVENTS, indexes=[time_column(steps[0], offset_s=offset_s)],
                         columns=rr.TextLog.columns(text=steps[1], level=["INFO"] * len(steps[1])),
                         recording=rec)
-        rr.send_columns(STEP_MARKS, indexes=[time_column(steps[0])],
+        rr.send_columns(STEP_MARKS, indexes=[time_column(steps[0], offset_s=offset_s)],
                         columns=rr.Scalars.columns(scalars=steps[2]), recording=rec)
     return track_start
 
@@ -231,7 +234,8 @@ class Recording:
             steps = (s.times.tolist(),
                      [f"{STEP_VAR} {v} ({src})" for v, src in zip(vals, s.sources, strict=True)],
                      [_step_mark(v) for v in vals])
-        _send_derived(self.writer.stream, depth, (t, nav), None, steps)
+        _send_derived(self.writer.stream, depth, (t, nav), None, steps,
+                      self.writer.time_offset_s)
 
     def poll(self) -> None:
         """Send buffered messages if ``buffer_s`` has passed (call it every tick)."""

@@ -33,8 +33,9 @@ pLogger's ``D:``/``S:`` prefixes.
 Reading follows MOOS-IvP's own reader (``lib_logutils/LogUtils.cpp``, ``getNextRawALogEntry``,
 and ``aloggrep``'s "bad lines"), and says where it differs:
 
-- A physical line ends at ``\n``; one ``\r`` before it is dropped (CRLF files; a ``\r\n``
-  inside a value, as in an NMEA ``AIS_REPORT``, loses its ``\r``).
+- A physical line ends at ``\n``. In a CRLF file (most lines end in ``\r\n``) one ``\r``
+  before it is dropped; elsewhere a ``\r`` is data (an NMEA ``AIS_REPORT`` posted with its
+  ``\r\n`` keeps it).
 - An **entry line** has, from its first character, a time, a variable name and a source, each
   ended by spaces or tabs; the value is the rest of the line. MOOS-IvP wants the time's first
   character to be a digit; here the time is any number (``-16.053``, ``1.2e3``: a sign, a
@@ -48,27 +49,31 @@ and ``aloggrep``'s "bad lines"), and says where it differs:
   about; the times after it are kept as written.
 - Every other line after an entry -- one that starts with a blank or a tab, whose first field is
   not a number, or that has fewer than three fields -- is a **continuation line**: pLogger
-  writes a string with newlines (``DB_VARSUMMARY``, ``APPCAST``-like reports) verbatim, and
-  MOOS-IvP skips these lines. Here they are **joined** to the value of the entry above them with
-  ``"\n"`` (pLogger's final space then ends the last of them), so the value is the one posted;
-  ``Log.continuation_lines`` and a ``continuation`` warning per variable count them. A
-  continuation line is never counted as an entry; a line of a multi-line value that itself looks
-  like an entry (a number, then two words) cannot be told from one, by MOOS-IvP either. Lines
-  after a number or a binary reference, or before the first entry, belong to no value
-  (``stray_line`` warning); blank lines at the end of the file are ignored, and a last line cut
-  before its newline that is no entry is ignored (``cut_line``).
+  writes a string with newlines verbatim (MOOSDB's ``DB_VARSUMMARY`` is a table of one row a
+  variable, each ending in ``"\n"``, so its entry is followed by one line a variable and a
+  line holding pLogger's final space), and MOOS-IvP skips these lines. Here they are
+  **joined** to the value of the entry above them with ``"\n"`` (pLogger's final space then
+  ends the last of them), so the value is the one posted; ``Log.continuation_lines`` and a
+  ``continuation`` warning per variable count them. A continuation line is never counted as an
+  entry; a line of a multi-line value that itself looks like an entry (a number, then two
+  words) cannot be told from one, by MOOS-IvP either. Lines after a number or a binary
+  reference, or before the first entry, belong to no value (``stray_line`` warning); empty
+  lines at the end of the file are ignored, and a last line cut before its newline that is no
+  entry is ignored (``cut_line``).
 - The value starts where the source field's padding ends, so a string keeps leading spaces of
   its own; with tabs (or fewer blanks than the padding) it starts at the first non-blank, as in
   MOOS-IvP. The final separator space pLogger writes is removed.
 - Kinds (:mod:`bus.logs.alog.kinds`): a value is a double when it has pLogger's double layout
   (a number -- fixed-point, or with an exponent as pLogger wrote before ``ios::fixed``, or
-  ``nan``/``inf`` -- left-aligned in a field of 12, see :func:`is_double_text`); an unmarked
-  ``.alog`` records no types, and app strings that look like numbers (``040821``, ``9001``)
-  are not padded, so they stay strings (a string written padded exactly like a double would read
-  back as a double; MOOS-IvP instead calls every number-looking value a double). With
-  ``%% DATATYPE MARKING ON``, ``D:``/``S:`` decide. A variable is of the kind of a strict
-  majority of its values (a tie: string); a garbage or cut value in a double variable is
-  dropped and named (file:line) in a ``bad_value`` warning, and the variable stays numeric.
+  ``nan``/``inf`` -- left-aligned in a field of 12, see :func:`is_double_text`) in a file
+  whose writer pads doubles (a number of 12 characters or more has no padding, from pLogger
+  either, and is a double only there). An unmarked ``.alog`` records no types, and app strings
+  that look like numbers (``040821``, ``9001``) are not padded, so they stay strings (a string
+  written padded exactly like a double would read back as a double; MOOS-IvP instead calls
+  every number-looking value a double). With ``%% DATATYPE MARKING ON``, ``D:``/``S:``
+  decide. A variable is of the kind of a strict majority of its values (a tie: string); a
+  garbage or cut value in a double variable is dropped and named (file:line) in a
+  ``bad_value`` warning, and the variable stays numeric.
 - Times (:mod:`bus.logs.alog.times`): entries are sorted stably by time (``alogsort``); entries
   out of time order, before LOGSTART, far outside the log's bulk of times, or with an unusable
   time (dropped) are counted, each kind in one warning with its first line.

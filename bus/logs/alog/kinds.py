@@ -1,13 +1,15 @@
 """The kind of each variable of an ``.alog`` and its values (rules in :mod:`bus.logs.alog`).
 
 An unmarked ``.alog`` records no types. A value is a double when it has pLogger's padded double
-layout (:func:`bus.logs.alog.layout.is_double_text`), a binary value when it is a ``.blog``
-reference, else a string; with ``%% DATATYPE MARKING ON`` the ``D:``/``S:`` prefix says. A
-variable takes the kind of a strict majority of its values (a tie stays ``"string"``, which
-loses nothing); in a double or binary variable, the few values of another kind (a garbage or cut
-value behind a valid time and name) are dropped, each counted in a ``bad_value`` warning naming
-its line, and the variable keeps its kind. Continuation lines are joined to the value of a
-string entry (with ``"\\n"``, as the value was posted); after a number they belong to no value.
+layout (:func:`bus.logs.alog.layout.is_double_text`) in a file whose writer pads doubles
+(:func:`pads_doubles`; elsewhere every number is text, as app strings like ``040821`` are), a
+binary value when it is a ``.blog`` reference, else a string; with ``%% DATATYPE MARKING ON``
+the ``D:``/``S:`` prefix says. A variable takes the kind of a strict majority of its values (a
+tie stays ``"string"``, which loses nothing); in a double or binary variable, the few values of
+another kind (a garbage or cut value behind a valid time and name) are dropped, each counted in
+a ``bad_value`` warning naming its line, and the variable keeps its kind. Continuation lines
+are joined to the value of a string entry (with ``"\\n"``, as the value was posted); after a
+number they belong to no value.
 """
 
 from __future__ import annotations
@@ -25,15 +27,22 @@ def _strip_mark(v: str) -> str:
     return v[2:] if v[:2] in ("D:", "S:") else v
 
 
-def _classes(vs: list[str], marked: bool) -> tuple[str, list[str] | None]:
+def pads_doubles(texts: np.ndarray) -> bool:
+    """True when the file's writer pads doubles like pLogger: some value is a number
+    left-aligned in 12 columns with blanks after it. Numbers of 12 characters or more are
+    written unpadded by pLogger too, so they count as doubles only in such a file."""
+    return any(v[-1:] == " " and is_double_text(v) for v in texts)
+
+
+def _classes(vs: np.ndarray, marked: bool, padded: bool) -> tuple[str, list[str] | None]:
     """The kind of a variable's values and, when some differ from it, each value's class
     (``"d"``, ``"b"`` or ``"s"``); ``None`` when all values are of the kind."""
     n = len(vs)
     if not marked:
         joined = "\n".join(vs)
-        if ALL_DOUBLES.fullmatch(joined) is not None:
+        if padded and ALL_DOUBLES.fullmatch(joined) is not None:
             return "double", None
-        nd = len(DOUBLE_LINES.findall(joined))
+        nd = len(DOUBLE_LINES.findall(joined)) if padded else 0
         nb = ("\n" + joined).count("\n<MOOS_BINARY>")
         if 2 * nd <= n and 2 * nb <= n:
             return "string", None  # strings keep every value, whatever it looks like
@@ -43,7 +52,7 @@ def _classes(vs: list[str], marked: bool) -> tuple[str, list[str] | None]:
             out.append("d" if DOUBLE.match(v[2:].strip(" ")) else "s")
         elif marked and v[:2] == "S:":
             out.append("s")
-        elif is_double_text(v):
+        elif padded and is_double_text(v):
             out.append("d")
         elif v.startswith("<MOOS_BINARY>") and BINARY_REF.match(v):
             out.append("b")
@@ -58,7 +67,7 @@ def _classes(vs: list[str], marked: bool) -> tuple[str, list[str] | None]:
 
 
 def classify(
-    rec: Records, pos: np.ndarray, marked: bool, warn: WarningSet, alog: Path,
+    rec: Records, pos: np.ndarray, marked: bool, padded: bool, warn: WarningSet, alog: Path,
     resolve_binary: bool, blogs: dict[Path, bytes | None],
 ) -> tuple[str, np.ndarray, np.ndarray, int]:
     """Decide one variable's kind and convert its values.
@@ -71,6 +80,8 @@ def classify(
         Positions of this variable's entries in ``rec``, in file order.
     marked : bool
         ``%% DATATYPE MARKING ON``.
+    padded : bool
+        The file's writer pads doubles (:func:`pads_doubles`).
     warn : WarningSet
         Receives ``bad_value``, ``stray_line``, ``continuation``, ``blog_*``.
     alog, resolve_binary, blogs
@@ -89,7 +100,7 @@ def classify(
     lines, name = rec.lines, rec.names[int(pos[0])]
     plist = pos.tolist()
     vs = rec.texts[pos]
-    kind, cls = _classes(vs, marked)
+    kind, cls = _classes(vs, marked, padded)
     keep = np.ones(len(vs), dtype=bool)
     if cls is not None:
         for j, c in enumerate(cls):

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bus.logs.alog.kinds import classify
+from bus.logs.alog.kinds import classify, pads_doubles
 from bus.logs.alog.records import split_records
 from bus.logs.alog.times import bad_times, check_times
 from bus.logs.types import Log, LogError, Series, WarningSet, positions_by_name
@@ -20,7 +20,7 @@ TEXTS = {
     "bad_value": "{n} value{s} of {var} not of its kind, dropped (first: {detail})",
     "bad_time": "{n} entr{ies} of {var} with an unusable time, dropped (first: {detail})",
     "continuation": "{n} continuation line{s} of multi-line values of {var}, joined to them",
-    "stray_line": "{n} line{s} that belong to no entry, ignored (first: {detail})",
+    "stray_line": "{n} line{s} belonging to no entry, ignored (first: {detail})",
     "cut_line": "cut last line ignored: {detail}",
     "no_newline": "last line has no newline (file may have been cut)",
     "second_header": "a second header (logs joined?) with LOGSTART {detail}; times kept as written",
@@ -100,14 +100,19 @@ def _read_text(p: Path, raw: bytes, resolve_binary: bool) -> Log:
     rec = split_records(raw.decode("utf-8", "surrogateescape"), warn)
     del raw
     m = len(rec.times)
+    if m == 0 and rec.first_stray is not None:
+        line, text = rec.first_stray
+        raise LogError(p, f"no alog entries (want TIME NAME SOURCE VALUE), e.g. {text}", line)
     t = np.fromiter(map(float, rec.times), dtype=np.float64, count=m)
     keep = bad_times(t, rec.lines, rec.names, warn)
     marked = "datatype_marking" in rec.header
+    padded = pads_doubles(rec.texts)
     groups = positions_by_name(rec.names)
     blogs: dict[Path, bytes | None] = {}
     parts, joined = {}, 0
     for name, pos in groups.items():
-        kind, values, good, n_joined = classify(rec, pos, marked, warn, p, resolve_binary, blogs)
+        kind, values, good, n_joined = classify(rec, pos, marked, padded, warn, p, resolve_binary,
+                                                    blogs)
         keep[pos] &= good
         parts[name] = (kind, values)
         joined += n_joined

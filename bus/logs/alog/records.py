@@ -40,6 +40,8 @@ class Records:
         Header fields (``file``, ``opened``, ``logstart``, ``datatype_marking``).
     complete : bool
         False when the file does not end with a newline (it may have been cut).
+    first_stray : (int, str) or None
+        Line number and text (shortened) of the first line that belongs to no entry.
     """
 
     lines: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
@@ -50,6 +52,7 @@ class Records:
     cont: dict[int, tuple[str, list[tuple[int, str]]]] = field(default_factory=dict)
     header: dict[str, str] = field(default_factory=dict)
     complete: bool = True
+    first_stray: tuple[int, str] | None = None
 
 
 def _pad(src: str) -> int:
@@ -57,14 +60,14 @@ def _pad(src: str) -> int:
     return SOURCE_WIDTH + 1 - len(src) if len(src) < SOURCE_WIDTH else 1
 
 
-def value_text(src: str, space: str, rest: str, strip: bool = True) -> str:
+def value_text(src: str, space: str, rest: str, strip: bool = True, crlf: bool = False) -> str:
     """The value of an entry line from its source, the blanks after it and the rest.
 
     The value starts where the source field's padding ends (a string keeps leading spaces of
     its own); with tabs or fewer blanks than the padding it starts at the first non-blank.
-    One final ``\\r`` goes, and with ``strip`` pLogger's final separator space.
+    In a CRLF file one final ``\\r`` goes; with ``strip`` pLogger's final separator space.
     """
-    if rest.endswith("\r"):
+    if crlf and rest.endswith("\r"):
         rest = rest[:-1]
     n = len(space)
     if n > 1 and "\t" not in space:
@@ -76,10 +79,10 @@ def value_text(src: str, space: str, rest: str, strip: bool = True) -> str:
     return rest
 
 
-def _texts(ss: tuple[str, ...], ww: tuple[str, ...], rest: tuple[str, ...], cr: bool
+def _texts(ss: tuple[str, ...], ww: tuple[str, ...], rest: tuple[str, ...], crlf: bool
            ) -> list[str]:
     """:func:`value_text` of every entry, fast for lines in pLogger's layout."""
-    if cr:
+    if crlf:
         rest = tuple(r[:-1] if r[-1:] == "\r" else r for r in rest)
     pads = {s: _pad(s) for s in set(ss)}
     return [(r[:-1] if r[-1:] == " " else r) if len(w) <= pads[s] else value_text(s, w, r)
@@ -115,6 +118,7 @@ def split_records(text: str, warn: WarningSet) -> Records:
     rec.complete = text == "" or text.endswith("\n")
     if rows and rec.complete:
         rows.pop()  # the empty piece after the final newline
+    crlf = 2 * text.count("\r\n") > len(rows)  # a CRLF file: one \r ends every line
     is_entry = [r[0] != "" for r in rows]
     entries = list(compress(range(len(rows)), is_entry))
     if entries:
@@ -122,19 +126,19 @@ def split_records(text: str, warn: WarningSet) -> Records:
         rec.lines = np.asarray(entries, dtype=np.int64) + 1
         rec.times, rec.names, rec.sources = list(tt), list(nn), list(ss)
         rec.texts = np.empty(len(entries), dtype=object)
-        rec.texts[:] = _texts(ss, ww, rest, "\r" in text)
+        rec.texts[:] = _texts(ss, ww, rest, crlf)
     if len(entries) == len(rows):
         _last_line(rec, rows, warn)
         return rec
-    last_data = len(rows) - 1
-    while last_data >= 0 and not rows[last_data][0] and not rows[last_data][5].strip():
-        last_data -= 1  # blank lines at the end of the file belong to nothing
+    last_data, empty = len(rows) - 1, ("", "\r") if crlf else ("",)
+    while last_data >= 0 and not rows[last_data][0] and rows[last_data][5] in empty:
+        last_data -= 1  # empty lines at the end of the file belong to nothing
     header = rec.header
     others = np.ones(len(rows), dtype=bool)
     others[entries] = False
     for i in np.flatnonzero(others).tolist():
         line = rows[i][5]
-        if line.endswith("\r"):
+        if crlf and line.endswith("\r"):
             line = line[:-1]
         k = bisect.bisect_left(entries, i) - 1  # the entry before this line, if any
         if line.startswith("%%") or (k < 0 and line.startswith("%")):
@@ -146,11 +150,12 @@ def split_records(text: str, warn: WarningSet) -> Records:
         elif k < 0:
             if line.strip():
                 warn.add("stray_line", i + 1, detail=short_text(line))
+                rec.first_stray = rec.first_stray or (i + 1, short_text(line))
         else:
             slot = rec.cont.get(k)
             if slot is None:
                 r = rows[entries[k]]
-                slot = rec.cont[k] = (value_text(r[2], r[3], r[4], strip=False), [])
+                slot = rec.cont[k] = (value_text(r[2], r[3], r[4], False, crlf), [])
             slot[1].append((i + 1, line))
     _last_line(rec, rows, warn)
     return rec

@@ -10,13 +10,21 @@ import pyarrow as pa
 import rerun as rr
 
 from bus.logs.rrd.layout import (
+    ESCAPED,
+    LOGSTART,
+    PAYLOAD,
+    PROPS,
     ROW_ID,
     SCALARS,
     SEQ,
     SOURCE,
     TEXT,
+    TIME_OFFSET,
+    TIME_S,
     TIMELINE,
     has_footer,
+    unescape,
+    unescape_token,
     variable_name,
 )
 from bus.logs.types import Log, LogError, series_from_lists
@@ -43,10 +51,26 @@ def _row_keys(batch: pa.RecordBatch) -> tuple[np.ndarray, np.ndarray]:
     return hi, lo
 
 
+def _props(chunks: list) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for ch in chunks:
+        if str(ch.entity_path) != PROPS:
+            continue
+        b = ch.to_record_batch()
+        for key in (TIME_OFFSET, LOGSTART):
+            col = _list_column(b, key)
+            if col and col[-1] is not None:
+                out[key] = float(col[-1])
+    return out
+
+
 def read_rrd(path: str | Path) -> Log:
     """Read the ``/vars/*`` variables of an ``.rrd`` back into a :class:`Log`.
 
-    Works on files without a footer (a killed writer). Other entities are ignored.
+    Works on files without a footer (a killed writer). Other entities are ignored. Times come
+    from ``time_s`` where a row has it, else from ``sim_time`` plus the recording's
+    ``time_offset_s``; escaped texts, names and sources are unescaped; binary values get their
+    ``payload`` back.
 
     Raises
     ------
@@ -57,7 +81,7 @@ def read_rrd(path: str | Path) -> Log:
     if not p.exists():
         raise LogError(p, "no such file")
     names: list[str] = []
-    t_ns: list[np.ndarray] = []
+    times: list[np.ndarray] = []
     values: list = []
     sources: list = []
     seqs: list[np.ndarray] = []
@@ -75,6 +99,8 @@ def read_rrd(path: str | Path) -> Log:
         notes.append(f"{p}: no footer (the writer did not close cleanly; "
                      "`rerun rrd optimize` rewrites it whole)")
     notes += [str(w.message) for w in caught if "footer" not in str(w.message)]
+    props = _props(chunks)
+    offset = props.get(TIME_OFFSET, 0.0)
     for ch in chunks:
         name = variable_name(str(ch.entity_path))
         if name is None or TIMELINE not in ch.timeline_names:
@@ -84,42 +110,50 @@ def read_rrd(path: str | Path) -> Log:
         if scal is None and text is None:
             continue
         n = b.num_rows
-        times = b.column(TIMELINE).cast(pa.int64()).to_numpy(zero_copy_only=False)
+        t = b.column(TIMELINE).cast(pa.int64()).to_numpy(zero_copy_only=False) / 1e9 + offset
+        exact = _list_column(b, TIME_S)
+        if exact is not None:
+            t = np.array([t[i] if x is None else x for i, x in enumerate(exact)], dtype=float)
         src = _list_column(b, SOURCE) or [None] * n
         sq = _list_column(b, SEQ)
+        esc = _list_column(b, ESCAPED)
+        payload = _list_column(b, PAYLOAD) if PAYLOAD in b.schema.names else None
         hi, lo = _row_keys(b)
         keep = []
         for i in range(n):
             if scal is not None and scal[i] is not None:
                 v = float(scal[i])
                 kinds[name] = "double" if kinds.get(name, "double") == "double" else "string"
+            elif payload is not None:
+                v = payload[i]
+                kinds[name] = "binary"
             elif text is not None and text[i] is not None:
-                v = str(text[i])
+                v = unescape(text[i]) if esc is not None and esc[i] else str(text[i])
                 kinds[name] = "string"
             else:
                 continue
             keep.append(i)
             values.append(v)
-            sources.append("" if src[i] is None else str(src[i]))
+            sources.append("" if src[i] is None else unescape_token(str(src[i])))
             names.append(name)
         idx = np.asarray(keep, dtype=np.int64)
-        t_ns.append(times[idx])
+        times.append(t[idx])
         seqs.append(np.asarray([-1 if sq is None or sq[i] is None else sq[i] for i in keep]))
         keys_hi.append(hi[idx])
         keys_lo.append(lo[idx])
     if not names:
-        return Log(p, "rrd", {}, None, 0, warnings=notes)
-    tn = np.concatenate(t_ns).astype(np.int64)
+        return Log(p, "rrd", {}, props.get(LOGSTART), 0, warnings=notes)
+    tt = np.concatenate(times).astype(np.float64)
     sq_all = np.concatenate(seqs).astype(np.int64)
-    order = np.lexsort((np.concatenate(keys_lo), np.concatenate(keys_hi), sq_all, tn))
+    order = np.lexsort((np.concatenate(keys_lo), np.concatenate(keys_hi), sq_all, tt))
     for i, n in enumerate(names):  # a variable seen with numbers and text: all as text
         if kinds[n] == "string" and isinstance(values[i], float):
             values[i] = repr(values[i])
     series = series_from_lists(
         [names[i] for i in order],
-        (tn[order] / 1e9).tolist(),
+        tt[order],
         [values[i] for i in order],
         [sources[i] for i in order],
         kinds,
     )
-    return Log(p, "rrd", series, None, len(names), warnings=notes)
+    return Log(p, "rrd", series, props.get(LOGSTART), len(names), warnings=notes)

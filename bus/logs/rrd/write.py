@@ -8,13 +8,27 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
 from bus.logs.rrd.layout import (
+    ESCAPED,
+    LIMIT_NS,
+    LOGSTART,
+    PAYLOAD,
+    PROPS,
     SEQ,
     SOURCE,
+    TIME_OFFSET,
+    TIME_S,
+    TIMELINE,
     entity_path,
-    time_column,
+    escape,
+    escape_token,
+    inexact,
+    needs_escape,
+    time_offset,
+    to_nanos,
 )
 from bus.logs.types import Log, Series
 
@@ -32,12 +46,42 @@ class _Buffer:
 
 
 def _value_columns(kind: str, values: list) -> list:
+    """The value columns of one variable's rows: scalars; text (escaped where it is not UTF-8,
+    with an ``escaped`` flag column); binary as a size text and the ``payload`` bytes."""
     if kind == "double":
         return list(rr.Scalars.columns(scalars=np.asarray(values, dtype=np.float64)))
     if kind == "string":
-        return list(rr.TextLog.columns(text=[str(v) for v in values]))
-    return list(rr.TextLog.columns(
-        text=[f"<binary {0 if v is None else len(v)} bytes>" for v in values]))
+        texts = [v if type(v) is str else str(v) for v in values]
+        if "".join(texts).isascii():
+            return list(rr.TextLog.columns(text=texts))
+        flags = [needs_escape(v) for v in texts]
+        if not any(flags):
+            return list(rr.TextLog.columns(text=texts))
+        texts = [escape(v) if f else v for v, f in zip(texts, flags, strict=True)]
+        return [*rr.TextLog.columns(text=texts),
+                *rr.AnyValues.columns(**{ESCAPED: np.asarray(flags, dtype=bool)})]
+    sizes = [f"<binary {0 if v is None else len(v)} bytes>" for v in values]
+    payload = pa.array([None if v is None else bytes(v) for v in values], pa.binary())
+    return [*rr.TextLog.columns(text=sizes), *rr.AnyValues.columns(**{PAYLOAD: payload})]
+
+
+def _tokens(texts: list[str]) -> list[str]:
+    joined = "".join(texts)
+    if joined.isascii() and "\\" not in joined:
+        return texts
+    return [escape_token(t) for t in texts]
+
+
+def _index_columns(times, offset_s: float, exact: bool) -> tuple[rr.TimeColumn, list]:
+    """The ``sim_time`` column and, where it cannot hold a time exactly (beyond ±146 years
+    after the offset, or with ``exact`` any time the ns rounding changes), ``time_s``."""
+    t = np.asarray(times, dtype=np.float64)
+    ns = to_nanos(t, offset_s)
+    index = rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
+    beyond = len(ns) and np.abs(ns).max() >= LIMIT_NS
+    if beyond or (exact and inexact(t, ns, offset_s)) or (offset_s and len(t)):
+        return index, list(rr.AnyValues.columns(**{TIME_S: t}))
+    return index, []
 
 
 class RrdWriter:
@@ -100,6 +144,7 @@ class RrdWriter:
         if blueprint is not None:
             rec.send_blueprint(blueprint)
         self.seq = 0
+        self.time_offset_s = 0.0
         self._buf: dict[tuple[str, str], _Buffer] = {}
         self._pending = 0
         self._last_send = time.monotonic()
@@ -168,9 +213,11 @@ class RrdWriter:
         buf, self._buf, self._pending = self._buf, {}, 0
         for (name, kind), b in buf.items():
             extra = rr.AnyValues.columns(
-                **{SOURCE: b.sources, SEQ: np.asarray(b.seqs, dtype=np.int64)})
-            rr.send_columns(entity_path(name), indexes=[time_column(b.times)],
-                            columns=[*_value_columns(kind, b.values), *extra], recording=rec)
+                **{SOURCE: _tokens(b.sources), SEQ: np.asarray(b.seqs, dtype=np.int64)})
+            index, exact = _index_columns(b.times, self.time_offset_s, False)
+            rr.send_columns(entity_path(name), indexes=[index],
+                            columns=[*_value_columns(kind, b.values), *extra, *exact],
+                            recording=rec)
         for hook in self._hooks:
             hook()
         self._last_send = time.monotonic()
@@ -190,18 +237,36 @@ class RrdWriter:
             return
         seq = series.seq if seq is None else np.asarray(seq, dtype=np.int64)
         extra = rr.AnyValues.columns(
-            **{SOURCE: [str(s) for s in series.sources], SEQ: np.asarray(seq, dtype=np.int64)}
-        )
+            **{SOURCE: _tokens([str(s) for s in series.sources]),
+               SEQ: np.asarray(seq, dtype=np.int64)})
+        index, exact = _index_columns(series.times, self.time_offset_s, True)
         rr.send_columns(
             entity_path(series.name),
-            indexes=[time_column(series.times)],
-            columns=[*_value_columns(series.kind, list(series.values)), *extra],
+            indexes=[index],
+            columns=[*_value_columns(series.kind, list(series.values)), *extra, *exact],
             recording=self.stream,
         )
         self.seq = max(self.seq, int(np.max(seq)) + 1)
 
+    def set_time_offset(self, offset_s: float, logstart: float | None = None) -> None:
+        """Put ``sim_time`` = time − ``offset_s`` on the timeline (for times beyond ±146 years,
+        see :func:`bus.logs.rrd.layout.time_offset`), and store the offset and LOGSTART as
+        properties of ``/vars`` so that a reader gives the times back. Call before logging."""
+        self.time_offset_s = float(offset_s)
+        props = {}
+        if self.time_offset_s:
+            props[TIME_OFFSET] = self.time_offset_s
+        if logstart is not None:
+            props[LOGSTART] = float(logstart)
+        if props:
+            self.stream.log(PROPS, rr.AnyValues(**props), static=True)
+
     def log_log(self, log: Log) -> None:
-        """Send every variable of a log (bulk)."""
+        """Send every variable of a log (bulk), with the offset its times need."""
+        if not self.seq:
+            self.set_time_offset(
+                time_offset(np.concatenate([s.times for s in log.series.values()] or [[]])),
+                log.logstart)
         for s in log.series.values():
             self.log_series(s)
 
