@@ -51,7 +51,7 @@ def _read(p: Path) -> bytes:
         try:
             raw = gzip.decompress(raw)
         except (OSError, EOFError, zlib.error) as exc:
-            raise LogError(p, f"bad gzip data: {exc}") from None
+            raise LogError(p, f"bad gzip data: {exc}", 1) from None
     head = raw[:65536]
     ctrl = sum(head.count(bytes([c])) for c in (*range(9), 11, 12, *range(14, 32), 127))
     if head and ctrl > BINARY_SHARE * len(head):
