@@ -84,8 +84,8 @@ def _texts(ss: tuple[str, ...], ww: tuple[str, ...], rest: tuple[str, ...], crlf
     """:func:`value_text` of every entry, fast for lines in pLogger's layout."""
     if crlf:
         rest = tuple(r[:-1] if r[-1:] == "\r" else r for r in rest)
-    pads = {s: _pad(s) for s in set(ss)}
-    return [(r[:-1] if r[-1:] == " " else r) if len(w) <= pads[s] else value_text(s, w, r)
+    pads = {s: " " * _pad(s) for s in set(ss)}  # the blanks of a line in pLogger's layout
+    return [(r[:-1] if r[-1:] == " " else r) if w == pads[s] else value_text(s, w, r)
             for s, w, r in zip(ss, ww, rest, strict=True)]
 
 

@@ -27,7 +27,7 @@ from bus.logs.rrd.layout import (
     unescape_token,
     variable_name,
 )
-from bus.logs.types import Log, LogError, series_from_lists
+from bus.logs.types import Log, LogError, Series
 
 
 def _list_column(batch: pa.RecordBatch, name: str) -> list | None:
@@ -40,6 +40,27 @@ def _list_column(batch: pa.RecordBatch, name: str) -> list | None:
         if np.all(lengths == 1):
             return col.flatten().to_pylist()
     return [None if not v else v[0] for v in col.to_pylist()]
+
+
+def _column(batch: pa.RecordBatch, name: str, numeric: bool = False
+            ) -> tuple[np.ndarray, np.ndarray] | None:
+    """First element of each row of a list column as an array, and a mask of the rows that
+    have one; None when the column is absent. Numbers as float64/int64/bool, else objects."""
+    if name not in batch.schema.names:
+        return None
+    col = batch.column(name)
+    n = len(col)
+    if col.null_count == 0 and np.all(col.value_lengths().to_numpy(zero_copy_only=False) == 1):
+        flat = col.flatten()
+        if numeric and flat.null_count == 0:
+            return flat.to_numpy(zero_copy_only=False), np.ones(n, dtype=bool)
+        vals = np.empty(n, dtype=object)
+        vals[:] = flat.to_pylist()
+        return vals, np.ones(n, dtype=bool)
+    rows = [None if not v else v[0] for v in col.to_pylist()]
+    vals = np.empty(n, dtype=object)
+    vals[:] = rows
+    return vals, np.array([v is not None for v in rows], dtype=bool)
 
 
 def _row_keys(batch: pa.RecordBatch) -> tuple[np.ndarray, np.ndarray]:
@@ -80,14 +101,7 @@ def read_rrd(path: str | Path) -> Log:
     p = Path(path)
     if not p.exists():
         raise LogError(p, "no such file")
-    names: list[str] = []
-    times: list[np.ndarray] = []
-    values: list = []
-    sources: list = []
-    seqs: list[np.ndarray] = []
-    keys_hi: list[np.ndarray] = []
-    keys_lo: list[np.ndarray] = []
-    kinds: dict[str, str] = {}
+    parts: dict[str, list[tuple]] = {}
     notes: list[str] = []
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -105,55 +119,81 @@ def read_rrd(path: str | Path) -> Log:
         name = variable_name(str(ch.entity_path))
         if name is None or TIMELINE not in ch.timeline_names:
             continue
-        b = ch.to_record_batch()
-        scal, text = _list_column(b, SCALARS), _list_column(b, TEXT)
-        if scal is None and text is None:
-            continue
-        n = b.num_rows
-        t = b.column(TIMELINE).cast(pa.int64()).to_numpy(zero_copy_only=False) / 1e9 + offset
-        exact = _list_column(b, TIME_S)
-        if exact is not None:
-            t = np.array([t[i] if x is None else x for i, x in enumerate(exact)], dtype=float)
-        src = _list_column(b, SOURCE) or [None] * n
-        sq = _list_column(b, SEQ)
-        esc = _list_column(b, ESCAPED)
-        payload = _list_column(b, PAYLOAD) if PAYLOAD in b.schema.names else None
-        hi, lo = _row_keys(b)
-        keep = []
-        for i in range(n):
-            if scal is not None and scal[i] is not None:
-                v = float(scal[i])
-                kinds[name] = "double" if kinds.get(name, "double") == "double" else "string"
-            elif payload is not None:
-                v = payload[i]
-                kinds[name] = "binary"
-            elif text is not None and text[i] is not None:
-                v = unescape(text[i]) if esc is not None and esc[i] else str(text[i])
-                kinds[name] = "string"
-            else:
-                continue
-            keep.append(i)
-            values.append(v)
-            sources.append("" if src[i] is None else unescape_token(str(src[i])))
-            names.append(name)
-        idx = np.asarray(keep, dtype=np.int64)
-        times.append(t[idx])
-        seqs.append(np.asarray([-1 if sq is None or sq[i] is None else sq[i] for i in keep]))
-        keys_hi.append(hi[idx])
-        keys_lo.append(lo[idx])
-    if not names:
-        return Log(p, "rrd", {}, props.get(LOGSTART), 0, warnings=notes)
-    tt = np.concatenate(times).astype(np.float64)
-    sq_all = np.concatenate(seqs).astype(np.int64)
-    order = np.lexsort((np.concatenate(keys_lo), np.concatenate(keys_hi), sq_all, tt))
-    for i, n in enumerate(names):  # a variable seen with numbers and text: all as text
-        if kinds[n] == "string" and isinstance(values[i], float):
-            values[i] = repr(values[i])
-    series = series_from_lists(
-        [names[i] for i in order],
-        tt[order],
-        [values[i] for i in order],
-        [sources[i] for i in order],
-        kinds,
-    )
-    return Log(p, "rrd", series, props.get(LOGSTART), len(names), warnings=notes)
+        part = _chunk_rows(ch.to_record_batch(), offset)
+        if part is not None:
+            parts.setdefault(name, []).append(part)
+    return _assemble(p, parts, props.get(LOGSTART), notes)
+
+
+def _chunk_rows(b: pa.RecordBatch, offset: float) -> tuple | None:
+    """(kind, times, values, sources, seq, row key hi, lo) of the rows of one chunk that hold a
+    value, or None when it has no value column."""
+    scal, text = _column(b, SCALARS, numeric=True), _column(b, TEXT)
+    if scal is None and text is None:
+        return None
+    t = b.column(TIMELINE).cast(pa.int64()).to_numpy(zero_copy_only=False) / 1e9 + offset
+    exact = _column(b, TIME_S, numeric=True)
+    if exact is not None:
+        t = np.where(exact[1], exact[0], t).astype(np.float64)
+    payload = _column(b, PAYLOAD)
+    if scal is not None and scal[1].all():
+        kind, values, keep = "double", scal[0].astype(np.float64), scal[1]
+    elif payload is not None:
+        kind, values, keep = "binary", payload[0], np.ones(b.num_rows, dtype=bool)
+    elif text is not None:
+        kind, (values, keep) = "string", text
+        esc = _column(b, ESCAPED, numeric=True)
+        if esc is not None:
+            for i in np.flatnonzero(esc[0].astype(bool) & keep).tolist():
+                values[i] = unescape(values[i])
+    else:  # scalars with gaps: a mixed chunk from another writer
+        kind, (values, keep) = "double", scal
+    n = b.num_rows
+    src = _column(b, SOURCE)
+    sources = src[0] if src is not None else np.full(n, "", dtype=object)
+    if src is not None:
+        sources[~src[1]] = ""
+        if any("\\" in x for x in set(sources.tolist())):
+            sources = np.array([unescape_token(x) for x in sources], dtype=object)
+    sq = _column(b, SEQ, numeric=True)
+    seq = np.full(n, -1, dtype=np.int64) if sq is None else np.where(
+        sq[1], sq[0], -1).astype(np.int64)
+    hi, lo = _row_keys(b)
+    if not keep.any():
+        return None
+    return (kind, t[keep], values[keep], sources[keep], seq[keep], hi[keep], lo[keep])
+
+
+def _assemble(p: Path, parts: dict[str, list[tuple]], logstart: float | None,
+              notes: list[str]) -> Log:
+    """One Series a variable from its chunks' rows, in the recording's global order (time,
+    then stored ``seq``, then row id)."""
+    if not parts:
+        return Log(p, "rrd", {}, logstart, 0, warnings=notes)
+    names = list(parts)
+    cols = [np.concatenate([c[k] for n in names for c in parts[n]]) for k in (1, 4, 5, 6)]
+    t, seq, hi, lo = cols
+    order = np.lexsort((lo, hi, seq, t))
+    rank = np.empty(len(t), dtype=np.int64)
+    rank[order] = np.arange(len(t), dtype=np.int64)
+    series: dict[str, Series] = {}
+    start = 0
+    for n in names:
+        chunks = parts[n]
+        m = sum(len(c[1]) for c in chunks)
+        r = rank[start:start + m]
+        start += m
+        kinds = {c[0] for c in chunks}
+        if len(kinds) == 1:
+            kind = kinds.pop()
+            values = np.concatenate([c[2] for c in chunks])
+        else:  # a variable seen with numbers and text: all as text
+            kind = "string"
+            values = np.empty(m, dtype=object)
+            values[:] = [repr(float(v)) if c[0] == "double" else v
+                         for c in chunks for v in c[2].tolist()]
+        by = np.argsort(r, kind="stable")
+        series[n] = Series(n, kind, t[start - m:start][by], values[by],
+                           np.concatenate([c[3] for c in chunks])[by], r[by])
+    series = dict(sorted(series.items(), key=lambda kv: int(kv[1].seq[0])))
+    return Log(p, "rrd", series, logstart, len(t), warnings=notes)

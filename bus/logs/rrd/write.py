@@ -59,7 +59,7 @@ def _value_columns(kind: str, values: list) -> list:
             return list(rr.TextLog.columns(text=texts))
         texts = [escape(v) if f else v for v, f in zip(texts, flags, strict=True)]
         return [*rr.TextLog.columns(text=texts),
-                *rr.AnyValues.columns(**{ESCAPED: np.asarray(flags, dtype=bool)})]
+                *rr.AnyValues.columns(**{ESCAPED: pa.array(flags, pa.bool_())})]
     sizes = [f"<binary {0 if v is None else len(v)} bytes>" for v in values]
     payload = pa.array([None if v is None else bytes(v) for v in values], pa.binary())
     return [*rr.TextLog.columns(text=sizes), *rr.AnyValues.columns(**{PAYLOAD: payload})]
@@ -80,8 +80,16 @@ def _index_columns(times, offset_s: float, exact: bool) -> tuple[rr.TimeColumn, 
     index = rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
     beyond = len(ns) and np.abs(ns).max() >= LIMIT_NS
     if beyond or (exact and inexact(t, ns, offset_s)) or (offset_s and len(t)):
-        return index, list(rr.AnyValues.columns(**{TIME_S: t}))
+        return index, list(rr.AnyValues.columns(**{TIME_S: pa.array(t, pa.float64())}))
     return index, []
+
+
+def _extra_columns(sources: list[str], seqs) -> list:
+    """``source`` and ``seq`` beside the value (as Arrow arrays: Rerun converts lists and
+    numpy arrays element by element, ten times slower)."""
+    return list(rr.AnyValues.columns(**{
+        SOURCE: pa.array(_tokens(sources), pa.string()),
+        SEQ: pa.array(np.asarray(seqs, dtype=np.int64), pa.int64())}))
 
 
 class RrdWriter:
@@ -212,8 +220,7 @@ class RrdWriter:
         rec = self.stream
         buf, self._buf, self._pending = self._buf, {}, 0
         for (name, kind), b in buf.items():
-            extra = rr.AnyValues.columns(
-                **{SOURCE: _tokens(b.sources), SEQ: np.asarray(b.seqs, dtype=np.int64)})
+            extra = _extra_columns(b.sources, b.seqs)
             index, exact = _index_columns(b.times, self.time_offset_s, False)
             rr.send_columns(entity_path(name), indexes=[index],
                             columns=[*_value_columns(kind, b.values), *extra, *exact],
@@ -236,9 +243,7 @@ class RrdWriter:
         if n == 0:
             return
         seq = series.seq if seq is None else np.asarray(seq, dtype=np.int64)
-        extra = rr.AnyValues.columns(
-            **{SOURCE: _tokens([str(s) for s in series.sources]),
-               SEQ: np.asarray(seq, dtype=np.int64)})
+        extra = _extra_columns([str(s) for s in series.sources], seq)
         index, exact = _index_columns(series.times, self.time_offset_s, True)
         rr.send_columns(
             entity_path(series.name),
