@@ -6,6 +6,9 @@
   posted message counts, each app's memory growth, the warnings raised.
 - ``auv bench mission [NAME] [--json]``: lockstep real-time factor of a mission with every app a
   process (whole run, and the running part without start-up and shutdown).
+- ``auv bench logs [--mb 100] [--json]``: MB/s of reading an ``.alog``, converting it to
+  ``.rrd`` and reading the ``.rrd``, beside the floors (bytes and lines; Rerun's own reader);
+  see :mod:`apps.commands.logspeed`.
 """
 
 from __future__ import annotations
@@ -30,6 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     k = sub.add_parser("soak", help="a long lockstep mission: logged vs posted, memory growth")
     k.add_argument("--hours", type=float, default=2.0, help="mission time (h)")
     k.add_argument("--json", action="store_true", help="print one JSON object")
+    lg = sub.add_parser("logs", help="MB/s of .alog read, .alog -> .rrd, .rrd read")
+    lg.add_argument("--mb", type=float, default=100.0, help="size of the .alog made (MB)")
+    lg.add_argument("--json", action="store_true", help="print one JSON object")
     s = sub.add_parser("sim", help="real-time factor of the nonlinear simulator")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per run")
@@ -82,6 +88,11 @@ def run(args: argparse.Namespace) -> int:
         res = run_bench(round_trips=args.round_trips, burst=args.burst, progress=not args.json)
     elif args.what == "mission":
         res = _bench_mission(args.name)
+    elif args.what == "logs":
+        from apps.commands.logspeed import print_result, run_bench
+
+        print_result(run_bench(args.mb, progress=not args.json), args.json)
+        return 0
     elif args.what == "soak":
         from apps.commands.soak import run_soak
 

@@ -87,7 +87,8 @@ def _as_rrd(path: Path) -> Iterator[Path]:
         return
     with tempfile.TemporaryDirectory(prefix="auv-replay-") as tmp:
         out = Path(tmp) / (path.stem + ".rrd")
-        _convert(path, out)
+        for problem in _convert(path, out):
+            print(f"auv replay: {problem}", file=sys.stderr)
         yield out
 
 

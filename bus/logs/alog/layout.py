@@ -25,13 +25,14 @@ BANNER = "%" * 59
 NUMBER = r"[-+]?+(?:\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
 DOUBLE = re.compile(rf"(?:{NUMBER}|[-+]?(?:nan|inf))\Z", re.IGNORECASE)
 #: One physical line of an ``.alog``; ``findall`` over the whole text gives one tuple a line:
-#: ``(time, name, source, space, rest, other)``. An entry line fills the first five (its time a
-#: number, then a name and a source, each ended by a space or tab; ``space`` is the run of
-#: blanks after the source and ``rest`` everything after it, ``\r`` included); any other line
-#: (header, continuation of a multi-line value, garbage) is ``other``.
+#: ``(time, name, source, space, rest, other)``. An entry line fills the first five (its time
+#: digits, signs, points and exponents -- the reader keeps it only if it reads as a number --,
+#: then a name and a source, each ended by a space or tab; ``space`` is the run of blanks after
+#: the source and ``rest`` everything after it, ``\r`` included); any other line (header,
+#: continuation of a multi-line value, garbage) is ``other``.
 LINE = re.compile(
-    rf"^(?:({NUMBER})[ \t]++([^ \t\r\n]++)[ \t]++([^ \t\r\n]++)([ \t]*+)([^\n]*+)"
-    r"|([^\n]*+))$", re.MULTILINE)
+    r"^(?:([-+.0-9][-+.0-9eE]*+)[ \t]++([^ \t\r\n]++)[ \t]++([^ \t\r\n]++)([ \t]*+)"
+    r"([^\n]*+)|([^\n]*+))$", re.MULTILINE)
 _PADDED = (rf"(?:(?=[^\n]{{12}}(?:\n|\Z))(?:{NUMBER}|[-+]?(?:nan|inf)) *+"
            rf"|(?=[^\n]{{13}})(?:{NUMBER}|[-+]?(?:nan|inf)))")
 #: Values joined by newlines that are all in pLogger's double layout (see :func:`is_double_text`).

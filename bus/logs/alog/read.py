@@ -103,7 +103,7 @@ def _read_text(p: Path, raw: bytes, resolve_binary: bool) -> Log:
     if m == 0 and rec.first_stray is not None:
         line, text = rec.first_stray
         raise LogError(p, f"no alog entries (want TIME NAME SOURCE VALUE), e.g. {text}", line)
-    t = np.fromiter(map(float, rec.times), dtype=np.float64, count=m)
+    t = rec.times
     keep = bad_times(t, rec.lines, rec.names, warn)
     marked = "datatype_marking" in rec.header
     padded = pads_doubles(rec.texts)

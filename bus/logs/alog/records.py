@@ -26,8 +26,8 @@ class Records:
     ----------
     lines : numpy.ndarray, shape (m,), int64
         1-based line number of each entry.
-    times : list of str
-        Time token of each entry (a number by construction).
+    times : numpy.ndarray, shape (m,), float64
+        Time of each entry (s since LOGSTART, as written; may be inf for ``1e999``).
     names, sources : list of str
         Variable name and source (``src``, ``src:aux``) of each entry.
     texts : numpy.ndarray, shape (m,), object
@@ -45,7 +45,7 @@ class Records:
     """
 
     lines: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    times: list[str] = field(default_factory=list)
+    times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     names: list[str] = field(default_factory=list)
     sources: list[str] = field(default_factory=list)
     texts: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=object))
@@ -119,14 +119,22 @@ def split_records(text: str, warn: WarningSet) -> Records:
     if rows and rec.complete:
         rows.pop()  # the empty piece after the final newline
     crlf = 2 * text.count("\r\n") > len(rows)  # a CRLF file: one \r ends every line
-    is_entry = [r[0] != "" for r in rows]
-    entries = list(compress(range(len(rows)), is_entry))
-    if entries:
+    while True:
+        is_entry = [r[0] != "" for r in rows]
+        entries = list(compress(range(len(rows)), is_entry))
+        if not entries:
+            break
         tt, nn, ss, ww, rest, _ = zip(*compress(rows, is_entry), strict=True)
+        try:
+            rec.times = np.fromiter(map(float, tt), dtype=np.float64, count=len(tt))
+        except ValueError:  # a first field of digits and signs that is no number: no entry
+            _not_entries(rows, entries, tt, text)
+            continue
         rec.lines = np.asarray(entries, dtype=np.int64) + 1
-        rec.times, rec.names, rec.sources = list(tt), list(nn), list(ss)
+        rec.names, rec.sources = list(nn), list(ss)
         rec.texts = np.empty(len(entries), dtype=object)
         rec.texts[:] = _texts(ss, ww, rest, crlf)
+        break
     if len(entries) == len(rows):
         _last_line(rec, rows, warn)
         return rec
@@ -159,6 +167,17 @@ def split_records(text: str, warn: WarningSet) -> Records:
             slot[1].append((i + 1, line))
     _last_line(rec, rows, warn)
     return rec
+
+
+def _not_entries(rows: list[tuple], entries: list[int], tt: tuple[str, ...], text: str
+                 ) -> None:
+    """Make the lines whose time field does not read as a number other lines (in place)."""
+    lines = text.split("\n")
+    for i, tok in zip(entries, tt, strict=True):
+        try:
+            float(tok)
+        except ValueError:
+            rows[i] = ("", "", "", "", "", lines[i])
 
 
 def _last_line(rec: Records, rows: list[tuple], warn: WarningSet) -> None:
