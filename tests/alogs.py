@@ -7,6 +7,7 @@ Written here, not by our writer, after the layouts of logs in public MOOS-IvP re
 - ``moos2021``: core MOOS 10 (the shared PEARL log): source field 15, doubles fixed with 5
   decimals, ``src:aux`` sources;
 - ``ivp2025``: MOOS-IvP's missions of 2025: times with 5 decimals, a 16-digit LOGSTART;
+- ``precise``: ``DoublePrecision = 10``: every double is 12 characters or more, none padded;
 - ``marked``: ``MarkDataType = true``: ``D:``/``S:`` before each value;
 - ``foreign``: not pLogger (scripts, converters): single spaces or tabs, numbers unpadded, so
   (the documented rule) every value reads as a string.
@@ -24,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-GENERATIONS = ("moos2007", "moos2021", "ivp2025", "marked", "foreign")
+GENERATIONS = ("moos2007", "moos2021", "ivp2025", "precise", "marked", "foreign")
 DOUBLES = ("NAV_X", "NAV_Y", "NAV_HEADING", "NAV_SPEED", "NAV_DEPTH", "DESIRED_RUDDER",
            "DESIRED_THRUST", "DB_UPTIME", "IMU_GYROZ")
 STRINGS = ("IVPHELM_STATE", "MOOS_DEBUG", "NODE_REPORT_LOCAL", "DB_CLIENTS", "GPS_UTC_DATE",
@@ -79,7 +80,7 @@ def _double_text(v: float, gen: str) -> str:
         return f"{v:<12g}"
     if gen == "foreign":
         return repr(v)
-    return f"{v:<12.5f}"
+    return f"{v:<12.{10 if gen == 'precise' else 5}f}"
 
 
 def _time_text(t: float, gen: str) -> str:

@@ -27,11 +27,12 @@ def _strip_mark(v: str) -> str:
     return v[2:] if v[:2] in ("D:", "S:") else v
 
 
-def pads_doubles(texts: np.ndarray) -> bool:
-    """True when the file's writer pads doubles like pLogger: some value is a number
-    left-aligned in 12 columns with blanks after it. Numbers of 12 characters or more are
-    written unpadded by pLogger too, so they count as doubles only in such a file."""
-    return any(v[-1:] == " " and is_double_text(v) for v in texts)
+def pads_doubles(rec: Records) -> bool:
+    """True when the file's writer pads doubles like pLogger: its lines have pLogger's column
+    layout, or some value is a number left-aligned in 12 columns with blanks after it. Numbers
+    of 12 characters or more are written unpadded by pLogger too (every double, with
+    ``DoublePrecision`` 10), so they count as doubles only in such a file."""
+    return rec.layout or any(v[-1:] == " " and is_double_text(v) for v in rec.texts)
 
 
 def _classes(vs: np.ndarray, marked: bool, padded: bool) -> tuple[str, list[str] | None]:

@@ -106,7 +106,7 @@ def _read_text(p: Path, raw: bytes, resolve_binary: bool) -> Log:
     t = rec.times
     keep = bad_times(t, rec.lines, rec.names, warn)
     marked = "datatype_marking" in rec.header
-    padded = pads_doubles(rec.texts)
+    padded = pads_doubles(rec)
     groups = positions_by_name(rec.names)
     blogs: dict[Path, bytes | None] = {}
     parts, joined = {}, 0

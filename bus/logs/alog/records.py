@@ -42,6 +42,9 @@ class Records:
         False when the file does not end with a newline (it may have been cut).
     first_stray : (int, str) or None
         Line number and text (shortened) of the first line that belongs to no entry.
+    layout : bool
+        Most of the first 1000 entries have pLogger's column layout (the source field padded
+        to 15 and a space): the file is pLogger's, whatever its doubles look like.
     """
 
     lines: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
@@ -53,6 +56,7 @@ class Records:
     header: dict[str, str] = field(default_factory=dict)
     complete: bool = True
     first_stray: tuple[int, str] | None = None
+    layout: bool = False
 
 
 def _pad(src: str) -> int:
@@ -134,6 +138,8 @@ def split_records(text: str, warn: WarningSet) -> Records:
         rec.names, rec.sources = list(nn), list(ss)
         rec.texts = np.empty(len(entries), dtype=object)
         rec.texts[:] = _texts(ss, ww, rest, crlf)
+        sample = [w == " " * _pad(s) for s, w in zip(ss[:1000], ww[:1000], strict=True)]
+        rec.layout = 2 * sum(sample) > len(sample)
         break
     if len(entries) == len(rows):
         _last_line(rec, rows, warn)
