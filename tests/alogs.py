@@ -190,7 +190,8 @@ def make(seed: int, gen: str = "moos2021", *, n: int = 300, multiline: bool = Fa
             value = float(rng.normal() * 10.0 ** int(rng.integers(-2, 5)))
             text = _double_text(value, gen)
             value = float(text)
-            if gen == "foreign":
+            if gen == "foreign" or (gen == "precise" and tabs):
+                # no padding and no column layout left: numbers read as text (the rule)
                 kind, value = "string", text
         elif kind == "binary":
             value = bytes(rng.integers(0, 256, size=int(rng.integers(0, 40)), dtype=np.uint8))
