@@ -12,6 +12,9 @@ Written here, not by our writer, after the layouts of logs in public MOOS-IvP re
 - ``foreign``: not pLogger (scripts, converters): single spaces or tabs, numbers unpadded, so
   (the documented rule) every value reads as a string.
 
+A multi-line value's lines that look like entries (``1 alpha OK``) are put only in files in
+pLogger's columns, where its time field tells them from entries.
+
 Options add what field logs hold: multi-line values (MOOSDB's ``DB_VARSUMMARY`` table, an app
 report with blank and indented lines, an NMEA ``AIS_REPORT`` ending in ``\\r\\n``), CRLF line
 ends, tabs, external-community sources (``src@community``), empty string posts, binary values
@@ -199,6 +202,8 @@ def make(seed: int, gen: str = "moos2021", *, n: int = 300, multiline: bool = Fa
             value = _varsummary(rng, names[: int(rng.integers(2, 8))])
         elif name == "USV_REPORT":
             value = f"Status: OK\n  depth: {rng.uniform(0, 5):.1f} m\n\n-------\n%CPU 12"
+            if gen != "foreign" and not tabs:  # lines only pLogger's columns tell from entries
+                value += f"\n1 alpha OK\n{rng.uniform(0, 3):.1f} m/s reached at 12:00"
         elif name == "AIS_REPORT":
             value = f"!AIVDM,1,1,,A,15M67FC000G?ufbE`FepT@3n00Sa,0*{i % 99:02X}\r\n"
         else:

@@ -275,3 +275,20 @@ def test_write_many_writes_the_same_lines_as_write(tmp_path):
     assert (tmp_path / "one.alog").read_text() == (tmp_path / "many.alog").read_text()
     with pytest.raises(ValueError, match="without spaces"):
         AlogWriter(tmp_path / "bad.alog").write_many([("BAD NAME", 0.0, 1.0, "s", None)])
+
+
+def test_pLogger_columns_tell_a_value_line_that_looks_like_an_entry(tmp_path):
+    """``1 alpha OK`` inside a multi-line string: a number and two words, as an entry line has,
+    but not in the 15 columns pLogger gives every time."""
+    p = tmp_path / "list.alog"
+    p.write_text(format_header("x", 0.0, "now")
+                 + "".join(format_line(0.1 * i, "A", 1.0, "s") for i in range(10))
+                 + format_line(1.5, "REPORT", "vehicles:", "app")[:-2] + "\n1 alpha OK\n"
+                 + "2 bravo lost \n" + format_line(2.0, "A", 2.0, "s") + "3 charlie late\n")
+    log = load_log(p)
+    assert list(log["REPORT"].values) == ["vehicles:\n1 alpha OK\n2 bravo lost"]
+    assert log.lines == 13 and "alpha" not in log and log.continuation_lines == 2
+    (like,) = [w for w in log.warnings if w.kind == "entry_like"]
+    assert (like.count, like.line) == (2, 17)
+    # after a number there is no value to continue: the last line stays an entry
+    assert list(log["charlie"].values) == [""] and log["charlie"].times[0] == 3.0

@@ -205,7 +205,8 @@ class Log:
         Unix time (s) of time zero, when the file records it (``%% LOGSTART``; rounded by pLogger
         to 12 significant digits, i.e. 10 ms).
     lines : int
-        Data lines (``.alog``) or samples (``.rrd``) read.
+        Entries (``.alog``: entry lines kept, not counting continuation lines) or samples
+        (``.rrd``) read: the sum of the series' lengths.
     header : dict of str to str
         Header fields as text (``.alog``: ``"file"``, ``"opened"``, ``"logstart"``).
     warnings : list of LogWarning

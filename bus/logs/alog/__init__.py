@@ -55,8 +55,11 @@ and ``aloggrep``'s "bad lines"), and says where it differs:
   **joined** to the value of the entry above them with ``"\n"`` (pLogger's final space then
   ends the last of them), so the value is the one posted; ``Log.continuation_lines`` and a
   ``continuation`` warning per variable count them. A continuation line is never counted as an
-  entry; a line of a multi-line value that itself looks like an entry (a number, then two
-  words) cannot be told from one, by MOOS-IvP either. Lines after a number or a binary
+  entry. A line of a multi-line value that itself looks like an entry (``1 alpha OK``: a
+  number, then two words) MOOS-IvP counts as one; in a file in pLogger's columns (its times
+  padded to 15 columns and a space) such a line whose time field is not padded so, right after a
+  string entry or its continuation lines, is a continuation line too (``entry_like`` warning);
+  elsewhere (tabs, other writers) it cannot be told from an entry. Lines after a number or a binary
   reference, or before the first entry, belong to no value (``stray_line`` warning); empty
   lines at the end of the file are ignored, and a last line cut before its newline that is no
   entry is ignored (``cut_line``).

@@ -26,12 +26,12 @@ NUMBER = r"[-+]?+(?:\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
 DOUBLE = re.compile(rf"(?:{NUMBER}|[-+]?(?:nan|inf))\Z", re.IGNORECASE)
 #: One physical line of an ``.alog``; ``findall`` over the whole text gives one tuple a line:
 #: ``(time, name, source, space, rest, other)``. An entry line fills the first five (its time
-#: digits, signs, points and exponents -- the reader keeps it only if it reads as a number --,
-#: then a name and a source, each ended by a space or tab; ``space`` is the run of blanks after
-#: the source and ``rest`` everything after it, ``\r`` included); any other line (header,
-#: continuation of a multi-line value, garbage) is ``other``.
+#: digits, signs, points and exponents -- the reader keeps it only if it reads as a number --
+#: with the blanks after it, then a name and a source, each ended by a space or tab; ``space``
+#: is the run of blanks after the source and ``rest`` everything after it, ``\r`` included);
+#: any other line (header, continuation of a multi-line value, garbage) is ``other``.
 LINE = re.compile(
-    r"^(?:([-+.0-9][-+.0-9eE]*+)[ \t]++([^ \t\r\n]++)[ \t]++([^ \t\r\n]++)([ \t]*+)"
+    r"^(?:([-+.0-9][-+.0-9eE]*+[ \t]++)([^ \t\r\n]++)[ \t]++([^ \t\r\n]++)([ \t]*+)"
     r"([^\n]*+)|([^\n]*+))$", re.MULTILINE)
 _PADDED = (rf"(?:(?=[^\n]{{12}}(?:\n|\Z))(?:{NUMBER}|[-+]?(?:nan|inf)) *+"
            rf"|(?=[^\n]{{13}})(?:{NUMBER}|[-+]?(?:nan|inf)))")
@@ -52,6 +52,14 @@ HEADERS = {
     "logstart": re.compile(r"%%+\s*LOG\s*START\s*:?\s*(\S*)", re.IGNORECASE),
     "datatype_marking": re.compile(r"%%+\s*DATATYPE\s*MARKING\s*(ON)\b", re.IGNORECASE),
 }
+
+
+def time_laid_out(field: str) -> bool:
+    """True when a time field (the time and the blanks after it) is as pLogger writes it: the
+    time left-aligned in 15 columns, then one space (a longer time, then one space)."""
+    n = len(field)
+    return field[-1:] == " " and "\t" not in field and (
+        n == TIME_WIDTH + 1 or (n > TIME_WIDTH + 1 and field[-2] != " "))
 
 
 def is_double_text(text: str) -> bool:

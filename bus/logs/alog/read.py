@@ -20,6 +20,8 @@ TEXTS = {
     "bad_value": "{n} value{s} of {var} not of its kind, dropped (first: {detail})",
     "bad_time": "{n} entr{ies} of {var} with an unusable time, dropped (first: {detail})",
     "continuation": "{n} continuation line{s} of multi-line values of {var}, joined to them",
+    "entry_like": "{n} line{s} that look like entries, but not in pLogger's columns, continue a "
+                  "multi-line value (first: {detail})",
     "stray_line": "{n} line{s} belonging to no entry, ignored (first: {detail})",
     "cut_line": "cut last line ignored: {detail}",
     "no_newline": "last line has no newline (file may have been cut)",

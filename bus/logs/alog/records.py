@@ -14,7 +14,14 @@ from itertools import compress
 
 import numpy as np
 
-from bus.logs.alog.layout import HEADERS, LINE, SOURCE_WIDTH
+from bus.logs.alog.layout import (
+    HEADERS,
+    LINE,
+    SOURCE_WIDTH,
+    TIME_WIDTH,
+    is_double_text,
+    time_laid_out,
+)
 from bus.logs.types import WarningSet
 
 
@@ -43,8 +50,9 @@ class Records:
     first_stray : (int, str) or None
         Line number and text (shortened) of the first line that belongs to no entry.
     layout : bool
-        Most of the first 1000 entries have pLogger's column layout (the source field padded
-        to 15 and a space): the file is pLogger's, whatever its doubles look like.
+        In most of the first 2000 entries, times shorter than 15 characters (or, when there are
+        none, sources) are padded to 15 columns and a space, as pLogger writes them: the file
+        is pLogger's, whatever its doubles look like.
     """
 
     lines: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
@@ -123,6 +131,7 @@ def split_records(text: str, warn: WarningSet) -> Records:
     if rows and rec.complete:
         rows.pop()  # the empty piece after the final newline
     crlf = 2 * text.count("\r\n") > len(rows)  # a CRLF file: one \r ends every line
+    checked = False
     while True:
         is_entry = [r[0] != "" for r in rows]
         entries = list(compress(range(len(rows)), is_entry))
@@ -134,12 +143,20 @@ def split_records(text: str, warn: WarningSet) -> Records:
         except ValueError:  # a first field of digits and signs that is no number: no entry
             _not_entries(rows, entries, tt, text)
             continue
+        if not checked:  # once: lines that only look like entries in a pLogger file
+            checked = True
+            # times shorter than their field tell: every pLogger pads them to 15 columns; when
+            # all are longer (a LOGSTART centuries off), sources do: pLogger 10 pads them to 15
+            sample = [time_laid_out(t) for t in tt[:2000] if len(t.rstrip()) < TIME_WIDTH] or [
+                w == " " * _pad(s) for s, w in zip(ss[:2000], ww[:2000], strict=True)
+                if len(s) < SOURCE_WIDTH]
+            rec.layout = 2 * sum(sample) > len(sample)
+            if rec.layout and _entry_like_lines(rows, entries, tt, text, crlf, warn):
+                continue
         rec.lines = np.asarray(entries, dtype=np.int64) + 1
         rec.names, rec.sources = list(nn), list(ss)
         rec.texts = np.empty(len(entries), dtype=object)
         rec.texts[:] = _texts(ss, ww, rest, crlf)
-        sample = [w == " " * _pad(s) for s, w in zip(ss[:1000], ww[:1000], strict=True)]
-        rec.layout = 2 * sum(sample) > len(sample)
         break
     if len(entries) == len(rows):
         _last_line(rec, rows, warn)
@@ -184,6 +201,37 @@ def _not_entries(rows: list[tuple], entries: list[int], tt: tuple[str, ...], tex
             float(tok)
         except ValueError:
             rows[i] = ("", "", "", "", "", lines[i])
+
+
+def _entry_like_lines(rows: list[tuple], entries: list[int], tt: tuple[str, ...], text: str,
+                      crlf: bool, warn: WarningSet) -> bool:
+    """In a file in pLogger's layout, make the candidate entries whose time field is not laid
+    out like pLogger's, and that follow a string entry (or its continuation lines), other lines
+    of that value (in place). True when any was."""
+    suspects = [k for k, t in enumerate(tt) if len(t) != TIME_WIDTH + 1 and not time_laid_out(t)]
+    if not suspects:
+        return False
+    comments = [i for i, r in enumerate(rows) if not r[0] and r[5].startswith("%%")]
+    lines: list[str] | None = None
+    done: set[int] = set()
+    for k in suspects:
+        i, j = entries[k], k - 1
+        while j >= 0 and entries[j] in done:
+            j -= 1
+        if j < 0:
+            continue
+        prev = entries[j]
+        if bisect.bisect_left(comments, prev) != bisect.bisect_left(comments, i):
+            continue  # a header or comment line between: a new start
+        r = rows[prev]
+        value = value_text(r[2], r[3], r[4], True, crlf)
+        if value.startswith("D:") or is_double_text(value[2:] if value[:2] == "S:" else value):
+            continue  # after a number: no multi-line value to continue
+        lines = text.split("\n") if lines is None else lines
+        rows[i] = ("", "", "", "", "", lines[i])
+        done.add(i)
+        warn.add("entry_like", i + 1, detail=short_text(lines[i]))
+    return bool(done)
 
 
 def _last_line(rec: Records, rows: list[tuple], warn: WarningSet) -> None:
