@@ -23,6 +23,10 @@ from bus.logs.alog.records import Records, short_text
 from bus.logs.types import WarningSet
 
 
+#: First characters of a double's text (a number, nan, inf).
+_NUMBER_START = frozenset("+-.0123456789nNiI")
+
+
 def _strip_mark(v: str) -> str:
     return v[2:] if v[:2] in ("D:", "S:") else v
 
@@ -43,7 +47,8 @@ def _classes(vs: np.ndarray, marked: bool, padded: bool) -> tuple[str, list[str]
         joined = "\n".join(vs)
         if padded and ALL_DOUBLES.fullmatch(joined) is not None:
             return "double", None
-        nd = len(DOUBLE_LINES.findall(joined)) if padded else 0
+        starts = sum(v[:1] in _NUMBER_START for v in vs) if padded else 0  # cheap bound
+        nd = len(DOUBLE_LINES.findall(joined)) if 2 * starts > n else 0
         nb = ("\n" + joined).count("\n<MOOS_BINARY>")
         if 2 * nd <= n and 2 * nb <= n:
             return "string", None  # strings keep every value, whatever it looks like
