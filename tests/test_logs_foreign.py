@@ -141,3 +141,23 @@ def test_text_that_is_not_utf8_survives_the_rrd(tmp_path, capsys):
     assert differences(log, back) == []
     assert back["ODD\udcfe_NAME"].values[0] == "a\\b"
     assert back["ODD\udcfe_NAME"].unique_sources() == ["s\\rc"]
+
+
+def test_replay_save_names_what_the_rrd_lacks_and_exits_1(tmp_path, capsys, monkeypatch):
+    """If Rerun (or a bug) leaves a variable out, --save says which and fails."""
+    from bus.logs.rrd import write as rrd_write
+
+    made = alogs.make(4, "moos2021", n=200)
+    src = write(tmp_path, made)
+    real = rrd_write.RrdWriter.log_series
+
+    def lossy(self, series, seq=None):
+        if series.name != "NAV_HEADING":
+            real(self, series, seq)
+
+    monkeypatch.setattr(rrd_write.RrdWriter, "log_series", lossy)
+    rc = main(["replay", str(src), "--save", str(tmp_path / "o.rrd")])
+    err = capsys.readouterr().err
+    n = made.truth()["NAV_HEADING"]["count"]
+    assert rc == 1 and "does not hold everything" in err
+    assert f"NAV_HEADING: missing ({n} double samples)" in err and "wrote" not in err
