@@ -111,3 +111,22 @@ def test_errors_exit_2_with_one_clear_message(tmp_path, capsys):
     rc, out, err = run(capsys, "log", "csv", str(_small(tmp_path)), "A", "NAV_Q")
     assert rc == 2 and out == ""
     assert "no variable 'NAV_Q'" in err and err.count("\n") == 1
+
+
+def test_bytes_that_are_not_utf8_go_out_as_they_came_in(tmp_path):
+    """A strict UTF-8 terminal setting must not turn odd bytes into a traceback."""
+    import os
+    import subprocess
+    import sys
+
+    p = tmp_path / "bytes.alog"
+    p.write_bytes(b"%% LOGSTART 0\n0.500           NAV_\xffX               s\xe9rc            "
+                  b"1.50000      \n1.000           NOTE                 app             "
+                  b"caf\xe9 \xff \n")
+    env = {**os.environ, "PYTHONIOENCODING": "utf-8:strict"}
+    for args, want in ((["info", str(p)], b"NAV_\xffX "), (["csv", str(p), "NOTE"],
+                                                          b"1.0,NOTE,caf\xe9 \xff,app\n")):
+        res = subprocess.run([sys.executable, "-m", "apps.cli", "log", *args], env=env,
+                             capture_output=True, timeout=120)
+        assert res.returncode == 0 and res.stderr == b"", res.stderr
+        assert want in res.stdout

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import contextlib
 import csv
 import difflib
 import json
@@ -179,7 +180,13 @@ def write_csv(log: Log, names: list[str], out, *, wide: bool = False) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``auv log info`` or ``auv log csv``."""
+    """Run ``auv log info`` or ``auv log csv``.
+
+    Names and values that held bytes which are not UTF-8 are written back as those bytes
+    (``surrogateescape``), whatever the terminal's encoding settings.
+    """
+    with contextlib.suppress(AttributeError, ValueError):
+        sys.stdout.reconfigure(errors="surrogateescape")
     log = open_log(args.log)
     try:
         if args.what == "info":
