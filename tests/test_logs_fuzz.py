@@ -130,8 +130,12 @@ def _check_log(log, path: Path) -> None:
     names = log.names()[:3]
     if names:
         out = io.StringIO()
-        assert write_csv(log, names, out) == sum(len(log[n]) for n in names)
-        write_csv(log, names, io.StringIO(), wide=True)
+        rows = sum(len(log[n]) for n in names)
+        assert write_csv(log, names, out) == rows
+        widest = max((len(v) for n in names if not log[n].numeric for v in log[n].values
+                      if isinstance(v, str)), default=0)
+        if rows * widest < 50_000_000:  # --wide repeats the latest value on every row
+            write_csv(log, names, io.StringIO(), wide=True)
 
 
 def test_thousands_of_mutated_logs_fail_only_with_one_line_errors(tmp_path):
@@ -182,14 +186,30 @@ def _round_trip(log, out: Path) -> None:
     out.unlink()
 
 
-@pytest.mark.parametrize("data", [b"", b"%% LOGSTART 5\n", b"\n\n\n", b"1", b"\x1f\x8b",
-                                  b"%%%%\n%% LOG FILE: x\n0 A B C\n"])
-def test_tiny_files(tmp_path, data):
+PATHOLOGICAL = [
+    b"", b"%% LOGSTART 5\n", b"\n\n\n", b"1", b"\x1f\x8b", b"%%%%\n%% LOG FILE: x\n0 A B C\n",
+    b"%% LOG FILE:" + b" " * 300_000 + b"x\n0 A B C\n",  # no quadratic header regex
+    b"0 A B " + b"1.5" + b" " * 300_000 + b"\n",
+    b"0 A B <MOOS_BINARY>File=" + b",Offset=1" * 50_000 + b"\n",
+    b"-" * 300_000 + b"\n" + b"1" + b"e" * 300_000 + b" A B C\n",
+    b"0 A B C\n" + b" \n" * 200_000 + b"1 A B C\n",
+    b"".join(b"%-15.3f NAV_X %-20s src             1.50000      \n" % (i, b"") for i in range(3000))
+    + b"5.000           NOTE                 app             list: \n" + b"1 a b\n" * 100_000,
+]
+
+
+@pytest.mark.parametrize("data", PATHOLOGICAL, ids=range(len(PATHOLOGICAL)))
+def test_small_and_pathological_files(tmp_path, data):
     p = tmp_path / "t.alog"
     p.write_bytes(data)
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, CASE_TIMEOUT_S)
     try:
         log = load_log(p)
     except LogError as exc:
         assert exc.line is not None and str(exc).startswith(f"{p}:{exc.line}: ")
     else:
         _check_log(log, p)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)

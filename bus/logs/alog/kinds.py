@@ -22,7 +22,6 @@ from bus.logs.alog.layout import ALL_DOUBLES, BINARY_REF, DOUBLE, DOUBLE_LINES, 
 from bus.logs.alog.records import Records, short_text
 from bus.logs.types import WarningSet
 
-
 #: First characters of a double's text (a number, nan, inf).
 _NUMBER_START = frozenset("+-.0123456789nNiI")
 

@@ -47,8 +47,8 @@ HEADER_MARKING = "%% DATATYPE MARKING ON"
 #: Header lines of every pLogger generation: ``%% LOG FILE:`` (``%% LOGFILE`` in old ones),
 #: ``%% FILE OPENED ON``, ``%% LOGSTART``, ``%% DATATYPE MARKING ON``; any spacing or colons.
 HEADERS = {
-    "file": re.compile(r"%%+\s*LOG\s*FILE\s*:?\s*(.*?)\s*\Z", re.IGNORECASE),
-    "opened": re.compile(r"%%+\s*FILE\s*OPENED\s*ON\s*:?\s*(.*?)\s*\Z", re.IGNORECASE),
+    "file": re.compile(r"%%+\s*LOG\s*FILE\s*:?(.*)", re.IGNORECASE),  # value stripped after
+    "opened": re.compile(r"%%+\s*FILE\s*OPENED\s*ON\s*:?(.*)", re.IGNORECASE),
     "logstart": re.compile(r"%%+\s*LOG\s*START\s*:?\s*(\S*)", re.IGNORECASE),
     "datatype_marking": re.compile(r"%%+\s*DATATYPE\s*MARKING\s*(ON)\b", re.IGNORECASE),
 }

@@ -107,7 +107,7 @@ def _header(line: str, header: dict[str, str], seen_entry: bool, lineno: int,
         m = rx.match(line)
         if m is None:
             continue
-        val = m.group(1) if key != "datatype_marking" else "on"
+        val = m.group(1).strip() if key != "datatype_marking" else "on"
         if key not in header:
             header[key] = val
         elif key == "logstart" and val != header[key] and seen_entry:
@@ -213,11 +213,9 @@ def _entry_like_lines(rows: list[tuple], entries: list[int], tt: tuple[str, ...]
         return False
     comments = [i for i, r in enumerate(rows) if not r[0] and r[5].startswith("%%")]
     lines: list[str] | None = None
-    done: set[int] = set()
+    done: dict[int, int] = {}  # a suspect made a continuation line -> the entry it continues
     for k in suspects:
-        i, j = entries[k], k - 1
-        while j >= 0 and entries[j] in done:
-            j -= 1
+        i, j = entries[k], done.get(k - 1, k - 1)
         if j < 0:
             continue
         prev = entries[j]
@@ -229,7 +227,7 @@ def _entry_like_lines(rows: list[tuple], entries: list[int], tt: tuple[str, ...]
             continue  # after a number: no multi-line value to continue
         lines = text.split("\n") if lines is None else lines
         rows[i] = ("", "", "", "", "", lines[i])
-        done.add(i)
+        done[k] = j
         warn.add("entry_like", i + 1, detail=short_text(lines[i]))
     return bool(done)
 
