@@ -65,8 +65,13 @@ def _value_columns(kind: str, values: list) -> list:
     return [*rr.TextLog.columns(text=sizes), *rr.AnyValues.columns(**{PAYLOAD: payload})]
 
 
-def _tokens(texts: list[str]) -> list[str]:
-    joined = "".join(texts)
+def _tokens(texts: list) -> list[str]:
+    """Names or sources as stored (:func:`escape_token`), fast when none needs it."""
+    try:
+        joined = "".join(texts)
+    except TypeError:  # not all str
+        texts = [str(t) for t in texts]
+        joined = "".join(texts)
     if joined.isascii() and "\\" not in joined:
         return texts
     return [escape_token(t) for t in texts]
@@ -243,7 +248,7 @@ class RrdWriter:
         if n == 0:
             return
         seq = series.seq if seq is None else np.asarray(seq, dtype=np.int64)
-        extra = _extra_columns([str(s) for s in series.sources], seq)
+        extra = _extra_columns(series.sources.tolist(), seq)
         index, exact = _index_columns(series.times, self.time_offset_s, True)
         rr.send_columns(
             entity_path(series.name),
