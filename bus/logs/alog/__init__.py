@@ -1,4 +1,4 @@
-"""MOOS ``.alog`` files: pLogger's layout (:mod:`.layout`), a reader that copes with real pLogger
+r"""MOOS ``.alog`` files: pLogger's layout (:mod:`.layout`), a reader that copes with real pLogger
 output (:mod:`.read`: lines cut in :mod:`.records`, kinds in :mod:`.kinds`, time checks in
 :mod:`.times`) and the logger's writer (:mod:`.write`).
 

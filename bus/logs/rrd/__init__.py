@@ -1,4 +1,4 @@
-"""Rerun ``.rrd`` recordings of bus variables: entity paths and timeline (:mod:`.layout`), a
+r"""Rerun ``.rrd`` recordings of bus variables: entity paths and timeline (:mod:`.layout`), a
 generic writer (:mod:`.write`) and a reader back into a Log (:mod:`.read`).
 
 Layout (knows nothing of vehicles; apps add their own entities through :attr:`RrdWriter.stream`):
@@ -14,7 +14,7 @@ Layout (knows nothing of vehicles; apps add their own entities through :attr:`Rr
   log), so that a log read back from the ``.rrd`` has the same sources and the same order of
   simultaneous messages; ``escaped`` (bool) on the rows of a variable whose text held bytes that
   are not UTF-8 (Rerun drops a whole column it cannot encode), the text then escaped
-  (``\\xNN``, backslashes doubled);
+  (``\xNN``, backslashes doubled);
 - one timeline, ``sim_time`` (a duration: seconds since the run's time zero, rounded to ns).
   Rerun's automatic ``log_time``/``log_tick`` timelines are switched off, so a live recording
   and one converted from an ``.alog`` have the same shape. A duration holds ±292 years of ns:
