@@ -11,6 +11,7 @@ from __future__ import annotations
 import bisect
 from dataclasses import dataclass, field
 from itertools import compress
+from operator import itemgetter
 
 import numpy as np
 
@@ -65,6 +66,9 @@ class Records:
     complete: bool = True
     first_stray: tuple[int, str] | None = None
     layout: bool = False
+
+
+_TIME = itemgetter(0)
 
 
 def _pad(src: str) -> int:
@@ -133,11 +137,10 @@ def split_records(text: str, warn: WarningSet) -> Records:
     crlf = 2 * text.count("\r\n") > len(rows)  # a CRLF file: one \r ends every line
     checked = False
     while True:
-        is_entry = [r[0] != "" for r in rows]
-        entries = list(compress(range(len(rows)), is_entry))
+        entries = list(compress(range(len(rows)), map(_TIME, rows)))  # a time field: a candidate
         if not entries:
             break
-        tt, nn, ss, ww, rest, _ = zip(*compress(rows, is_entry), strict=True)
+        tt, nn, ss, ww, rest, _ = zip(*compress(rows, map(_TIME, rows)), strict=True)
         try:
             rec.times = np.fromiter(map(float, tt), dtype=np.float64, count=len(tt))
         except ValueError:  # a first field of digits and signs that is no number: no entry
