@@ -38,7 +38,7 @@ def pads_doubles(rec: Records) -> bool:
     return rec.layout or any(v[-1:] == " " and is_double_text(v) for v in rec.texts)
 
 
-def _classes(vs: np.ndarray, marked: bool, padded: bool) -> tuple[str, list[str] | None]:
+def _classes(vs: list[str], marked: bool, padded: bool) -> tuple[str, list[str] | None]:
     """The kind of a variable's values and, when some differ from it, each value's class
     (``"d"``, ``"b"`` or ``"s"``); ``None`` when all values are of the kind."""
     n = len(vs)
@@ -104,7 +104,7 @@ def classify(
     """
     lines, name = rec.lines, rec.names[int(pos[0])]
     plist = pos.tolist()
-    vs = rec.texts[pos]
+    vs = rec.texts[pos].tolist()
     kind, cls = _classes(vs, marked, padded)
     keep = np.ones(len(vs), dtype=bool)
     if cls is not None:
@@ -113,7 +113,7 @@ def classify(
                 keep[j] = False
                 warn.add("bad_value", int(lines[plist[j]]), name, short_text(vs[j]))
     if marked:
-        vs = np.array([_strip_mark(v) for v in vs], dtype=object)
+        vs = [_strip_mark(v) for v in vs]
     conts = [(j, i) for j, i in enumerate(plist) if i in rec.cont] if rec.cont else []
     if kind != "string":
         for _, i in conts:  # after a number or binary reference: no value of theirs

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass, field
-from itertools import compress
-from operator import itemgetter
+from itertools import compress, repeat
+from operator import itemgetter, ne
 
 import numpy as np
 
@@ -99,10 +99,12 @@ def _texts(ss: tuple[str, ...], ww: tuple[str, ...], rest: tuple[str, ...], crlf
            ) -> list[str]:
     """:func:`value_text` of every entry, fast for lines in pLogger's layout."""
     if crlf:
-        rest = tuple(r[:-1] if r[-1:] == "\r" else r for r in rest)
+        rest = tuple(map(str.removesuffix, rest, repeat("\r")))
     pads = {s: " " * _pad(s) for s in set(ss)}  # the blanks of a line in pLogger's layout
-    return [(r[:-1] if r[-1:] == " " else r) if w == pads[s] else value_text(s, w, r)
-            for s, w, r in zip(ss, ww, rest, strict=True)]
+    texts = list(map(str.removesuffix, rest, repeat(" ")))  # pLogger's final space
+    for i in compress(range(len(ss)), map(ne, ww, map(pads.__getitem__, ss))):
+        texts[i] = value_text(ss[i], ww[i], rest[i])  # not in the layout: the general rule
+    return texts
 
 
 def _header(line: str, header: dict[str, str], seen_entry: bool, lineno: int,
@@ -211,7 +213,9 @@ def _entry_like_lines(rows: list[tuple], entries: list[int], tt: tuple[str, ...]
     """In a file in pLogger's layout, make the candidate entries whose time field is not laid
     out like pLogger's, and that follow a string entry (or its continuation lines), other lines
     of that value (in place). True when any was."""
-    suspects = [k for k, t in enumerate(tt) if len(t) != TIME_WIDTH + 1 and not time_laid_out(t)]
+    lengths = np.fromiter(map(len, tt), dtype=np.int64, count=len(tt))
+    odd = np.flatnonzero(lengths != TIME_WIDTH + 1).tolist()  # the usual field: 15 + a space
+    suspects = [k for k in odd if not time_laid_out(tt[k])]
     if not suspects:
         return False
     comments = [i for i, r in enumerate(rows) if not r[0] and r[5].startswith("%%")]
