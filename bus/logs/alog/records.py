@@ -129,7 +129,8 @@ def split_records(text: str, warn: WarningSet) -> Records:
     text : str
         The whole file (``surrogateescape``-decoded UTF-8).
     warn : WarningSet
-        Receives ``stray_line``, ``cut_line``, ``no_newline``, ``second_header``.
+        Receives ``stray_line``, ``cut_line``, ``no_newline``, ``second_header``,
+        ``entry_like``.
     """
     rows = LINE.findall(text)
     rec = Records()
