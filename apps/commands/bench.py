@@ -9,6 +9,9 @@
 - ``auv bench moos [--json]``: one-way latency and loss MOOS client → MOOSDB → MOOS bridge →
   Zenoh app beside MOOS client → MOOSDB → MOOS client, at 1 kHz and in a burst
   (:mod:`apps.moosbridge.bench`).
+- ``auv bench logs [--mb 100] [--json]``: MB/s of reading an ``.alog``, converting it to
+  ``.rrd`` and reading the ``.rrd``, beside the floors (bytes and lines; Rerun's own reader);
+  see :mod:`apps.commands.logspeed`.
 """
 
 from __future__ import annotations
@@ -40,6 +43,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     o.add_argument("--count", type=int, default=5000, help="messages at that rate")
     o.add_argument("--burst", type=int, default=10_000, help="messages in the burst")
     o.add_argument("--moos-bin", default=None, metavar="DIR", help="folder of MOOSDB")
+    lg = sub.add_parser("logs", help="MB/s of .alog read, .alog -> .rrd, .rrd read")
+    lg.add_argument("--mb", type=float, default=100.0, help="size of the .alog made (MB)")
+    lg.add_argument("--json", action="store_true", help="print one JSON object")
     s = sub.add_parser("sim", help="real-time factor of the nonlinear simulator")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per run")
@@ -96,6 +102,11 @@ def run(args: argparse.Namespace) -> int:
         from apps.moosbridge.bench import run_bench as run_moos
 
         res = run_moos(args.rate, args.count, args.burst, args.moos_bin, progress=not args.json)
+    elif args.what == "logs":
+        from apps.commands.logspeed import print_result, run_bench
+
+        print_result(run_bench(args.mb, progress=not args.json), args.json)
+        return 0
     elif args.what == "soak":
         from apps.commands.soak import run_soak
 
