@@ -75,11 +75,11 @@ def test_db_varsummary_table_is_one_value_as_posted(tmp_path):
     assert list(log["AIS_REPORT"].values) == ais and ais[0].endswith("\r\n")
 
 
-@pytest.mark.parametrize("gen", ["moos2007", "moos2021", "ivp2025", "marked"])
-@pytest.mark.parametrize("garbage", ["garbage!", "35", "", "1.5.3        ", "12.3e"])
+# ("marked", "35") is left out: D:35 is a double, marked files need no padding
+@pytest.mark.parametrize("gen, garbage", [
+    (g, b) for g in ("moos2007", "moos2021", "ivp2025", "marked")
+    for b in ("garbage!", "35", "", "1.5.3        ", "12.3e") if (g, b) != ("marked", "35")])
 def test_one_planted_bad_value_leaves_its_variable_numeric(tmp_path, gen, garbage):
-    if gen == "marked" and garbage == "35":
-        pytest.skip("D:35 is a double: marked files need no padding")
     made = alogs.make(11, gen, n=300, plant=garbage)
     (bad,) = made.dropped
     p = write(tmp_path, made)
