@@ -165,9 +165,11 @@ def test_events_are_changes_of_text_variables_with_their_names():
             Message(0.4, "HELM_ALLSTOP", "nav stale", "helm"),
             Message(0.6, "HEADING_CONTROL", "false", "helm"),
             Message(0.8, "HELM_ALLSTOP", "cleared", "helm"),
-            Message(1.0, "NOTE", "x" * 500, "poke")]
+            Message(1.0, "NOTE", "x" * 500, "poke"),
+            Message(1.2, "IVPHELM_STATE", "DR\udcffVE", "pHelmIvP")]  # a byte not UTF-8
     t, text, level = _derived(msgs)._events
-    assert t == [0.0, 0.4, 0.6, 0.8, 1.0]
+    assert t == [0.0, 0.4, 0.6, 0.8, 1.0, 1.2]
+    assert text[5] == "IVPHELM_STATE = DR\\xffVE (pHelmIvP)"
     assert text[:4] == ["HEADING_CONTROL = true (helm)", "HELM_ALLSTOP = nav stale (helm)",
                         "HEADING_CONTROL = false (helm)", "HELM_ALLSTOP = cleared (helm)"]
     assert level[:4] == ["INFO", "WARN", "INFO", "INFO"]

@@ -13,7 +13,8 @@ The live logger feeds each message as it comes; a whole log is fed in message or
   values taken as the shorter way round), DESIRED_HEADING as the value nearest to it; the plots
   then show no jump at 0/360°.
 - **events**: each text variable's changes (not its repeats), ``NAME = value (source)``, at
-  level WARN for an all-stop, a fail-safe or an aborted mission; ``APPCAST`` is left out.
+  level WARN for an all-stop, a fail-safe or an aborted mission; ``APPCAST`` is left out; bytes
+  that are not UTF-8 are shown as ``\xff``.
 - **step markers**: SYSID_STEP as points on the mission plot.
 """
 
@@ -51,6 +52,16 @@ def _as_float(value: object) -> float | None:
         v = float(value)
         return v if math.isfinite(v) else None
     return None
+
+
+def _printable(text: str) -> str:
+    """``text`` as valid UTF-8: bytes that were not (kept by the readers as surrogate escapes)
+    shown as ``\\xff``."""
+    try:
+        text.encode("utf-8")
+        return text
+    except UnicodeEncodeError:
+        return text.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
 
 
 def _level(name: str, value: str) -> str:
@@ -98,7 +109,7 @@ class Derived:
         if isinstance(value, str):
             if name not in QUIET and self._texts.get(name) != value:
                 self._texts[name] = value
-                text = f"{name} = {value} ({src})"
+                text = _printable(f"{name} = {value} ({src})")
                 if len(text) > EVENT_CHARS:
                     text = text[:EVENT_CHARS - 1] + "…"
                 self._events[0].append(t)
@@ -162,11 +173,16 @@ class Derived:
             feed(name, t, value, str(src))
 
     # ---------------------------------------------------------------------------- sending
-    def send(self, rec: rr.RecordingStream) -> None:
-        """Send what was derived since the last call (columns, one call per entity)."""
+    def send(self, rec: rr.RecordingStream, offset_s: float = 0.0) -> None:
+        """Send what was derived since the last call (columns, one call per entity), at
+        ``sim_time`` = time − ``offset_s`` (the recording's time offset,
+        :meth:`bus.logs.rrd.write.RrdWriter.set_time_offset`)."""
+        def column(times) -> rr.TimeColumn:
+            return time_column(times, offset_s=offset_s)
+
         def scalars(path: str, cols: tuple[list, list]) -> None:
             if cols[0]:
-                rr.send_columns(path, indexes=[time_column(cols[0])],
+                rr.send_columns(path, indexes=[column(cols[0])],
                                 columns=rr.Scalars.columns(scalars=np.asarray(cols[1])),
                                 recording=rec)
 
@@ -175,19 +191,19 @@ class Derived:
         scalars(HEADING_GOAL, self._goal)
         scalars(STEP_MARKS, self._steps)
         if self._events[0]:
-            rr.send_columns(EVENTS, indexes=[time_column(self._events[0])],
+            rr.send_columns(EVENTS, indexes=[column(self._events[0])],
                             columns=rr.TextLog.columns(text=self._events[1],
                                                        level=self._events[2]), recording=rec)
         t = np.asarray(self._pose[0])
         if len(t):
             tr, q = nav_pose(*np.asarray(self._pose[1]).reshape(-1, 6).T)
-            rr.send_columns(VEHICLE, indexes=[time_column(t)],
+            rr.send_columns(VEHICLE, indexes=[column(t)],
                             columns=rr.Transform3D.columns(translation=tr, quaternion=q),
                             recording=rec)
             pts = tr if self._track_end is None else np.vstack([self._track_end, tr])
             if len(pts) > 1:
                 strips = np.stack([pts[:-1], pts[1:]], axis=1)
-                rr.send_columns(TRACK, indexes=[time_column(t[len(t) - len(strips):])],
+                rr.send_columns(TRACK, indexes=[column(t[len(t) - len(strips):])],
                                 columns=rr.LineStrips3D.columns(strips=strips), recording=rec)
             self._track_end = self.last_position = tr[-1]
             lo, hi = tr.min(axis=0), tr.max(axis=0)

@@ -83,7 +83,8 @@ class Recording:
             buffer_s=buffer_s,
         )
         self.derived = Derived()
-        self.writer.add_send_hook(lambda: self.derived.send(self.writer.stream))
+        self.writer.add_send_hook(
+            lambda: self.derived.send(self.writer.stream, self.writer.time_offset_s))
         self._log_static()
 
     def _log_static(self) -> None:
@@ -132,7 +133,7 @@ class Recording:
         """Send a whole log in bulk (``send_columns``): generic series and derived entities."""
         self.derived.feed_log(log)
         self.writer.log_log(log)
-        self.derived.send(self.writer.stream)
+        self.derived.send(self.writer.stream, self.writer.time_offset_s)
 
     def poll(self) -> None:
         """Send buffered messages if ``buffer_s`` has passed (call it every tick)."""
