@@ -122,7 +122,10 @@ def model_alpha(plane: str, params: dict, U: float, mass) -> float:
 #: weak prior; α itself is always determined.
 ALPHA_FREE = {"yaw": ("Yv", "Nv", "Yr", "Nr", "Ydr", "Ndr"),
               "pitch": ("Zw", "Mw", "Zq", "Mq", "Zde", "Mde", "zcm")}
-_ALPHA_PRIOR = 0.03
+#: Prior of the α fits, in units of the rate noise: just enough to hold the directions the rate
+#: cannot see (α does not depend on them); at 0.3 × noise, as the main fit, it biased α by
+#: 0.7 % on a stiff plane and the tied fit's fast pole by 2 %.
+_ALPHA_PRIOR = 0.01
 
 
 def _alpha_fit(plane: str, data: list[WindowData], base: dict, U: float, mass, offset: float,
@@ -134,7 +137,8 @@ def _alpha_fit(plane: str, data: list[WindowData], base: dict, U: float, mass, o
     free = ALPHA_FREE[plane] + ((OFFSET,) if estimate_offset else ()) \
         + ((DELAY,) if estimate_delay else ())
     prob = Problem(plane, st, base, free, U, mass, offset=offset, use_velocity=vel,
-                   velocity_weight=weight, prior_weight=_ALPHA_PRIOR, free_x0=free_x0,
+                   velocity_weight=weight, prior_weight=_ALPHA_PRIOR * rate_sigma,
+                   free_x0=free_x0,
                    x0_sigma=x0_sigma, rate_sigma=rate_sigma, delay=delay)
     res = fit(prob, "lsq")
     alpha = model_alpha(plane, res.params, U, mass)
