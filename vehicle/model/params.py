@@ -176,6 +176,9 @@ class ActuatorParams:
     rudder_zero_offset_deg: float = num("rudder_zero_offset_deg", -15.0, 15.0)
     position_check: PositionCheck = sub("position_check", PositionCheck)
     presets: dict = table("presets", FaultPreset)
+    #: The rudder's zero offset was measured (bench or field): identification holds it at
+    #: ``rudder_zero_offset_deg`` instead of fitting it (optional key, default false).
+    rudder_zero_offset_measured: bool = flag("rudder_zero_offset_measured", default=False)
 
     @property
     def limit(self) -> float:
