@@ -15,10 +15,10 @@ from vehicle.sysid.signals import (
     rate_to_model,
     velocity_to_model,
 )
+from vehicle.sysid.steps import parse_marker
 from vehicle.sysid.windows import (
     ScreenLimits,
     find_windows,
-    parse_marker,
     screen_windows,
     warnings,
 )

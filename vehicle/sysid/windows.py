@@ -1,28 +1,27 @@
 """Step windows of a recorded identification mission, and the screens that reject bad ones.
 
-Where a step is (in order of preference):
+Where the steps are is :mod:`vehicle.sysid.steps` (markers, loop flags, command sources, or the
+deflection signals alone); ``--window T0:T1`` gives windows by hand instead (``hand``).
 
-1. ``marker``: the helm's ``SYSID_STEP`` strings, ``event=start,plane=yaw,index=1,
-   deflection_deg=-10,duration_s=10`` at the step's start and ``event=end,plane=yaw,index=1``
-   at its end (the message time is the event time);
-2. ``flag``: the plane's control flag set to ``"false"`` (yaw: ``HEADING_CONTROL``; pitch:
-   ``PITCH_CONTROL``, else ``DEPTH_CONTROL``) until it is ``"true"`` again; when the command
-   variable records its sources, the window starts at the first command after the flag went
-   false that the controller did not post;
-3. ``source``: runs of ``DESIRED_RUDDER`` / ``DESIRED_ELEVATOR`` samples posted by an app other
-   than the controller (the app that posted most of them).
+How long a window is. With ``window_s`` and ``after_s`` given, a window is the first
+``window_s`` seconds of a step (§9.3 used the first 5–10 s), cut at the step's end; with
+``after_s`` it goes on past the step's end into the closed-loop recovery (the logged command,
+now the controller's, still drives the model) for up to ``after_s`` seconds, stopping short of
+the next step of either plane. Left to choose (None, the identification's defaults), a window
+is the whole step and up to :data:`vehicle.sysid.extent.AUTO_AFTER_S` seconds of its recovery
+*while the record stays in the linear range* (:func:`vehicle.sysid.extent.linear_until`:
+speed, fin saturation, surface, roll); a step that leaves it is used alone, its first
+:data:`vehicle.sysid.extent.MIN_STEP_S` seconds at least (the thesis's windows). Each window
+says why it ends where it does (``note``). The recovery carries most of the information on the
+poles: the heading loop swings the rudder to its limit to take the vehicle back, a second,
+larger input of the other sign (see docs/sysid.md for the Cramér–Rao figures).
 
-A window is the first ``window_s`` seconds of a step (§9.3 used the first 5–10 s), cut at the
-step's end; with ``after_s`` it goes on past the step's end into the closed-loop recovery (the
-logged command, now the controller's, still drives the model) for up to ``after_s`` seconds,
-stopping short of the next step of either plane. The recovery carries most of the information
-on the poles: the heading loop swings the rudder to its limit to take the vehicle back, a
-second, larger input of the other sign (see docs/sysid.md for the Cramér–Rao figures). The
-screens then reject, with the reason, windows that are too short, lack data,
-whose command was not held, that were disturbed in the other plane (its rate or command moved),
-or that rolled too much. A large change of speed is reported as a warning (:func:`warnings`):
-the plane model holds U constant, but a turn at full rudder always slows the vehicle (1.5 →
-1.3 m/s in the field, §9.3), so such windows are kept and fitted at the mean speed.
+The screens then reject, with the reason, windows that are too short, lack data, whose command
+was not held, that were disturbed in the other plane (its rate or command moved), or that
+rolled too much (windows given by hand only for missing data). A large change of speed is
+reported as a warning (:func:`warnings`): the plane model holds U constant, but a turn at full
+rudder always slows the vehicle (1.5 → 1.3 m/s in the field, §9.3), so such windows are kept
+and fitted at the mean speed.
 
 Input is plain data: ``signals`` maps variable names to :class:`vehicle.sysid.signals.Signal`.
 """
@@ -31,19 +30,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle.sysid.signals import CONTROL_FLAG, DESIRED_VAR, RATE_VAR, Signal
+from vehicle.sysid.extent import AUTO_AFTER_S, MIN_STEP_S, LinearRange, linear_until
+from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR, RATE_VAR, Signal
+from vehicle.sysid.steps import HELD_S, OTHER_PLANE, find_steps
 
-__all__ = ["MARKER_VAR", "Window", "ScreenLimits", "parse_marker", "find_windows",
-           "screen_windows", "warnings", "OTHER_PLANE"]
+__all__ = ["Window", "ScreenLimits", "find_windows", "screen_windows", "warnings"]
 
-#: The helm's step marker variable.
-MARKER_VAR = "SYSID_STEP"
-OTHER_PLANE = {"yaw": "pitch", "pitch": "yaw"}
 #: Seconds after a step's start before its command must be held (posting order slack).
 HELD_GRACE_S = 0.5
 _PLANE_WORD = {"yaw": "rudder", "pitch": "elevator"}
@@ -66,7 +62,8 @@ class Window:
     duration_s : float or None
         Step duration the marker announced.
     origin : str
-        ``"marker"``, ``"flag"`` or ``"source"``.
+        The rule that found it: ``"marker"``, ``"flag"``, ``"source"``, ``"signal"`` (see
+        :mod:`vehicle.sysid.steps`) or ``"hand"`` (``--window``).
     log : str
         Label of the log it came from.
     rejected : str
@@ -74,6 +71,9 @@ class Window:
     t_end : float or None
         End of the data used (s): past ``t1`` when the window goes on into the recovery after
         the step; None: ``t1``.
+    note : str
+        Why the window ends where it does (the default windows), e.g. ``"recovery to the
+        next step"`` or ``"no recovery: speed 1.21 m/s, 15 % off …"``.
     """
 
     plane: str
@@ -86,6 +86,7 @@ class Window:
     log: str = ""
     rejected: str = ""
     t_end: float | None = None
+    note: str = ""
 
     @property
     def end(self) -> float:
@@ -140,120 +141,9 @@ class ScreenLimits:
     max_speed_change_mps: float = 0.3
 
 
-def parse_marker(text: str) -> dict[str, str]:
-    """``"event=start,plane=yaw,index=1"`` → ``{"event": "start", "plane": "yaw", ...}``.
-
-    Keys are lower-cased and stripped; parts without ``=`` are ignored.
-    """
-    out = {}
-    for part in str(text).split(","):
-        key, sep, value = part.partition("=")
-        if sep:
-            out[key.strip().lower()] = value.strip()
-    return out
-
-
-def _float(text: str | None) -> float | None:
-    try:
-        return None if text is None else float(text)
-    except ValueError:
-        return None
-
-
-def _from_markers(sig: Signal, plane: str) -> list[dict]:
-    steps: dict[int, dict] = {}
-    order: list[int] = []
-    for t, text in zip(sig.times.tolist(), sig.values.tolist(), strict=True):
-        m = parse_marker(text)
-        if m.get("plane", "").lower() != plane:
-            continue
-        try:
-            idx = int(m.get("index", len(order) + 1))
-        except ValueError:
-            idx = len(order) + 1
-        event = m.get("event", "").lower()
-        if event == "start":
-            steps[idx] = {"start": t, "end": None, "index": idx,
-                          "deflection_deg": _float(m.get("deflection_deg")),
-                          "duration_s": _float(m.get("duration_s")), "origin": "marker"}
-            order.append(idx)
-        elif event == "end" and idx in steps and steps[idx]["end"] is None:
-            steps[idx]["end"] = t
-    return [steps[i] for i in dict.fromkeys(order)]
-
-
-def _flag_intervals(sig: Signal) -> list[tuple[float, float | None]]:
-    out, start = [], None
-    for t, v in zip(sig.times.tolist(), sig.values.tolist(), strict=True):
-        off = str(v).strip().lower() == "false"
-        if off and start is None:
-            start = t
-        elif not off and start is not None:
-            out.append((start, t))
-            start = None
-    if start is not None:
-        out.append((start, None))
-    return out
-
-
-def _controller_source(cmd: Signal) -> str | None:
-    if cmd.sources is None or len(cmd) == 0:
-        return None
-    return Counter(cmd.sources.tolist()).most_common(1)[0][0]
-
-
-def _from_flags(signals: dict[str, Signal], plane: str) -> list[dict]:
-    name = next((f for f in CONTROL_FLAG[plane] if f in signals), None)
-    if name is None:
-        return []
-    cmd = signals.get(DESIRED_VAR[plane])
-    ctrl = _controller_source(cmd) if cmd is not None else None
-    steps = []
-    for k, (start, end) in enumerate(_flag_intervals(signals[name])):
-        if ctrl is not None:
-            sel = (cmd.times >= start) & (cmd.sources != ctrl)
-            if end is not None:
-                sel &= cmd.times < end
-            if sel.any():
-                start = float(cmd.times[np.argmax(sel)])
-        steps.append({"start": start, "end": end, "index": k + 1, "deflection_deg": None,
-                      "duration_s": None, "origin": "flag"})
-    return steps
-
-
-def _from_sources(signals: dict[str, Signal], plane: str) -> list[dict]:
-    cmd = signals.get(DESIRED_VAR[plane])
-    ctrl = _controller_source(cmd) if cmd is not None else None
-    if ctrl is None:
-        return []
-    other = cmd.sources != ctrl
-    steps, k, n = [], 0, len(cmd)
-    while k < n:
-        if not other[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and other[j + 1]:
-            j += 1
-        if j > k:
-            end = float(cmd.times[j + 1]) if j + 1 < n else float(cmd.times[j])
-            steps.append({"start": float(cmd.times[k]), "end": end, "index": len(steps) + 1,
-                          "deflection_deg": None, "duration_s": None, "origin": "source"})
-        k = j + 1
-    return steps
-
-
-def _steps(signals: dict[str, Signal], plane: str) -> list[dict]:
-    steps = _from_markers(signals[MARKER_VAR], plane) if MARKER_VAR in signals else []
-    if not steps:
-        steps = _from_flags(signals, plane)
-    if not steps:
-        steps = _from_sources(signals, plane)
-    return steps
-
-
-def find_windows(signals: dict[str, Signal], plane: str, window_s: float = 10.0,
-                 log: str = "", after_s: float = 0.0) -> list[Window]:
+def find_windows(signals: dict[str, Signal], plane: str, window_s: float | None = 10.0,
+                 log: str = "", after_s: float | None = 0.0, hand=(),
+                 linear: LinearRange | None = None) -> list[Window]:
     """Step windows of ``plane`` in one log (not yet screened).
 
     Parameters
@@ -261,14 +151,23 @@ def find_windows(signals: dict[str, Signal], plane: str, window_s: float = 10.0,
     signals : dict of str to Signal
         The log's variables.
     plane : {"yaw", "pitch"}
-    window_s : float
-        Length of each window from the step's start, s.
+    window_s : float or None
+        Length of each window from the step's start, s; None: the whole step, beyond its first
+        :data:`~vehicle.sysid.extent.MIN_STEP_S` s only while the record stays linear.
     log : str
         Label stored in each window.
-    after_s : float
+    after_s : float or None
         Seconds of the recovery after the step's end to add (``t_end``), when the window
         reaches the step's end; stopped short of the next step of either plane (by
-        :data:`HELD_GRACE_S`) and at the end of the plane's rate record.
+        :data:`HELD_GRACE_S`) and at the end of the plane's rate record. None: up to
+        :data:`~vehicle.sysid.extent.AUTO_AFTER_S` s while the record stays in the linear
+        range, after a step that stayed in it.
+    hand : sequence of (float, float)
+        Windows ``(t0, t1)`` given by hand (s): these replace the rules. The held part runs
+        from ``t0`` while the command stays at its value; the rest, to ``t1``, is recovery.
+    linear : LinearRange, optional
+        Limits of the linear range (``window_s`` or ``after_s`` None); default
+        ``LinearRange()``.
 
     Returns
     -------
@@ -277,36 +176,88 @@ def find_windows(signals: dict[str, Signal], plane: str, window_s: float = 10.0,
     """
     if plane not in RATE_VAR:
         raise ValueError(f"unknown plane {plane!r}; expected 'yaw' or 'pitch'")
-    if not window_s > 0.0:
+    if window_s is not None and not window_s > 0.0:
         raise ValueError(f"window length must be positive, got {window_s}")
-    if not after_s >= 0.0:
+    if after_s is not None and not after_s >= 0.0:
         raise ValueError(f"recovery length must be zero or positive, got {after_s}")
-    steps = _steps(signals, plane)
-    cmd = signals.get(DESIRED_VAR[plane])
-    starts = sorted(float(s["start"]) for s in steps)
-    if after_s > 0.0:
-        starts = sorted(starts + [float(s["start"]) for s in _steps(signals, OTHER_PLANE[plane])])
+    linear = LinearRange() if linear is None else linear
     rate = signals.get(RATE_VAR[plane])
     last = float(rate.times[-1]) if rate is not None and len(rate) else math.inf
+    if hand:
+        return [_hand_window(signals, plane, k + 1, a, b, log) for k, (a, b) in
+                enumerate(sorted(hand))]
+    steps = find_steps(signals, plane)
+    cmd = signals.get(DESIRED_VAR[plane])
+    starts = sorted(float(s["start"]) for s in steps)
+    if after_s is None or after_s > 0.0:
+        # the other plane's steps stop a recovery too; not a loop flag's blink (the
+        # helm's start and end of the mission) shorter than a step
+        starts = sorted(starts + [
+            float(s["start"]) for s in find_steps(signals, OTHER_PLANE[plane])
+            if (s["end"] if s["end"] is not None else last) - s["start"] >= HELD_S])
     out = []
     for s in sorted(steps, key=lambda d: d["start"]):
         t0 = float(s["start"])
-        t1 = t0 + window_s if s["end"] is None else min(t0 + window_s, float(s["end"]))
-        t_end = None
-        if after_s > 0.0 and s["end"] is not None and t0 + window_s >= float(s["end"]) - 1e-9:
-            nxt = [u for u in starts if u > t0 + 1e-9]
-            stop = min([float(s["end"]) + after_s, last]
-                       + [u - HELD_GRACE_S for u in nxt])
-            if stop > t1 + 1e-9:
-                t_end = stop
+        end = None if s["end"] is None else float(s["end"])
+        nxt = [u - HELD_GRACE_S for u in starts if u > t0 + 1e-9]
+        t1, t_end, note = _extent(signals, plane, t0, end, window_s, after_s, last, nxt,
+                                  linear)
         defl = s["deflection_deg"]
         if defl is None and cmd is not None:
             sel = (cmd.times >= t0) & (cmd.times <= t1)
             if sel.any():
                 defl = float(np.median(cmd.values[sel].astype(float)))
         out.append(Window(plane, int(s["index"]), t0, t1, defl, s["duration_s"],
-                          s["origin"], log, t_end=t_end))
+                          s["origin"], log, t_end=t_end, note=note))
     return out
+
+
+def _extent(signals, plane, t0, end, window_s, after_s, last, nxt, lin):
+    """``(t1, t_end, note)`` of a step starting at ``t0`` (see :func:`find_windows`)."""
+    step_end = min(end if end is not None else last, last)
+    if window_s is None:
+        stop, why = linear_until(signals, plane, t0, t0, step_end, lin, saturation=False)
+        t1 = step_end if not why else min(step_end, max(t0 + MIN_STEP_S, stop))
+    else:
+        t1 = t0 + window_s if end is None else min(t0 + window_s, end)
+        stop, why = (linear_until(signals, plane, t0, t0, t1, lin, saturation=False)
+                     if after_s is None else (t1, ""))
+    if end is None or t1 < end - 1e-9:
+        note = "the log ends inside the step" if end is None else \
+            (f"step only to {t1:.1f} s: {why} at {stop:.1f} s" if why else "")
+        return t1, None, note
+    if after_s is not None:
+        if after_s <= 0.0:
+            return t1, None, ""
+        stop = min([end + after_s, last] + nxt)
+        return t1, (stop if stop > t1 + 1e-9 else None), ""
+    if why:  # the step itself left the linear range: the step alone
+        return t1, None, f"no recovery: {why} at {stop:.1f} s, inside the step"
+    limits = [(end + AUTO_AFTER_S, f"{AUTO_AFTER_S:g} s of recovery"),
+              (last, "recovery to the end of the record")]
+    limits += [(u, "recovery to the next step") for u in nxt]
+    cap, cap_why = min(limits, key=lambda c: c[0])
+    stop, why = linear_until(signals, plane, t0, end, cap, lin)
+    if stop <= t1 + 1e-9:
+        return t1, None, f"no recovery: {why}" if why else f"no recovery ({cap_why})"
+    return t1, stop, (f"recovery cut at {stop:.1f} s: {why}" if why else cap_why)
+
+
+def _hand_window(signals, plane, index, a, b, log) -> Window:
+    if not b > a:
+        raise ValueError(f"window {a:g}:{b:g}: the end must come after the start")
+    cmd = signals.get(DESIRED_VAR[plane]) or signals.get(ACTUAL_VAR[plane])
+    t1, defl = b, None
+    if cmd is not None and len(cmd):
+        sel = (cmd.times >= a + HELD_GRACE_S) & (cmd.times <= b)
+        vals = cmd.values[sel].astype(float)
+        if vals.size:
+            moved = np.abs(vals - vals[0]) > 0.01
+            t_change = float(cmd.times[sel][np.argmax(moved)]) if moved.any() else b
+            if t_change - a >= 1.0:
+                t1, defl = t_change, float(vals[0])
+    return Window(plane, index, float(a), float(t1), defl, None, "hand", log,
+                  t_end=float(b) if b > t1 + 1e-9 else None, note="given by --window")
 
 
 def _inside(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
@@ -316,7 +267,8 @@ def _inside(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
     return sig.values[sel].astype(float) if sel.any() else None
 
 
-def screen_windows(signals: dict[str, Signal], windows: list[Window], window_s: float = 10.0,
+def screen_windows(signals: dict[str, Signal], windows: list[Window],
+                   window_s: float | None = 10.0,
                    limits: ScreenLimits = ScreenLimits()) -> list[Window]:
     """Mark windows that are unfit for identification; return all, with ``rejected`` set.
 
@@ -325,8 +277,9 @@ def screen_windows(signals: dict[str, Signal], windows: list[Window], window_s: 
     signals : dict of str to Signal
         The log the windows came from.
     windows : list of Window
-    window_s : float
-        The requested window length (for the length screen), s.
+    window_s : float or None
+        The requested window length (for the length screen), s; None (the whole step): at
+        least :data:`vehicle.sysid.steps.HELD_S`.
     limits : ScreenLimits
 
     Returns
@@ -340,21 +293,24 @@ def screen_windows(signals: dict[str, Signal], windows: list[Window], window_s: 
     return out
 
 
-def _reason(signals: dict[str, Signal], w: Window, window_s: float,
+def _reason(signals: dict[str, Signal], w: Window, window_s: float | None,
             lim: ScreenLimits) -> str:
     plane, other = w.plane, OTHER_PLANE[w.plane]
     length = w.t1 - w.t0
-    if length < lim.min_length_fraction * window_s:
-        return (f"only {length:.1f} s before the step ended (needs at least "
-                f"{lim.min_length_fraction * window_s:.1f} s)")
-    rate = _inside(signals.get(RATE_VAR[plane]), w.t0, w.t1)
+    need = HELD_S if window_s is None else lim.min_length_fraction * window_s
+    if w.origin != "hand" and length < need - 1e-9:
+        return f"only {length:.1f} s before the step ended (needs at least {need:.1f} s)"
+    rate = _inside(signals.get(RATE_VAR[plane]), w.t0, w.end)
     if rate is None or rate.size < 5:
         return f"too few {RATE_VAR[plane]} samples in the window"
     # The command may reach the log a moment after the marker: grace of HELD_GRACE_S.
     cmd = _inside(signals.get(DESIRED_VAR[plane]), w.t0 + HELD_GRACE_S, w.t1 - 1e-6)
-    if cmd is None:
-        return f"no {DESIRED_VAR[plane]} in the window"
-    span = float(np.ptp(cmd))
+    if cmd is None and _inside(signals.get(ACTUAL_VAR[plane]), w.t0, w.end) is None:
+        return f"no {DESIRED_VAR[plane]} or {ACTUAL_VAR[plane]} in the window"
+    if w.origin == "hand":
+        return ""  # given by hand: only missing data rejects it
+    # without a command, the signal rule has checked the measured deflection's hold
+    span = float(np.ptp(cmd)) if cmd is not None else 0.0
     if span > lim.held_tolerance_deg:
         return (f"{_PLANE_WORD[plane]} command not held: it moved {span:.2f}° "
                 f"(limit {lim.held_tolerance_deg:g}°)")
