@@ -10,7 +10,12 @@ For every accepted window:
   posts, through :class:`vehicle.sim.actuator.Tailcone` (clip, rate limit, 4th-order §7 model) at a
   fine step, starting ``warmup_s`` before the window from the steady state of the command then.
   The rudder zero offset is *not* included (the fit adds it: it may be a free parameter).
-  ``input="actual"`` uses the logged ``ACTUAL_*`` angles instead;
+  ``input="actual"`` uses the logged ``ACTUAL_*`` angles instead, referred to the command's
+  zero: the median of ``ACTUAL_* −`` (actuator model of the command) over the window
+  (``readback``) is taken off, so that the offset the fit adds (or is given) means the same
+  with either input — the duct's true zero relative to the command, whether the readback shows
+  it (a simulator) or not (a stepper counting from its wrong zero). Without a command in the
+  log, the readback's own zero is the reference;
 - the initial state ``[v, r]`` / ``[w, q, θ]`` in model units from the data: the mean of the
   samples in the ``pre_s`` seconds up to the step's start (the rate, ``NAV_V`` / ``NAV_W`` when
   logged, else 0, and ``NAV_PITCH``).
@@ -76,6 +81,16 @@ class WindowData:
         First and second time derivatives of ``deflection`` (rad/s, rad/s²), for a small
         shift of the input in time (the fitted latency ``delay`` of
         :class:`vehicle.sysid.fit.Problem`): ``δ(t − τ) ≈ δ − τ δ̇ + τ²/2 δ̈``.
+    input : {"model", "actual"}
+        Where ``deflection`` came from.
+    readback_deg : float or None
+        ``input="actual"``: the median of the logged angle minus the actuator model of the
+        command (deg), taken off the logged angle; None without a command.
+    rate_kernel : numpy.ndarray or None, shape (2m + 1,)
+        The rate was differentiated from an angle (:mod:`vehicle.sysid.derive`): the smoothing
+        it equals, which the model's rate goes through too.
+    rate_noise : float or None
+        That derivative's noise (deg/s).
     """
 
     window: Window
@@ -88,6 +103,10 @@ class WindowData:
     speed: float
     deflection_rate: np.ndarray | None = None
     deflection_accel: np.ndarray | None = None
+    input: str = "model"
+    readback_deg: float | None = None
+    rate_kernel: np.ndarray | None = None
+    rate_noise: float | None = None
 
 
 @dataclass(frozen=True)
@@ -96,7 +115,9 @@ class Stacked:
 
     ``mask`` is True on real samples; padded samples repeat the last value and carry no weight.
     ``x0`` is (W, n). ``velocity`` is None unless every window has it; ``deflection_rate`` and
-    ``deflection_accel`` (padded with zeros) unless every window has them.
+    ``deflection_accel`` (padded with zeros) unless every window has them. ``rate_kernel``
+    (W, K) is None unless a window's rate was differentiated from an angle (the others get
+    the identity); the mask then leaves out the ``m`` samples at each end of such a window.
     """
 
     h: float
@@ -109,6 +130,7 @@ class Stacked:
     windows: tuple
     deflection_rate: np.ndarray | None = None
     deflection_accel: np.ndarray | None = None
+    rate_kernel: np.ndarray | None = None
 
 
 def common_period(signals_list: list[dict[str, Signal]], windows: list[Window]) -> float:
@@ -188,8 +210,8 @@ def _pre_value(sig: Signal | None, t0: float, pre_s: float, convert, default: fl
 
 
 def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: float,
-                   warmup_s: float = 5.0, pre_s: float = PRE_S, input: str = "model"
-                   ) -> WindowData:
+                   warmup_s: float = 5.0, pre_s: float = PRE_S, input: str = "model",
+                   derivation=None) -> WindowData:
     """Arrays of one accepted window (see the module docstring).
 
     Parameters
@@ -206,6 +228,8 @@ def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: floa
         Span before the step of the line fitted for the initial state, s.
     input : {"model", "actual"}
         Duct angle from the actuator model of the command, or the logged ``ACTUAL_*``.
+    derivation : vehicle.sysid.derive.Derivation, optional
+        The plane's rate was differentiated from its angle.
     """
     plane = window.plane
     n = int(math.floor((window.end - window.t0) / h + 1e-6)) + 1
@@ -215,21 +239,33 @@ def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: floa
     vel_sig = signals.get(VELOCITY_VAR[plane])
     velocity = None if vel_sig is None or len(vel_sig) == 0 else interp(
         vel_sig.times, vel_sig.values.astype(float), grid)
-    cmd_sig = signals[DESIRED_VAR[plane]]
-    cmd_rad = deflection_to_model(cmd_sig.values.astype(float))
-    command = hold_previous(cmd_sig.times, cmd_rad, grid)
+    cmd_sig = signals.get(DESIRED_VAR[plane])
+    if cmd_sig is not None and len(cmd_sig) == 0:
+        cmd_sig = None
+    modelled = None
+    if cmd_sig is not None:
+        cmd_rad = deflection_to_model(cmd_sig.values.astype(float))
+        command = hold_previous(cmd_sig.times, cmd_rad, grid)
+        modelled = actuator_response(actuator, plane, cmd_sig.times, cmd_rad,
+                                     window.t0 - warmup_s, grid, derivatives=True)
+    readback = None
     if input == "actual":
         act_sig = signals.get(ACTUAL_VAR[plane])
         if act_sig is None or len(act_sig) == 0:
             raise ValueError(f"{ACTUAL_VAR[plane]} is not in the log (needed by input='actual')")
         deflection = deflection_to_model(interp(act_sig.times, act_sig.values.astype(float),
                                                 grid))
+        if modelled is not None:
+            readback = float(np.degrees(np.median(deflection - modelled[0])))
+            deflection = deflection - math.radians(readback)
         d_rate = np.gradient(deflection, h) if n > 1 else np.zeros(n)
         d_accel = np.gradient(d_rate, h) if n > 1 else np.zeros(n)
+        if cmd_sig is None:
+            command = deflection
     elif input == "model":
-        deflection, d_rate, d_accel = actuator_response(
-            actuator, plane, cmd_sig.times, cmd_rad, window.t0 - warmup_s, grid,
-            derivatives=True)
+        if modelled is None:
+            raise ValueError(f"{DESIRED_VAR[plane]} is not in the log (needed by input='model')")
+        deflection, d_rate, d_accel = modelled
     else:
         raise ValueError(f"input must be 'model' or 'actual', got {input!r}")
     r0 = _pre_value(rate_sig, window.t0, pre_s, rate_to_model, 0.0)
@@ -245,8 +281,10 @@ def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: floa
         sel = (spd_sig.times >= window.t0) & (spd_sig.times <= window.end)
         if sel.any():
             speed = float(np.mean(spd_sig.values[sel].astype(float)))
+    kernel = None if derivation is None else derivation.kernel
+    noise = None if derivation is None else derivation.noise
     return WindowData(window, grid - window.t0, rate, velocity, deflection, command, x0, speed,
-                      d_rate, d_accel)
+                      d_rate, d_accel, input, readback, kernel, noise)
 
 
 def stack(data: list[WindowData], h: float) -> Stacked:
@@ -266,18 +304,30 @@ def stack(data: list[WindowData], h: float) -> Stacked:
     mask = np.zeros((W, N), dtype=bool)
     for i, d in enumerate(data):
         mask[i, :len(d.t)] = True
+    real = mask.copy()
+    kernel = None
+    if any(d.rate_kernel is not None for d in data):
+        K = max(len(d.rate_kernel) for d in data if d.rate_kernel is not None)
+        kernel = np.zeros((W, K))
+        for i, d in enumerate(data):
+            c = np.array([1.0]) if d.rate_kernel is None else d.rate_kernel
+            m = len(c) // 2
+            kernel[i, K // 2 - m:K // 2 + m + 1] = c
+            if m:  # the kernel would reach outside the window
+                mask[i, :m] = False
+                mask[i, len(d.t) - m:len(d.t)] = False
     vel = None
     if all(d.velocity is not None for d in data):
         vel = pad([d.velocity for d in data])
     d1 = d2 = None
     if all(d.deflection_rate is not None and d.deflection_accel is not None for d in data):
-        d1 = np.where(mask, pad([d.deflection_rate for d in data]), 0.0)
-        d2 = np.where(mask, pad([d.deflection_accel for d in data]), 0.0)
+        d1 = np.where(real, pad([d.deflection_rate for d in data]), 0.0)
+        d2 = np.where(real, pad([d.deflection_accel for d in data]), 0.0)
     return Stacked(h=h, t=h * np.arange(N), rate=pad([d.rate for d in data]), velocity=vel,
                    deflection=pad([d.deflection for d in data]),
                    x0=np.stack([d.x0 for d in data]), mask=mask,
                    windows=tuple(d.window for d in data), deflection_rate=d1,
-                   deflection_accel=d2)
+                   deflection_accel=d2, rate_kernel=kernel)
 
 
 def noise_level(values: np.ndarray) -> float:
@@ -296,7 +346,7 @@ def noise_level(values: np.ndarray) -> float:
 
 def noise_levels(data: list[WindowData]) -> tuple[float, float | None]:
     """Median noise level over the windows of the rate (deg/s) and the velocity (m/s)."""
-    nr = [noise_level(d.rate) for d in data]
+    nr = [d.rate_noise if d.rate_noise is not None else noise_level(d.rate) for d in data]
     nv = [noise_level(d.velocity) for d in data if d.velocity is not None]
     rate = float(np.nanmedian(nr)) if nr else float("nan")
     vel = float(np.nanmedian(nv)) if nv else None

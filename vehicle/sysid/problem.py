@@ -229,7 +229,8 @@ class Problem:
 
     # ------------------------------------------------------------------ simulation
     def simulate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Simulated bus rate (deg/s) and body velocity (m/s), each (P, W, N)."""
+        """Simulated bus rate (deg/s) and body velocity (m/s), each (P, W, N); the rate
+        smoothed like the data's where those were differentiated from an angle."""
         vals, off = self.values(X)
         A, B = pm.continuous(self.plane, vals, self.U, self.mass)
         Phi, G0, G1 = pm.discretize(A, B, self.data.h)
@@ -239,7 +240,24 @@ class Problem:
             u = u - tau * self.data.deflection_rate[None] \
                 + 0.5 * tau ** 2 * self.data.deflection_accel[None]
         S = pm.simulate(Phi, G0, G1, self.initial_states(X), u)
-        return (rate_to_bus(S[..., pm.RATE_INDEX]), velocity_to_bus(S[..., pm.VELOCITY_INDEX]))
+        rate = self._smooth(rate_to_bus(S[..., pm.RATE_INDEX]))
+        return rate, velocity_to_bus(S[..., pm.VELOCITY_INDEX])
+
+    def _smooth(self, rate: np.ndarray) -> np.ndarray:
+        """The model's rate (P, W, N) through each window's ``rate_kernel`` (a rate
+        differentiated from an angle is that smoothing of the true rate; see
+        :mod:`vehicle.sysid.derive`); unchanged without kernels."""
+        c = self.data.rate_kernel
+        if c is None:
+            return rate
+        K = c.shape[1]
+        m, N = K // 2, rate.shape[-1]
+        padded = np.concatenate([np.repeat(rate[..., :1], m, axis=-1), rate,
+                                 np.repeat(rate[..., -1:], m, axis=-1)], axis=-1)
+        out = np.zeros_like(rate)
+        for i in range(K):
+            out += c[None, :, i, None] * padded[..., i:i + N]
+        return out
 
     def errors(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Rate error (deg/s) and velocity error (m/s), (P, W, N), zero on padding."""
