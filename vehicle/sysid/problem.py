@@ -170,6 +170,29 @@ class Problem:
         lo = [bound(f, -1) for f in free] + [-v for v in lim]
         hi = [bound(f, 1) for f in free] + lim
         self.bounds = (np.array(lo, dtype=float), np.array(hi, dtype=float))
+        self._tie_bounds()
+
+    def _tie_bounds(self) -> None:
+        """A tied inertia obeys the bounds of every parameter (5 % to 10× its initial value):
+        through ``I − I_added = N_δ/α`` they bound the free control derivative. Without this
+        a record one linear model does not describe pulled the moment equation down to
+        I = −293 kg·m² (I − I_added > 0 but the rigid body's inertia negative)."""
+        control = pm.CONTROL[self.plane]
+        if self.tie_alpha is None or control not in self.physical:
+            return
+        inertia, added = pm.INERTIA[self.plane], pm.ADDED_INERTIA[self.plane]
+        i0, ia, c0 = self.base[inertia], self.base[added], self.base[control]
+        if not (i0 > 0 and self.tie_alpha != 0.0 and c0 != 0.0):
+            return
+        lo_i, hi_i = (1.0 + _REL_BOUNDS[0]) * i0, (1.0 + _REL_BOUNDS[1]) * i0
+        # N_δ = α (I − I_added) (the thesis's form; the cross added masses move it by ~1e-4)
+        ends = sorted((self.tie_alpha * (lo_i - ia) / c0 - 1.0,
+                       self.tie_alpha * (hi_i - ia) / c0 - 1.0))
+        j = self.physical.index(control)
+        lo, hi = self.bounds
+        lo[j], hi[j] = max(lo[j], ends[0] + 1e-6), min(hi[j], ends[1] - 1e-6)
+        if lo[j] >= hi[j]:  # α disagrees in sign with N_δ: leave it to the verdict
+            lo[j], hi[j] = _REL_BOUNDS
 
     # ------------------------------------------------------------------ parameters
     def values(self, X: np.ndarray) -> tuple[dict, np.ndarray]:
