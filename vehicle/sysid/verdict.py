@@ -9,6 +9,9 @@ A fit that brings the RMS down can still be useless. :func:`judge` rejects one t
 - **unstable where the data do not show it**: a pole of the fitted plane in the right half
   plane, unless the data pin it there (its real part more than two standard errors above 0)
   and it is fast enough to show within the windows (it at least doubles over the longest);
+- **at the edge of the range**: a coefficient (or the inertia tied to one) at a bound of the fit
+  (5 % or 10× its initial value): the fit wanted it beyond, where nothing physical is (an
+  inertia of 23 kg·m² for a 632 kg vehicle 3.6 m long);
 - **not pinned**: a pole (the heading's free integrator aside) whose standard error — the
   Cramér–Rao bound of these data at their noise (:func:`vehicle.sysid.trust.tf_stderr`) —
   is above ``limit`` (25 %) of its magnitude.
@@ -24,7 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Verdict", "judge", "pole_stderr", "PIN_LIMIT", "EXIT_UNTRUSTED"]
+from vehicle.sysid import model as pm
+
+__all__ = ["Verdict", "judge", "pole_stderr", "at_bounds", "PIN_LIMIT", "EXIT_UNTRUSTED"]
 
 #: Largest relative standard error of a pole for a trusted fit.
 PIN_LIMIT = 0.25
@@ -87,7 +92,7 @@ def _physical(plane: str, params: dict, mass) -> list[str]:
 
 
 def judge(plane: str, params: dict, mass, poles: np.ndarray, pole_stderr: np.ndarray,
-          longest_s: float, limit: float = PIN_LIMIT) -> Verdict:
+          longest_s: float, limit: float = PIN_LIMIT, at_bounds=()) -> Verdict:
     """Judge a fit (see the module docstring).
 
     Parameters
@@ -104,8 +109,13 @@ def judge(plane: str, params: dict, mass, poles: np.ndarray, pole_stderr: np.nda
         Length of the longest window (s).
     limit : float
         Largest relative standard error of a pole.
+    at_bounds : sequence of str
+        Coefficients the fit left at a bound, described (see :func:`at_bounds`).
     """
     problems = _physical(plane, params, mass)
+    if at_bounds:
+        problems.append("at the edge of the range the fit allows (5 % to 10× the initial "
+                        "model): " + ", ".join(at_bounds))
     poles = np.asarray(poles, dtype=complex)
     se = np.asarray(pole_stderr, dtype=float)
     live = np.abs(poles) > 1e-9
@@ -134,3 +144,19 @@ def pole_stderr(roots_re_im_se: dict, n_poles: int) -> np.ndarray:
     im = np.asarray(roots_re_im_se["imag"][:n_poles], dtype=float)
     return np.hypot(re, im)
 
+
+
+def at_bounds(prob, x: np.ndarray, params: dict) -> list[str]:
+    """The free coefficients of ``prob`` at a bound at ``x``, e.g. ``"Z_ẇ −31.6"``; a control
+    derivative held there by its tied inertia's bound is given as the inertia."""
+    lo, hi = prob.bounds
+    out = []
+    for j, name in enumerate(prob.physical):
+        if name in ("offset", "delay") or not (x[j] <= lo[j] + 1e-5 or x[j] >= hi[j] - 1e-5):
+            continue
+        if prob.tie_alpha is not None and name == pm.CONTROL[prob.plane]:
+            inertia = pm.INERTIA[prob.plane]
+            out.append(f"{inertia} {params[inertia]:.4g} kg·m² (follows {name})")
+        else:
+            out.append(f"{_SYM.get(name, name)} {params[name]:.4g}")
+    return out
