@@ -37,6 +37,9 @@ MARKER_VAR = "SYSID_STEP"
 OTHER_PLANE = {"yaw": "pitch", "pitch": "yaw"}
 #: Signal rule: shortest hold (s) of the deflection that counts as a step.
 HELD_S = 3.0
+#: Source rule: a run of other posts shorter than this (s) is a blip, not a step (the helm
+#: zeroing the fins at the mission's end).
+BLIP_S = 0.5
 #: Signal rule: smallest jump (deg) into the held value.
 JUMP_DEG = 1.0
 #: Signal rule: seconds before the jump in which the command must have been moving (a working
@@ -137,6 +140,10 @@ def from_sources(signals: dict[str, Signal], plane: str) -> list[dict]:
     if ctrl is None:
         return []
     other = cmd.sources != ctrl
+    # a race of posts: the controller's last post logged at the step's first time stamp,
+    # after the step's own, does not split the step
+    same = np.concatenate([[False], np.diff(cmd.times) == 0.0])
+    other = other | (same & np.concatenate([[False], other[:-1]]))
     steps, k, n = [], 0, len(cmd)
     while k < n:
         if not other[k]:
@@ -145,8 +152,8 @@ def from_sources(signals: dict[str, Signal], plane: str) -> list[dict]:
         j = k
         while j + 1 < n and other[j + 1]:
             j += 1
-        if j > k:
-            end = float(cmd.times[j + 1]) if j + 1 < n else float(cmd.times[j])
+        end = float(cmd.times[j + 1]) if j + 1 < n else float(cmd.times[j])
+        if j > k and end - float(cmd.times[k]) >= BLIP_S:  # not the helm's last word
             steps.append({"start": float(cmd.times[k]), "end": end, "index": len(steps) + 1,
                           "deflection_deg": None, "duration_s": None, "origin": "source"})
         k = j + 1
