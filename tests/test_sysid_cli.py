@@ -12,7 +12,9 @@ recovery after each step, is tests/test_sysid_missions.py (docs/sysid.md has the
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -93,9 +95,9 @@ def _rel_errors(d, plane):
 
 @pytest.mark.parametrize("plane", ["yaw", "pitch"])
 def test_rate_only_fit_from_set_a(capsys, logs, plane):
-    args = [logs[plane], "--plane", plane, "--initial", "caribou_extended:A"]
-    if plane == "yaw":
-        args += ["--offset-deg", "-6"]
+    # the thesis's procedure: four 10 s windows, the rate alone
+    args = [logs[plane], "--plane", plane, "--initial", "caribou_extended:A", "--window-s", "10",
+            "--after-s", "0", "--no-velocity", "--offset-deg", "-6" if plane == "yaw" else "0"]
     d = _json(capsys, args)
     assert d["U"] == pytest.approx(1.3) and d["initial_carried_from_U"] == 1.5
     assert len(d["windows"]) == 4 and all(w["accepted"] for w in d["windows"])
@@ -132,9 +134,8 @@ def test_rate_only_fit_from_set_a(capsys, logs, plane):
 
 @pytest.mark.parametrize("plane", ["yaw", "pitch"])
 def test_velocity_with_mass_terms_at_truth_recovers_the_coefficients(capsys, logs, plane):
-    args = [logs[plane], "--plane", plane, "--use-velocity", "--fix", *MASS_FIX[plane]]
-    if plane == "yaw":
-        args += ["--offset-deg", "-6"]
+    args = [logs[plane], "--plane", plane, "--use-velocity", "--fix", *MASS_FIX[plane],
+            "--window-s", "10", "--after-s", "0", "--offset-deg", "-6" if plane == "yaw" else "0"]
     d = _json(capsys, args)
     truth = getattr(TRUTH, plane)
     errs = {k: d["fitted"][k] / getattr(truth, k) - 1.0 for k in COEFFS[plane]}
@@ -155,9 +156,11 @@ def test_estimated_offset_comes_back(capsys, logs):
     assert d["offset_deg"] == pytest.approx(-6.0, abs=0.5)
     assert d["offset_stderr_deg"] is not None and d["offset_stderr_deg"] < 0.5
     assert d["rms_after"]["overall"] < 0.12
-    # held at the vehicle file's 0° instead, the fit is visibly worse
-    d0 = _json(capsys, [logs["yaw"], "--offset-deg", "0"])
+    # held at the vehicle file's 0° instead, the fit is visibly worse, and not trusted
+    code, out, _ = _run(capsys, [logs["yaw"], "--offset-deg", "0", "--json"])
+    d0 = json.loads(out)
     assert d0["rms_after"]["overall"] > 1.5 * d["rms_after"]["overall"]
+    assert (code == 3) == (not d0["verdict"]["ok"])
 
 
 def test_out_writes_the_set_and_the_speeds_into_a_copy(capsys, logs, tmp_path):
@@ -189,7 +192,7 @@ def test_plot_writes_a_recording_and_pngs(capsys, logs, tmp_path):
     assert str(rrd) in d["plots"]
     assert rrd.read_bytes()[:4] == b"RRF2"
     pytest.importorskip("matplotlib")
-    png = tmp_path / "fig" / "sysid_yaw_windows.png"
+    png = tmp_path / "fig" / "sysid_yaw.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
 
 
@@ -272,3 +275,40 @@ def test_synthetic_truth_is_what_the_files_hold(logs):
     rate = log["NAV_YAW_RATE"]
     assert rate.kind == "double" and np.median(np.diff(rate.times)) == pytest.approx(0.1)
     assert dataclasses.is_dataclass(TRUTH)
+
+
+def test_a_fit_the_data_cannot_pin_exits_3_and_says_so_last(capsys, logs, tmp_path):
+    out = tmp_path / "fitted.yaml"
+    code, text, _ = _run(capsys, [logs["yaw"], "--window", "40:43", "--window", "90:93",
+                                  "--no-plot", "--out", str(out)])
+    assert code == 3
+    last = text.strip().splitlines()[-1]
+    assert last.startswith("yaw fit NOT TRUSTED (exit 3): these data pin the poles only to")
+    assert not out.exists() and f"{out} not written: the fit is not trusted" in text
+    code, text, _ = _run(capsys, [logs["yaw"], "--window", "40:43", "--json"])
+    d = json.loads(text)
+    assert code == 3 and not d["verdict"]["ok"] and "NOT TRUSTED" in d["verdict"]["line"]
+
+
+def test_no_options_say_what_they_chose_and_draw_next_to_the_log(capsys, logs, tmp_path):
+    log = tmp_path / "run" / "yaw.alog"
+    log.parent.mkdir()
+    log.write_bytes(Path(logs["yaw"]).read_bytes())
+    code, text, _ = _run(capsys, [str(log)])
+    assert code == 0
+    lines = text.strip().splitlines()
+    assert any(ln.startswith("defaults: zero offset estimated") for ln in lines)
+    assert "recovery to the next step" in text and "[marker]" in text
+    assert lines[-1].startswith("yaw fit trusted: physical")
+    if importlib.util.find_spec("matplotlib") is not None:
+        png = log.parent / "sysid_yaw.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f"wrote {png}" in text
+        png.unlink()
+    code, text, _ = _run(capsys, [str(log), "--no-plot"])
+    assert code == 0 and not (log.parent / "sysid_yaw.png").exists()
+    # windows by hand: the held part, then the rest of the span as recovery
+    d = _json(capsys, [str(log), "--window", "40:75", "--window", "140:175"])
+    assert [(w["origin"], w["t0"], w["t1"], w["t_end"]) for w in d["windows"]] == [
+        ("hand", 40.0, 50.0, 75.0), ("hand", 140.0, 150.0, 175.0)]
+    code, _, err = _run(capsys, [str(log), "--window", "75:40"])
+    assert code == 2 and "T1 after T0" in err

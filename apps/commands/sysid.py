@@ -1,28 +1,27 @@
-"""``auv sysid``: fit the linear plane models to recorded step missions (§9.3, issue 6).
+"""``auv sysid``: fit the linear plane models to recorded step missions (§9.3, issues 6, 16).
 
-``auv sysid LOG… --plane yaw|pitch --initial caribou_extended:A --out fitted.yaml
-[--name SETNAME] [--offset-deg X | --estimate-offset] [--window-s 10] [--after-s S]
-[--delay-s T | --estimate-delay] [--method lsq|nelder-mead] [--use-velocity] [--free …]
-[--fix NAME[=VALUE] …] [--prior-weight W] [--speeds 1.0 1.5 2.0] [--json] [--plot DIR]``
+``auv sysid LOG… [--plane yaw|pitch]`` with no other option does what a field engineer needs:
+it finds the steps (markers, loop flags, command sources or the deflection signals alone),
+takes each step and its closed-loop recovery while the record stays linear, estimates the
+rudder zero offset (unless ``--offset-deg`` or the vehicle file marks it measured), drives the
+model with the logged duct angle when there is one, differentiates the rate from the angle
+when the log has no rate, fits the DVL velocity along when it is logged and the model explains
+it, and prints one line of the defaults it applied, the report, and a last line that says
+whether the fit can be trusted (exit status 3 when not: unphysical, unstable where the data
+do not show it, or poles pinned worse than ±25 %). A PNG per plane (measured and fitted rate
+and the residual of every window) goes next to the first log (``--plot DIR``: there, with a
+Rerun recording; ``--no-plot``: none).
 
-Loads each log with :func:`bus.logs.load_log` (``.alog`` or ``.rrd``), hands the variables as
-plain arrays to :func:`vehicle.sysid.identify.identify`, prints the report (or one JSON object
-with ``--json``), writes the fitted set — and with ``--speeds`` one set per speed, named
-``NAME_1_0`` … — into a copy of the vehicle file (``--out``), and with ``--plot DIR`` a Rerun
-recording ``sysid_<plane>.rrd`` and, if matplotlib is installed, PNG figures. Progress goes to
-stderr. ``auv sysid --bench`` times a four-window fit on synthetic data instead.
-
-Other options: ``--free Izz`` unties the inertia from the initial acceleration,
-``--fix NAME=VALUE`` holds a coefficient at a value (e.g. the mass terms at known values),
-``--pitch-from-yaw`` seeds a pitch fit with the mirrored yaw plane of the initial set (fit yaw
-first, ``--out`` it, then ``--initial FILE:NAME --plane pitch --pitch-from-yaw``),
-``--initial-velocity fit`` fits each window's initial sway/heave velocity,
-``--input actual`` drives the model with the logged duct angle, ``--speed-law buildup`` carries
-sets with the full build-up instead of T9.3's rule. ``--after-s S`` also fits S seconds of the
-closed-loop recovery after each step (where most of the information on the poles is, see
-docs/sysid.md), ``--delay-s`` / ``--estimate-delay`` the input latency, ``--initial-state fit``
-each window's whole initial state. The report always gives the analytic linearisation's RMS
-rate error on the same windows at the fit's speed (JSON ``rms_analytic``).
+Overrides: ``--window T0:T1`` (repeatable) windows by hand, ``--window-s`` / ``--after-s`` the
+step and recovery lengths, ``--offset-deg X`` / ``--estimate-offset``, ``--input
+model|actual``, ``--use-velocity`` / ``--no-velocity``, ``--initial VEHICLE:SET``,
+``--delay-s T`` / ``--estimate-delay``, ``--method lsq|nelder-mead``, ``--free …`` (``--free
+Izz`` unties the inertia from the initial acceleration), ``--fix NAME[=VALUE] …``,
+``--prior-weight W``, ``--speeds 1.0 1.5 2.0`` (sets carried to other speeds, written with
+``--out`` as ``NAME_1_0`` …), ``--pitch-from-yaw``, ``--initial-velocity fit``,
+``--initial-state fit``, ``--speed-law buildup``, ``--json``. ``--out FILE`` writes the fitted
+set into a copy of the vehicle file (not when the fit is not trusted). Progress goes to stderr.
+``auv sysid --bench`` times a four-window fit on synthetic data instead.
 """
 
 from __future__ import annotations
@@ -51,15 +50,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--name", default="fit", help="name of the fitted set (default fit)")
     off = p.add_mutually_exclusive_group()
     off.add_argument("--offset-deg", type=float, default=None, metavar="X",
-                     help="deflection zero offset in degrees (yaw default: the vehicle "
-                          "file's rudder_zero_offset_deg; the field value was -6)")
-    off.add_argument("--estimate-offset", action="store_true",
-                     help="fit the deflection zero offset too")
-    p.add_argument("--window-s", type=float, default=10.0, metavar="S",
-                   help="seconds of each step to use (default 10)")
-    p.add_argument("--after-s", type=float, default=0.0, metavar="S",
-                   help="also use up to S seconds of the closed-loop recovery after each "
-                        "step's end, driven by the logged command (default 0: the step only)")
+                     help="hold the deflection zero offset at X degrees (the duct's true zero "
+                          "relative to the command; the field's rudder was -6). Default: "
+                          "estimated, unless the vehicle file marks it measured")
+    off.add_argument("--estimate-offset", action="store_true", default=None,
+                     help="fit the zero offset even where the vehicle file marks it measured")
+    p.add_argument("--window", action="append", default=[], metavar="T0:T1",
+                   help="a window by hand, seconds of log time (repeatable; replaces the "
+                        "step rules)")
+    p.add_argument("--window-s", type=float, default=None, metavar="S",
+                   help="seconds of each step to use (default: the whole step; its first "
+                        "10 s and the rest while the record stays linear)")
+    p.add_argument("--after-s", type=float, default=None, metavar="S",
+                   help="use up to S seconds of the closed-loop recovery after each step "
+                        "(0: the step only; default: up to 60 s while the record stays "
+                        "linear — speed, fin saturation, surface, roll)")
     lat = p.add_mutually_exclusive_group()
     lat.add_argument("--delay-s", type=float, default=0.0, metavar="T",
                      help="input latency: the duct angle reaches the plant T s after the "
@@ -70,8 +75,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="least squares with the Jacobian (default) or the thesis's simplex")
     p.add_argument("--max-iter", type=int, default=None, metavar="N",
                    help="iteration limit (lsq: evaluations, default 200; simplex: 3000)")
-    p.add_argument("--use-velocity", action="store_true",
-                   help="add the DVL body velocity (NAV_V / NAV_W) to the cost")
+    vel = p.add_mutually_exclusive_group()
+    vel.add_argument("--use-velocity", action="store_true", default=None,
+                     help="add the DVL body velocity (NAV_V / NAV_W) to the cost (default: "
+                          "when logged and the fitted model explains it)")
+    vel.add_argument("--no-velocity", dest="use_velocity", action="store_false",
+                     help="fit the rate alone")
     p.add_argument("--velocity-weight", type=float, default=None, metavar="W",
                    help="weight of the velocity error, deg/s per m/s (default: the ratio of "
                         "the rate and velocity noise levels seen in the data)")
@@ -100,13 +109,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="each window's whole initial state (velocity, rate, and pitch angle): "
                         "from the log (default) or fitted, the velocity and angle tied to the "
                         "logged ones by their standard errors")
-    p.add_argument("--input", choices=("model", "actual"), default="model",
-                   help="duct angle: actuator model of DESIRED_* (default) or logged ACTUAL_* "
-                        "(the offset is added to it too: if the log's ACTUAL_* already holds "
-                        "the true zero offset, as the simulator's does, give --offset-deg 0)")
+    p.add_argument("--input", choices=("auto", "model", "actual"), default="auto",
+                   help="duct angle: logged ACTUAL_* referred to the command's zero, or the "
+                        "actuator model of DESIRED_* (default auto: ACTUAL_* when logged)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="DIR", default=None,
-                   help="write sysid_<plane>.rrd and PNG figures into DIR")
+    plot = p.add_mutually_exclusive_group()
+    plot.add_argument("--plot", metavar="DIR", default=None,
+                      help="write sysid_<plane>.png, the fit's progress and a Rerun recording "
+                           "sysid_<plane>.rrd into DIR (default: the PNG next to the first "
+                           "log, with the text report)")
+    plot.add_argument("--no-plot", action="store_true", help="no figures")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--bench", action="store_true",
                    help="time a four-window fit on synthetic data and exit")
@@ -117,6 +129,21 @@ def _split_initial(text: str) -> tuple[str, str]:
     if not sep or not veh or not set_name:
         raise UsageError(f"--initial {text!r}: expected VEHICLE:SET, e.g. caribou_extended:A")
     return veh, set_name
+
+
+def _parse_windows(items: list[str]) -> tuple:
+    out = []
+    for item in items:
+        a, sep, b = item.partition(":")
+        try:
+            t0, t1 = float(a), float(b)
+        except ValueError:
+            raise UsageError(f"--window {item!r}: expected T0:T1 in seconds of log time, e.g. "
+                             "120:165") from None
+        if not sep or not t1 > t0:
+            raise UsageError(f"--window {item!r}: expected T0:T1 with T1 after T0")
+        out.append((t0, t1))
+    return tuple(out)
 
 
 def _parse_fix(items: list[str]) -> dict:
@@ -198,9 +225,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if not args.logs:
         raise UsageError("give at least one LOG (or --bench)")
-    if not args.window_s > 0:
+    if args.window_s is not None and not args.window_s > 0:
         raise UsageError(f"--window-s {args.window_s}: expected a positive number of seconds")
-    if not args.after_s >= 0:
+    if args.after_s is not None and not args.after_s >= 0:
         raise UsageError(f"--after-s {args.after_s}: expected zero or a positive number of "
                          "seconds")
     if not abs(args.delay_s) <= 0.05:
@@ -210,11 +237,13 @@ def run(args: argparse.Namespace) -> int:
     from apps.commands.vehicles import pick, resolve_vehicle
     from vehicle.sysid.identify import Options, SysidError, identify
     from vehicle.sysid.report import to_json, to_text
+    from vehicle.sysid.verdict import EXIT_UNTRUSTED
 
     veh_name, set_name = _split_initial(args.initial)
     veh = resolve_vehicle(veh_name)
     initial = pick(veh.linear_sets, set_name, "linear set", veh)
     opts = Options(plane=args.plane, window_s=args.window_s, after_s=args.after_s,
+                   windows=_parse_windows(args.window),
                    delay_s=args.delay_s, estimate_delay=args.estimate_delay, method=args.method,
                    max_iter=args.max_iter, use_velocity=args.use_velocity,
                    velocity_weight=args.velocity_weight, free=tuple(args.free),
@@ -230,21 +259,26 @@ def run(args: argparse.Namespace) -> int:
         ident = identify(logs, veh, initial, opts, progress=_Progress(args.quiet or False))
     except SysidError as exc:
         raise UsageError(str(exc)) from None
-    written = _write_sets(args, veh, ident) if args.out else []
-    plots = _figures(args, ident) if args.plot else []
+    trusted = ident.verdict.ok
+    written = _write_sets(args, veh, ident) if args.out and trusted else []
+    plots = _figures(args, ident) if not args.no_plot and (args.plot or not args.json) else []
     extra = {"vehicle": veh.name, "initial_set": set_name, "logs": list(args.logs),
              "out": args.out, "name": args.name, "written_sets": written,
              "plots": [str(p) for p in plots]}
+    status = 0 if trusted else EXIT_UNTRUSTED
     if args.json:
         print(json.dumps(to_json(ident, extra), default=_jsonable))
-        return 0
+        return status
     print(f"{veh.name}: {args.plane} plane from {len(logs)} log(s), initial set {set_name}")
     print(to_text(ident))
     for name in written:
         print(f"wrote set {name} to {args.out}")
+    if args.out and not trusted:
+        print(f"{args.out} not written: the fit is not trusted")
     for p in plots:
         print(f"wrote {p}")
-    return 0
+    print(ident.verdict.line(args.plane))
+    return status
 
 
 def _set_name(base: str, U: float) -> str:
@@ -270,14 +304,26 @@ def _write_sets(args, veh, ident) -> list[str]:
 
 
 def _figures(args, ident) -> list[Path]:
+    """``--plot DIR``: the PNGs and a Rerun recording there; by default the plane's PNG next
+    to the first log (nothing, and a note, without matplotlib or a writable folder)."""
     from vehicle.sysid.figures import write_png, write_rrd
 
-    out = Path(args.plot)
-    paths = [write_rrd(ident, out / f"sysid_{args.plane}.rrd")]
+    paths = []
+    if args.plot:
+        out = Path(args.plot)
+        paths.append(write_rrd(ident, out / f"sysid_{args.plane}.rrd"))
+    else:
+        out = Path(args.logs[0]).resolve().parent
     try:
-        paths += write_png(ident, out)
+        paths += write_png(ident, out, progress=bool(args.plot))
     except ImportError:
         if not args.quiet:
             print("matplotlib is not installed: no PNG figures (pip install "
                   "'caribou-autopilot[plot]')", file=sys.stderr)
+    except OSError as exc:
+        if args.plot:
+            raise UsageError(f"--plot {args.plot}: {exc}") from None
+        if not args.quiet:
+            print(f"no PNG next to the log ({exc}); --plot DIR writes it elsewhere",
+                  file=sys.stderr)
     return paths

@@ -1,9 +1,10 @@
 """Figures of an identification: PNGs (matplotlib) and a Rerun recording.
 
-For each accepted window the recorded rate, the initial model and the fitted model on one
-plot, with the modelled duct angle below (the thesis's Figs. 9.7–9.10), plus the fit's
-progress. Both libraries are imported only when called: matplotlib is optional
-(:func:`write_png` raises ``ImportError`` without it), rerun costs ≈0.75 s to import.
+One PNG per plane: for each accepted window the recorded rate, the initial model and the
+fitted model on one plot, the residual and the modelled duct angle below (the thesis's Figs.
+9.7–9.10), plus the fit's progress. Both libraries are imported only when called: matplotlib
+is optional (:func:`write_png` raises ``ImportError`` without it), rerun costs ≈0.75 s to
+import.
 """
 
 from __future__ import annotations
@@ -21,8 +22,15 @@ _RATE = {"yaw": "yaw rate NAV_YAW_RATE (deg/s)", "pitch": "pitch rate NAV_PITCH_
 _DEFL = {"yaw": "duct rudder (deg)", "pitch": "duct elevator (deg)"}
 
 
-def write_png(ident, outdir: str | Path) -> list[Path]:
-    """Write ``sysid_<plane>_windows.png`` and ``sysid_<plane>_progress.png`` into ``outdir``."""
+def write_png(ident, outdir: str | Path, progress: bool = True) -> list[Path]:
+    """Write ``sysid_<plane>.png`` (and, with ``progress``, ``sysid_<plane>_progress.png``)
+    into ``outdir``.
+
+    One figure per plane: for every accepted window the recorded rate, the initial and the
+    fitted model (a dotted line where the held step ends and the recovery begins), the
+    residual (recorded − fitted) below it against the rate noise, and the duct angle the
+    fitted model was driven with (zero offset included).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -35,34 +43,43 @@ def write_png(ident, outdir: str | Path) -> list[Path]:
     n = len(curves)
     cols = min(n, 2)
     rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(2 * rows, cols, figsize=(6.5 * cols, 4.2 * rows), squeeze=False,
-                             gridspec_kw={"height_ratios": [3, 1] * rows})
+    fig, axes = plt.subplots(3 * rows, cols, figsize=(6.5 * cols, 5.6 * rows), squeeze=False,
+                             gridspec_kw={"height_ratios": [3, 1.2, 1] * rows})
+    rms = ident.result.rms_windows_after
+    sigma = ident.rate_noise
     for k, c in enumerate(curves):
         r, col = divmod(k, cols)
-        ax, axd = axes[2 * r, col], axes[2 * r + 1, col]
+        ax, axr, axd = axes[3 * r, col], axes[3 * r + 1, col], axes[3 * r + 2, col]
         ax.plot(c["t"], c["recorded"], ".", ms=2.5, color="0.35", label="recorded")
-        ax.plot(c["t"], c["initial"], "--", color="tab:blue", label="initial model")
-        ax.plot(c["t"], c["fitted"], "-", color="tab:red", label="fitted model")
-        ax.set_title(c["label"], fontsize=10)
+        ax.plot(c["t"], c["initial"], "--", color="tab:blue", lw=1, label="initial model")
+        ax.plot(c["t"], c["fitted"], "-", color="tab:red", lw=1.2, label="fitted model")
+        ax.set_title(f"{c['label']}: RMS {rms[k]:.3f} deg/s", fontsize=10)
         ax.set_ylabel(_RATE[plane], fontsize=8)
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
+        axr.plot(c["t"], c["residual"], "-", color="tab:red", lw=0.8)
+        axr.axhspan(-sigma, sigma, color="0.85", zorder=0, label=f"±noise {sigma:.2g}")
+        axr.axhline(0.0, color="0.4", lw=0.6)
+        axr.set_ylabel("residual (deg/s)", fontsize=8)
+        axr.legend(fontsize=7, loc="upper right")
         axd.plot(c["t"], c["deflection_deg"], color="k", lw=1)
         axd.set_ylabel(_DEFL[plane], fontsize=8)
         axd.set_xlabel("time since the step (s)", fontsize=8)
-        axd.grid(alpha=0.3)
+        for a in (ax, axr, axd):
+            a.grid(alpha=0.3)
+            if c["step_end"] < c["t"][-1] - 1e-9:
+                a.axvline(c["step_end"], color="0.5", ls=":", lw=0.8)
     for k in range(n, rows * cols):
         r, col = divmod(k, cols)
-        axes[2 * r, col].axis("off")
-        axes[2 * r + 1, col].axis("off")
+        for j in range(3):
+            axes[3 * r + j, col].axis("off")
     res = ident.result
     fig.suptitle(f"{plane} plane: RMS rate error {ident.rms_before:.3f} → {res.rms_after:.3f} "
                  f"deg/s ({res.method})", fontsize=11)
     fig.tight_layout()
-    paths = [out / f"sysid_{plane}_windows.png"]
+    paths = [out / f"sysid_{plane}.png"]
     fig.savefig(paths[0], dpi=110)
     plt.close(fig)
-    if res.history:
+    if progress and res.history:
         h = np.asarray(res.history, dtype=float)
         fig, ax = plt.subplots(figsize=(6, 3.5))
         ax.semilogy(h[:, 1], h[:, 2], ".-")

@@ -2,7 +2,9 @@
 
 :func:`identify` strings the modules together the way §9.3 does it:
 
-1. step windows of every log (:mod:`~vehicle.sysid.windows`), screened;
+1. rates differentiated from the angles where a log has none (:mod:`~vehicle.sysid.derive`);
+   step windows of every log (:mod:`~vehicle.sysid.windows`), screened; each window's input
+   (the logged duct angle, else the actuator model of the command);
 2. the speed of the fit: the mean forward speed of the accepted windows (§9.3 held U at the
    measured 1.3 m/s), and the initial set carried there with the T9.3 speed law
    (:mod:`~vehicle.sysid.speeds`) unless told not to;
@@ -10,7 +12,13 @@
 4. the fit over all accepted windows (:mod:`~vehicle.sysid.fit`), the inertia following
    ``I − I_added = N_δ/α`` unless it is freed or fixed;
 5. standard errors, undeterminable directions, ±10 % sensitivity (:mod:`~vehicle.sysid.trust`);
-6. the fitted set, and the same carried to other speeds.
+6. the fitted set, and the same carried to other speeds;
+7. the verdict (:mod:`~vehicle.sysid.verdict`): physical, stable as the data show, poles
+   pinned to ±25 %.
+
+What was left to the tool (the zero offset, the windows, the input, the velocity) is chosen
+here from the vehicle file and the data (:mod:`~vehicle.sysid.options`), and
+:attr:`Identification.defaults` says, one phrase each, what was chosen.
 
 The result holds everything the report needs; nothing is printed here except through the
 ``progress`` callback.
@@ -29,24 +37,32 @@ from vehicle.sysid import model as pm
 from vehicle.sysid import speeds as sp
 from vehicle.sysid.accel import AccelSummary, initial_acceleration
 from vehicle.sysid.analytic import AnalyticComparison, compare_analytic
+from vehicle.sysid.collect import gather, input_phrase
 from vehicle.sysid.data import (
     PRE_S,
-    WindowData,
-    actual_departure,
-    common_period,
     mean_thrust,
     noise_level,
     noise_levels,
-    prepare_window,
     stack,
     velocity_weight,
 )
 from vehicle.sysid.fit import DELAY, OFFSET, FitResult, Problem, fit
-from vehicle.sysid.options import Options, SysidError, free_list, pitch_from_yaw
-from vehicle.sysid.signals import Signal
+from vehicle.sysid.options import (
+    Options,
+    SysidError,
+    free_list,
+    offset_choice,
+    pitch_from_yaw,
+    velocity_choice,
+    window_phrase,
+)
+from vehicle.sysid.signals import VELOCITY_VAR, Signal
 from vehicle.sysid.trust import Trust, assess, sensitivity, tf_stderr
-from vehicle.sysid.windows import find_windows, screen_windows
-from vehicle.sysid.windows import warnings as window_warnings
+from vehicle.sysid.verdict import Verdict, at_bounds, judge, pole_stderr
+
+#: A fit leaving more than this many times the rate noise is fitted again with the prior
+#: relative to its RMS.
+PRIOR_REFIT = 1.5
 
 __all__ = ["Options", "Identification", "identify", "free_list", "SysidError",
            "pitch_from_yaw"]
@@ -85,6 +101,10 @@ class Identification:
     velocity_weight: float
     rate_noise: float
     analytic: AnalyticComparison | None = None
+    defaults: list = dataclasses.field(default_factory=list)
+    derivations: dict = dataclasses.field(default_factory=dict)
+    verdict: Verdict | None = None
+    use_velocity: bool = False
 
 def _plane_dict(lin, plane: str) -> dict:
     p = getattr(lin, plane)
@@ -120,6 +140,67 @@ def _angle_noise(good) -> float:
     return math.radians(level if math.isfinite(level) and level > 0 else 0.1)
 
 
+@dataclass
+class _Run:
+    """One fit of the plane (what :func:`_fit` returns)."""
+
+    free: tuple
+    tied: bool
+    base: dict
+    offset0: float
+    delay0: float
+    accel: AccelSummary | None
+    problem: Problem
+    result: FitResult
+    vweight: float
+    use_velocity: bool
+
+
+def _fit(o: Options, data, st, init, U, mass, estimate_offset, offset0, use_velocity,
+         rate_sigma, vel_sigma, good, h, say, prior_level: float | None = None) -> _Run:
+    plane = o.plane
+    free, tied = free_list(plane, o.free, tuple(o.fix), estimate_offset, o.estimate_delay)
+    base = _plane_dict(init, plane)
+    for name, value in o.fix.items():
+        if value is not None and name not in (OFFSET, DELAY):
+            base[name] = float(value)
+    delay0 = float(o.delay_s)
+    if DELAY in o.fix and o.fix[DELAY] is not None:
+        delay0 = float(o.fix[DELAY])
+    if abs(delay0) > 0.05:
+        raise SysidError(f"a latency of {delay0:g} s is outside ±0.05 s (the input shift is "
+                         "modelled to second order)")
+    vweight = o.velocity_weight if o.velocity_weight is not None else velocity_weight(data)
+    # the initial velocity is a line fitted to PRE_S seconds before the step: its standard
+    # error at the end of the line is about 2σ/√n
+    x0_sigma = None
+    line = 2.0 / math.sqrt(PRE_S / h + 1.0)
+    if vel_sigma is not None and vel_sigma > 0:
+        x0_sigma = line * vel_sigma
+    free_x0 = o.fit_initial_velocity
+    if o.fit_initial_state:
+        free_x0 = "all"
+        x0_sigma = [x0_sigma, None] + ([line * _angle_noise(good)] if plane == "pitch" else [])
+    accel = alpha = None
+    if tied:
+        say("accel", {})
+        accel = initial_acceleration(plane, data, base, U, mass, offset=offset0,
+                                     use_velocity=use_velocity,
+                                     estimate_offset=OFFSET in free, velocity_weight=vweight,
+                                     free_x0=free_x0, x0_sigma=x0_sigma,
+                                     rate_sigma=rate_sigma, delay=delay0,
+                                     estimate_delay=DELAY in free)
+        alpha = accel.alpha
+    prob = Problem(plane, st, base, free, U, mass, offset=offset0, tie_alpha=alpha,
+                   use_velocity=use_velocity, velocity_weight=vweight,
+                   prior_weight=o.prior_weight * (prior_level or rate_sigma), free_x0=free_x0,
+                   x0_sigma=x0_sigma, rate_sigma=rate_sigma, delay=delay0)
+    res = fit(prob, o.method, o.max_iter,
+              progress=lambda it, nfev, rms: say("fit", {"iteration": it, "nfev": nfev,
+                                                          "rms": rms}))
+    return _Run(free, tied, base, offset0, delay0, accel, prob, res, vweight, use_velocity)
+
+
 def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
              options: Options | None = None, progress=None) -> Identification:
     """Identify one plane from recorded step missions.
@@ -152,37 +233,17 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
     if plane not in pm.PLANE_PARAMS:
         raise SysidError(f"unknown plane {plane!r}; expected yaw or pitch")
     say = progress or (lambda stage, info: None)
-    windows, owners = [], []
-    for label, signals in logs:
-        ws = screen_windows(signals, find_windows(signals, plane, o.window_s, label,
-                                                 o.after_s), o.window_s,
-                            o.limits)
-        windows.extend(ws)
-        owners.extend([signals] * len(ws))
-    say("windows", {"windows": windows})
-    good = [(w, s) for w, s in zip(windows, owners, strict=True) if w.accepted]
-    if not good:
-        found = "no step windows were found" if not windows else \
-            "every window was rejected: " + "; ".join(f"{w.label}: {w.rejected}"
-                                                      for w in windows)
-        raise SysidError(f"nothing to identify the {plane} plane from ({found})")
-    h = common_period([s for _, s in good], [w for w, _ in good])
-    data: list[WindowData] = []
-    warnings: list[str] = []
-    for w, s in good:
-        try:
-            d = prepare_window(s, w, vehicle.actuator, h, input=o.input)
-        except (KeyError, ValueError) as exc:
-            raise SysidError(f"{w.label}: cannot prepare the window ({exc})") from None
-        data.append(d)
-        notes = window_warnings(s, w, o.limits)
-        if o.input == "model":
-            notes.append(actual_departure(s, d, plane))
-        warnings.extend(f"{w.label}: {n}" for n in notes if n)
+    windows, good, data, h, warnings, derivations = gather(logs, vehicle, o, say)
     st = stack(data, h)
-    if o.use_velocity and st.velocity is None:
-        raise SysidError(f"--use-velocity: {('NAV_V' if plane == 'yaw' else 'NAV_W')} is "
-                         "missing from a window")
+    defaults = []
+    estimate_offset, offset0, phrase = offset_choice(o, vehicle)
+    use_velocity, vphrase = velocity_choice(o, data)
+    defaults += [p for p in (phrase, window_phrase(o), input_phrase(o, data)) if p]
+    for label_d in derivations.get(plane, {}).values():
+        defaults.append(f"rate: {label_d.describe()}")
+        break
+    if use_velocity and st.velocity is None:
+        raise SysidError(f"--use-velocity: {VELOCITY_VAR[plane]} is missing from a window")
     speeds_seen = [d.speed for d in data if math.isfinite(d.speed)]
     if o.fit_speed is not None:
         U = float(o.fit_speed)
@@ -198,65 +259,49 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
     init = sp.carry(initial_set, vehicle, U, o.speed_law, initial_set.thrust_pct) if carried \
         else dataclasses.replace(initial_set, U=U)
     mass = vehicle.linear_mass
-    free, tied = free_list(plane, o.free, tuple(o.fix), o.estimate_offset, o.estimate_delay)
-    base = _plane_dict(init, plane)
-    offset_fix = None
-    for name, value in o.fix.items():
-        if value is None:
-            continue
-        if name == OFFSET:
-            offset_fix = math.radians(value)
-        elif name != DELAY:
-            base[name] = float(value)
-    if offset_fix is not None:
-        offset0 = offset_fix
-    elif o.offset_deg is not None:
-        offset0 = math.radians(o.offset_deg)
-    else:
-        offset0 = math.radians(vehicle.actuator.rudder_zero_offset_deg) if plane == "yaw" \
-            else 0.0
-    delay0 = float(o.delay_s)
-    if DELAY in o.fix and o.fix[DELAY] is not None:
-        delay0 = float(o.fix[DELAY])
-    if abs(delay0) > 0.05:
-        raise SysidError(f"a latency of {delay0:g} s is outside ±0.05 s (the input shift is "
-                         "modelled to second order)")
-    vweight = o.velocity_weight if o.velocity_weight is not None else velocity_weight(data)
     rate_sigma, vel_sigma = noise_levels(data)
     if not (math.isfinite(rate_sigma) and rate_sigma > 0):
         rate_sigma = 0.1
-    # the initial velocity is a line fitted to PRE_S seconds before the step: its standard
-    # error at the end of the line is about 2σ/√n
-    x0_sigma = None
-    line = 2.0 / math.sqrt(PRE_S / h + 1.0)
-    if vel_sigma is not None and vel_sigma > 0:
-        x0_sigma = line * vel_sigma
-    free_x0 = o.fit_initial_velocity
-    if o.fit_initial_state:
-        free_x0 = "all"
-        x0_sigma = [x0_sigma, None] + ([line * _angle_noise(good)] if plane == "pitch" else [])
-    accel = None
-    alpha = None
-    if tied:
-        say("accel", {})
-        accel = initial_acceleration(plane, data, base, U, mass, offset=offset0,
-                                     use_velocity=o.use_velocity,
-                                     estimate_offset=OFFSET in free, velocity_weight=vweight,
-                                     free_x0=free_x0, x0_sigma=x0_sigma,
-                                     rate_sigma=rate_sigma, delay=delay0,
-                                     estimate_delay=DELAY in free)
-        alpha = accel.alpha
-    prob = Problem(plane, st, base, free, U, mass, offset=offset0, tie_alpha=alpha,
-                   use_velocity=o.use_velocity, velocity_weight=vweight,
-                   prior_weight=o.prior_weight * rate_sigma, free_x0=free_x0,
-                   x0_sigma=x0_sigma, rate_sigma=rate_sigma, delay=delay0)
-    res = fit(prob, o.method, o.max_iter,
-              progress=lambda it, nfev, rms: say("fit", {"iteration": it, "nfev": nfev,
-                                                          "rms": rms}))
+    run = _fit(o, data, st, init, U, mass, estimate_offset, offset0, use_velocity,
+               rate_sigma, vel_sigma, good, h, say)
+    if o.use_velocity is None and use_velocity:
+        v_rms = run.problem.velocity_rms(run.result.x)
+        if vel_sigma and v_rms is not None and v_rms > 2.0 * vel_sigma:
+            warnings.append(f"the fit with the DVL velocity leaves {v_rms:.3g} m/s RMS on "
+                            f"{VELOCITY_VAR[plane]} against its noise of {vel_sigma:.2g} m/s: "
+                            "the plane model does not explain it (a lever arm, a "
+                            "misalignment, a nonlinear record); fitted from the rate alone")
+            vphrase = f"rate only ({VELOCITY_VAR[plane]} does not follow the model)"
+            use_velocity = False
+            run = _fit(o, data, st, init, U, mass, estimate_offset, offset0, False,
+                       rate_sigma, vel_sigma, good, h, say)
+    level = run.result.rms_after
+    if level > PRIOR_REFIT * rate_sigma and o.prior_weight > 0:
+        # the prior holds what the data cannot see as firmly as the data hold the rest: on a
+        # record the model leaves at ten times the noise, a prior scaled to the noise let the
+        # mismatch drag the moment equation to I = 5 % of the start (the responses unchanged)
+        warnings.append(f"the model leaves {level:.3g} deg/s RMS, {level / rate_sigma:.1f}× "
+                        "the noise: the prior is taken relative to that RMS rather than the "
+                        "noise, so that what the data cannot see stays at the initial model")
+        run = _fit(o, data, st, init, U, mass, estimate_offset, offset0, use_velocity,
+                   rate_sigma, vel_sigma, good, h, say, prior_level=level)
+    if vphrase:
+        defaults.append(vphrase)
+    return _finish(o, vehicle, windows, warnings, data, U, init, carried, initial_set, run,
+                   mass, good, rate_sigma, defaults, derivations, say)
+
+
+def _finish(o, vehicle, windows, warnings, data, U, init, carried, initial_set, run, mass,
+            good, rate_sigma, defaults, derivations, say) -> Identification:
+    """Trust, sensitivity, the fitted set, the warnings and the verdict of a fit."""
+    plane = o.plane
+    prob, res, accel = run.problem, run.result, run.accel
+    st = prob.data
     # The initial model as it stands (its own inertia, no tie) for the "before" figures.
     init_params = _plane_dict(init, plane)
-    before = Problem(plane, st, init_params, (), U, mass, offset=offset0,
-                     use_velocity=o.use_velocity, velocity_weight=vweight, delay=delay0)
+    before = Problem(plane, st, init_params, (), U, mass, offset=run.offset0,
+                     use_velocity=run.use_velocity, velocity_weight=run.vweight,
+                     delay=run.delay0)
     rms0, rmsw0 = before.rms(np.zeros(0))
     trust = assess(prob, res.x)
     sens = sensitivity(prob, res.params, res.offset, x0=res.x0, delay=res.delay)
@@ -273,7 +318,8 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
     rel_se = np.hypot(pz_se[:n_roots], pz_se[n_roots:])[live] / np.abs(roots[live])
     if rel_se.size and float(np.max(rel_se)) > 0.05:
         more = ("; the closed-loop recovery after each step (--after-s 20 or more) carries "
-                "most of what the logs hold on the poles" if o.after_s <= 0 else
+                "most of what the logs hold on the poles" if not o.after_s and not any(
+                    w.t_end for w in st.windows) else
                 "; longer recoveries or more steps would pin them better")
         warnings.append(f"these data pin the poles and zeros only to ±"
                         f"{100 * float(np.max(rel_se)):.0f} % (1σ, from the sensitivity of the "
@@ -293,15 +339,22 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
                                     thrust_pct=mean_thrust(good, None))
     except (AttributeError, KeyError, ValueError):
         analytic = None  # a vehicle file without the nonlinear coefficients
+    n_poles = len(summary_fit.tf.poles())
+    longest = max(float(w.end - w.t0) for w in st.windows)
+    verdict = judge(plane, res.params, mass, roots[:n_poles], pole_stderr(
+        {"real": pz_se[:n_roots], "imag": pz_se[n_roots:]}, n_poles), longest,
+        at_bounds=at_bounds(prob, res.x, res.params))
     say("done", {"rms": res.rms_after})
     return Identification(
         options=o, windows=windows, warnings=warnings, data=data, U=U,
         initial_set=init, initial_carried=carried, initial_source_U=float(initial_set.U),
-        base=base, offset0=offset0, free=free,
-        tied=tied, accel=accel, problem=prob, result=res, trust=trust, sensitivity=sens,
+        base=run.base, offset0=run.offset0, free=run.free,
+        tied=run.tied, accel=accel, problem=prob, result=res, trust=trust, sensitivity=sens,
         fitted_set=fitted, speed_sets=speed_sets, rms_before=rms0, rms_windows_before=rmsw0,
         velocity_rms_before=before.velocity_rms(np.zeros(0)),
         velocity_rms_after=prob.velocity_rms(res.x), summary_initial=summary_init,
         summary_fitted=summary_fit,
         tf_poles_zeros_stderr={"real": pz_se[:n_roots], "imag": pz_se[n_roots:]},
-        velocity_weight=vweight, rate_noise=rate_sigma, analytic=analytic)
+        velocity_weight=run.vweight, rate_noise=rate_sigma, analytic=analytic,
+        defaults=defaults, derivations=derivations, verdict=verdict,
+        use_velocity=run.use_velocity)

@@ -1,20 +1,28 @@
-"""Options of an identification, the free list and the pitch seed (see :mod:`.identify`).
+"""Options of an identification, the defaults chosen from the data, the free list, the pitch seed.
 
-:class:`Options` holds the command line's choices; :func:`free_list` turns ``--free`` /
-``--fix`` / ``--estimate-offset`` / ``--estimate-delay`` into the unknowns of the fit;
-:func:`pitch_from_yaw` mirrors a yaw plane onto the pitch plane (§9.3's seed).
+:class:`Options` holds the command line's choices; a None (or ``"auto"``) is left to the tool,
+and :func:`offset_choice`, :func:`input_choice` and :func:`velocity_choice` make those choices
+from the vehicle file and the logs, each with the phrase the report's "defaults" line gives.
+:func:`free_list` turns ``--free`` / ``--fix`` / the offset and ``--estimate-delay`` into the
+unknowns of the fit; :func:`pitch_from_yaw` mirrors a yaw plane onto the pitch plane (§9.3's
+seed).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 from vehicle.sysid import model as pm
+from vehicle.sysid.derive import DEFAULT_HALF_WIDTH_S
+from vehicle.sysid.extent import AUTO_AFTER_S, LinearRange
 from vehicle.sysid.fit import DEFAULT_FREE, DELAY, INPUT_PARAMS, OFFSET
+from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR, VELOCITY_VAR
 from vehicle.sysid.windows import ScreenLimits
 
-__all__ = ["SysidError", "Options", "free_list", "pitch_from_yaw"]
+__all__ = ["SysidError", "Options", "free_list", "pitch_from_yaw", "offset_choice",
+           "input_choice", "velocity_choice", "window_phrase"]
 
 
 class SysidError(ValueError):
@@ -27,15 +35,20 @@ class Options:
     Attributes
     ----------
     plane : {"yaw", "pitch"}
-    window_s : float
-        Seconds of each step used.
-    after_s : float
+    window_s : float or None
+        Seconds of each step used; None: the whole step (its first 10 s at least, the rest
+        while the record stays in the linear range).
+    after_s : float or None
         Seconds of the closed-loop recovery after each step's end also used (0: none; see
-        :func:`vehicle.sysid.windows.find_windows`).
+        :func:`vehicle.sysid.windows.find_windows`); None: up to 60 s while the record stays
+        in the linear range (:mod:`vehicle.sysid.extent`).
+    windows : tuple of (float, float)
+        Windows given by hand (``--window T0:T1``, s); they replace the step rules.
     method : {"lsq", "nelder-mead"}
     max_iter : int or None
-    use_velocity : bool
-        Add the DVL body velocity to the cost.
+    use_velocity : bool or None
+        Add the DVL body velocity to the cost; None: when every window has it, and only if
+        the fitted model then explains it (RMS within twice its noise; else the rate alone).
     velocity_weight : float or None
         deg/s per m/s; None: the ratio of the rate and velocity noise levels in the data
         (:func:`vehicle.sysid.data.velocity_weight`).
@@ -44,8 +57,12 @@ class Options:
     fix : dict of str to float or None
         Removed from the free list; a value (SI, offset in deg) replaces the initial one.
     offset_deg : float or None
-        Deflection zero offset (deg); None: the vehicle file's rudder zero offset (yaw) or 0.
-    estimate_offset : bool
+        Deflection zero offset held at this (deg): the duct's true zero relative to the
+        command.
+    estimate_offset : bool or None
+        True: fit the offset; False: hold it at ``offset_deg`` or else the vehicle file's
+        rudder zero offset (yaw) or 0; None: fit it unless ``offset_deg`` is given or the
+        vehicle file marks the rudder's offset measured (``rudder_zero_offset_measured``).
     delay_s : float
         Input latency (s): the duct angle reaches the plant this much later than the log's
         command times say (negative: earlier).
@@ -57,7 +74,14 @@ class Options:
         rate error (0: none). Relative to the noise so that it weighs the same against the
         data whatever their quality; 0.3 leaves every direction the data can see where they
         put it (the transfer function moves < 0.5 %) and holds the ones they cannot.
-    input : {"model", "actual"}
+    input : {"auto", "model", "actual"}
+        Duct angle from the logged ``ACTUAL_*`` ("actual"), or the actuator model of the
+        command ("model"); "auto": the logged angle when the window has it.
+    rate_half_width_s : float
+        Half-width (s) of the derivative when a rate is differentiated from an angle
+        (:mod:`vehicle.sysid.derive`).
+    linear : LinearRange
+        Limits of the linear range for the default windows.
     fit_speed : float or None
         U of the fit (m/s); None: mean measured forward speed.
     carry_initial : bool
@@ -83,20 +107,21 @@ class Options:
     """
 
     plane: str = "yaw"
-    window_s: float = 10.0
-    after_s: float = 0.0
+    window_s: float | None = None
+    after_s: float | None = None
+    windows: tuple = ()
     method: str = "lsq"
     max_iter: int | None = None
-    use_velocity: bool = False
+    use_velocity: bool | None = None
     velocity_weight: float | None = None
     free: tuple = ()
     fix: dict = field(default_factory=dict)
     offset_deg: float | None = None
-    estimate_offset: bool = False
+    estimate_offset: bool | None = None
     delay_s: float = 0.0
     estimate_delay: bool = False
     prior_weight: float = 0.3
-    input: str = "model"
+    input: str = "auto"
     fit_speed: float | None = None
     carry_initial: bool = True
     speed_law: str = "thesis"
@@ -105,6 +130,8 @@ class Options:
     fit_initial_state: bool = False
     pitch_from_yaw: bool = False
     limits: ScreenLimits = ScreenLimits()
+    rate_half_width_s: float = DEFAULT_HALF_WIDTH_S
+    linear: LinearRange = LinearRange()
 
 
 def free_list(plane: str, free=(), fix=(), estimate_offset: bool = False,
@@ -160,3 +187,67 @@ def pitch_from_yaw(lin):
     pitch = dataclasses.replace(lin.pitch, Zw=y.Yv, Mw=-y.Nv, Zq=-y.Yr, Mq=y.Nr, Zde=-y.Ydr,
                                 Mde=y.Ndr, Zwdot=y.Yvdot, Iyy=y.Izz, Mqdot=y.Nrdot)
     return dataclasses.replace(lin, pitch=pitch)
+
+
+def offset_choice(o: Options, vehicle) -> tuple[bool, float, str]:
+    """Whether to fit the zero offset, its start (rad) and, when that was a default, why.
+
+    ``--fix offset[=X]`` and ``--offset-deg X`` hold it; ``--estimate-offset`` fits it;
+    otherwise it is fitted unless the vehicle file marks the rudder's offset measured.
+    """
+    act = vehicle.actuator
+    start = math.radians(act.rudder_zero_offset_deg) if o.plane == "yaw" else 0.0
+    if OFFSET in o.fix:
+        value = o.fix[OFFSET]
+        return False, (start if value is None else math.radians(value)), ""
+    if o.offset_deg is not None:
+        return False, math.radians(o.offset_deg), ""
+    if o.estimate_offset is not None:
+        return bool(o.estimate_offset), start, ""
+    if o.plane == "yaw" and getattr(act, "rudder_zero_offset_measured", False):
+        return False, start, (f"zero offset held at the vehicle file's measured "
+                              f"{act.rudder_zero_offset_deg:+g}° (--estimate-offset fits it)")
+    return True, start, ("zero offset estimated (--offset-deg X holds it; the vehicle file "
+                         "does not mark it measured)")
+
+
+def input_choice(o: Options, plane: str, signals: dict, t0: float, t1: float) -> str:
+    """"model" or "actual" for a window [t0, t1] of a log (``o.input`` unless "auto")."""
+    if o.input != "auto":
+        return o.input
+    act = signals.get(ACTUAL_VAR[plane])
+    cmd = signals.get(DESIRED_VAR[plane])
+    if act is not None and len(act) and act.times[0] <= t0 - 1.0 and act.times[-1] >= t1:
+        return "actual"
+    if cmd is None or len(cmd) == 0:
+        return "actual"
+    return "model"
+
+
+def velocity_choice(o: Options, data) -> tuple[bool, str]:
+    """Whether the fit uses the DVL velocity, and the default's phrase."""
+    if o.use_velocity is not None:
+        return bool(o.use_velocity), ""
+    have = all(d.velocity is not None for d in data)
+    name = VELOCITY_VAR[o.plane]
+    if have:
+        return True, f"DVL velocity {name} fitted with the rate (--no-velocity: the rate alone)"
+    return False, f"rate only ({name} is not logged in every window)"
+
+
+def window_phrase(o: Options) -> str:
+    """The default windows' phrase ('' when the user chose them)."""
+    if o.windows:
+        return ""
+    parts = []
+    if o.window_s is None:
+        parts.append("whole steps")
+    if o.after_s is None:
+        lim = o.linear
+        parts.append(f"up to {AUTO_AFTER_S:g} s of recovery while the record stays linear "
+                     f"(speed within {100 * lim.speed_fraction:g} %, fin off its limit "
+                     f"< {lim.saturated_s:g} s, deeper than {lim.min_depth_m:g} m, roll < "
+                     f"{lim.max_roll_deg:g}°)")
+    if not parts:
+        return ""
+    return "windows: " + " and ".join(parts) + " (--window-s, --after-s, --window T0:T1)"

@@ -8,7 +8,11 @@ linearize``), ``stderr`` (same keys, None where the data cannot determine the pa
 / ``rms_after`` (deg/s: ``overall`` and ``windows``), ``unidentifiable`` (list of directions),
 ``windows`` (every window found, with ``accepted`` / ``rejected``), ``accel`` (T9.1/T9.2),
 ``sensitivity`` (T9.6), ``singular_values``, ``identifiability`` (plain statement),
-``fit`` (method, evaluations, seconds, message), ``speeds`` (carried sets).
+``fit`` (method, evaluations, seconds, message), ``speeds`` (carried sets), ``defaults`` (what
+the tool chose, one phrase each), ``inputs`` (per accepted window: ``model`` or ``actual`` and
+the readback offset taken off a logged angle), ``rates_derived`` (rates differentiated from
+angles), ``use_velocity``, ``verdict`` (``ok``, ``problems``, ``line``: see
+:mod:`vehicle.sysid.verdict`).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import numpy as np
 from vehicle.linear.tf import format_poly
 from vehicle.sysid import model as pm
 from vehicle.sysid.fit import DELAY, OFFSET, Problem, is_input, is_nuisance
+from vehicle.sysid.signals import ACTUAL_VAR
 
 __all__ = ["to_json", "to_text", "identifiability_statement", "window_curves", "SYMBOL"]
 
@@ -137,6 +142,15 @@ def to_json(ident, extra: dict | None = None) -> dict:
                 "prior_weight": o.prior_weight, "prior_weight_dps": ident.problem.prior_weight,
                 "use_velocity": o.use_velocity,
                 "velocity_weight": ident.velocity_weight},
+        "defaults": list(ident.defaults),
+        "inputs": [{"window": d.window.label, "input": d.input,
+                    "readback_deg": _num(d.readback_deg)} for d in ident.data],
+        "rates_derived": {p: {k: {"rate": v.rate_var, "from": v.angle_var,
+                                  "half_width": v.half_width, "noise_dps": v.noise}
+                              for k, v in per.items()} for p, per in ident.derivations.items()},
+        "use_velocity": ident.use_velocity,
+        "verdict": ({**ident.verdict.as_dict(), "line": ident.verdict.line(plane)}
+                    if ident.verdict is not None else None),
         "speeds": {f"{u:g}": {"U": s.U, "thrust_pct": s.thrust_pct,
                               "yaw": {k: getattr(s.yaw, k) for k in pm.PLANE_PARAMS["yaw"]},
                               "pitch": {k: getattr(s.pitch, k)
@@ -180,17 +194,35 @@ def to_text(ident) -> str:
     res, tr = ident.result, ident.trust
     lines = []
     acc_n = sum(w.accepted for w in ident.windows)
-    after = f" and up to {o.after_s:g} s of the recovery" if o.after_s > 0 else ""
+    if o.windows:
+        how = "windows given by hand"
+    elif o.window_s is None:
+        how = "whole steps"
+    else:
+        how = f"first {o.window_s:g} s of each step"
+    if o.after_s is None and not o.windows:
+        how += " and their recovery while the record stays linear"
+    elif o.after_s:
+        how += f" and up to {o.after_s:g} s of the recovery"
     lines.append(f"{plane} plane: {acc_n} of {len(ident.windows)} windows accepted "
-                 f"(first {o.window_s:g} s of each step{after}); U = {ident.U:.2f} m/s, "
-                 f"sample period {ident.problem.data.h:.3f} s")
+                 f"({how}); U = {ident.U:.2f} m/s, sample period {ident.problem.data.h:.3f} s")
+    if ident.defaults:
+        lines.append("defaults: " + "; ".join(ident.defaults))
     lines.append("")
-    lines.append("windows:")
+    lines.append("windows (rule that found each: marker, flag, source, signal, hand):")
+    inputs = {d.window: d for d in ident.data}
     for w in ident.windows:
         state = "ok" if w.accepted else f"REJECTED: {w.rejected}"
         span = f"{w.t0:.1f}–{w.t1:.1f} s" if w.t_end is None else \
             f"{w.t0:.1f}–{w.t1:.1f}(–{w.t_end:.1f}) s"
-        lines.append(f"  {w.label:<28s} {span:>15s}  [{w.origin}]  {state}")
+        lines.append(f"  {w.label:<28s} {span:>21s}  [{w.origin}]  {state}")
+        extra = [w.note] if w.note else []
+        d = inputs.get(w)
+        if d is not None and d.input == "actual" and d.readback_deg is not None:
+            extra.append(f"input {ACTUAL_VAR[plane]}, which reads {d.readback_deg:+.2f}° off "
+                         "the actuator model of the command")
+        if extra:
+            lines.append("      " + "; ".join(extra))
     for wmsg in ident.warnings:
         lines.append(f"  warning: {wmsg}")
     lines.append(f"  rate noise seen in the data: {ident.rate_noise:.3g} deg/s")
@@ -223,7 +255,8 @@ def to_text(ident) -> str:
     lines.append("")
     tie = f"; {pm.INERTIA[plane]} follows {pm.CONTROL[plane]}" if ident.tied else ""
     lines.append(f"fit: {res.method}, free {', '.join(ident.free)}{tie}; prior weight "
-                 f"{o.prior_weight:g} × noise = {ident.problem.prior_weight:.3g} deg/s"
+                 f"{o.prior_weight:g} × max(noise, RMS left) = "
+                 f"{ident.problem.prior_weight:.3g} deg/s"
                  + (f"; with DVL velocity, weight {ident.velocity_weight:.3g} deg/s per m/s"
                     if o.use_velocity else ""))
     lines.append(f"  RMS rate error {ident.rms_before:.4f} → {res.rms_after:.4f} deg/s "
@@ -314,8 +347,9 @@ def to_text(ident) -> str:
 
 
 def window_curves(ident) -> list[dict]:
-    """Per accepted window: time (s), recorded rate, initial and fitted model rate (deg/s), and
-    the modelled duct angle with the fitted zero offset (deg)."""
+    """Per accepted window: time (s), recorded rate, initial and fitted model rate, their
+    residual (recorded − fitted, NaN where the fit gives a sample no weight) in deg/s, and the
+    modelled duct angle with the fitted zero offset (deg)."""
     init = {k: float(getattr(getattr(ident.initial_set, ident.options.plane), k))
             for k in pm.PLANE_PARAMS[ident.options.plane]}
     p0 = Problem(ident.options.plane, ident.problem.data, init, (), ident.U,
@@ -324,11 +358,12 @@ def window_curves(ident) -> list[dict]:
     r1, _ = ident.problem.simulate(ident.result.x[None, :])
     st = ident.problem.data
     out = []
-    for i, w in enumerate(st.windows):
-        n = int(st.mask[i].sum())
+    for i, (w, d) in enumerate(zip(st.windows, ident.data, strict=True)):
+        n = len(d.t)
+        resid = np.where(st.mask[i, :n], st.rate[i, :n] - r1[0, i, :n], np.nan)
         out.append({"label": w.label, "t": st.t[:n], "recorded": st.rate[i, :n],
-                    "initial": r0[0, i, :n], "fitted": r1[0, i, :n],
+                    "initial": r0[0, i, :n], "fitted": r1[0, i, :n], "residual": resid,
+                    "step_end": w.t1 - w.t0,
                     # the duct angle the fitted model was driven with: zero offset included
                     "deflection_deg": np.degrees(st.deflection[i, :n] + ident.result.offset)})
     return out
-
