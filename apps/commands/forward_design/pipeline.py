@@ -84,6 +84,10 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
             ident = identify([(mission, signals(logs[mission]))], veh, seed, opts)
         except SysidError as exc:
             raise PipelineError(f"{plane} fit: {exc}") from None
+        if ident.verdict is not None and not ident.verdict.ok:  # not trusted: no tuning on it
+            _write_json(out / f"fit_{plane}.json", to_json(ident))
+            raise PipelineError(f"{plane} fit: {ident.verdict.line(plane)}; stopped before "
+                                f"tuning (the fit's report: {out / f'fit_{plane}.json'})")
         fitted = ident.fitted_set
         notes = list(ident.warnings)
         other = 10.0 if window < 7.5 else 5.0
