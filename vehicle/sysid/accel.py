@@ -126,6 +126,9 @@ ALPHA_FREE = {"yaw": ("Yv", "Nv", "Yr", "Nr", "Ydr", "Ndr"),
 #: cannot see (α does not depend on them); at 0.3 × noise, as the main fit, it biased α by
 #: 0.7 % on a stiff plane and the tied fit's fast pole by 2 %.
 _ALPHA_PRIOR = 0.01
+#: Evaluations of an α fit: with so weak a prior the fit wanders along the directions the rate
+#: cannot see long after α has settled (to 1e-4 by 30 evaluations on the missions' records).
+ALPHA_MAX_NFEV = 60
 
 
 def _alpha_fit(plane: str, data: list[WindowData], base: dict, U: float, mass, offset: float,
@@ -140,7 +143,7 @@ def _alpha_fit(plane: str, data: list[WindowData], base: dict, U: float, mass, o
                    velocity_weight=weight, prior_weight=_ALPHA_PRIOR * rate_sigma,
                    free_x0=free_x0,
                    x0_sigma=x0_sigma, rate_sigma=rate_sigma, delay=delay)
-    res = fit(prob, "lsq")
+    res = fit(prob, "lsq", max_iter=ALPHA_MAX_NFEV)
     alpha = model_alpha(plane, res.params, U, mass)
     cov, _ = covariance(prob, res.x)
     grad = np.empty(len(prob.free))

@@ -4,8 +4,9 @@
 mission (T9.3 C1_3 truth, −6° rudder offset, 0.1 deg/s rate noise, four 10 s steps sampled at
 10 Hz) is identified from set A; printed: one residual evaluation, one Jacobian, the fit
 (least squares and Nelder–Mead), and the whole :func:`vehicle.sysid.identify.identify`
-(windows, initial acceleration, fit, standard errors, sensitivity), also with 30 s of the
-closed-loop recovery after each step and the latency fitted. The mission itself is simulated
+(windows, initial acceleration, fit, standard errors, sensitivity) with the thesis's 10 s
+windows, also with 30 s of the closed-loop recovery after each step and the latency fitted,
+and with no options at all (the defaults of issue 16). The mission itself is simulated
 once, outside the timings.
 """
 
@@ -62,9 +63,11 @@ def run_bench(say=print, repeat: int = 3) -> dict:
 
     out["fit_lsq_s"] = _best(lambda: do_fit("lsq"), repeat)
     out["fit_nelder_mead_s"] = _best(lambda: do_fit("nelder-mead"), 1)
-    opts = Options(plane="yaw", offset_deg=-6.0)
+    thesis = dict(plane="yaw", offset_deg=-6.0, window_s=10.0, after_s=0.0, input="model",
+                  use_velocity=False)
+    opts = Options(**thesis)
     out["identify_s"] = _best(lambda: identify([("synthetic", sig)], veh, start, opts), repeat)
-    rec = Options(plane="yaw", offset_deg=-6.0, after_s=30.0, estimate_delay=True)
+    rec = Options(**{**thesis, "after_s": 30.0, "estimate_delay": True})
     keep = {}
 
     def whole_recovery():
@@ -72,6 +75,12 @@ def run_bench(say=print, repeat: int = 3) -> dict:
 
     out["identify_recovery_s"] = _best(whole_recovery, repeat)
     out["recovery_samples"] = int(keep["ident"].problem.data.mask.sum())
+
+    def defaults():
+        keep["defaults"] = identify([("synthetic", sig)], veh, start, Options(plane="yaw"))
+
+    out["identify_defaults_s"] = _best(defaults, repeat)
+    out["defaults_samples"] = int(keep["defaults"].problem.data.mask.sum())
     say(f"sysid benchmark: {out['windows']} yaw windows, {out['samples']} samples at "
         f"{1 / h:.0f} Hz, {len(prob.free)} free parameters")
     say(f"  one residual vector        {1e3 * out['residual_s']:8.3f} ms")
@@ -87,6 +96,9 @@ def run_bench(say=print, repeat: int = 3) -> dict:
         "acceleration, lsq fit, standard errors, sensitivity)")
     say(f"  same, 30 s recovery, delay {out['identify_recovery_s']:8.3f} s  "
         f"({out['recovery_samples']} samples, --after-s 30 --estimate-delay)")
+    say(f"  no options (the defaults)  {out['identify_defaults_s']:8.3f} s  "
+        f"({out['defaults_samples']} samples: offset fitted, recovery in the linear range, "
+        "logged duct angle, DVL velocity)")
     return out
 
 
