@@ -279,4 +279,19 @@ def test_the_verdict_names_what_is_wrong():
                    np.array([0.002, 0.01]), 40.0)
     assert not unseen.ok and "unstable pole +0.01" in unseen.problems[0]
     edge = judge("yaw", p, VEH.linear_mass, poles, se, 40.0, at_bounds=["Izz 23.4 kg·m²"])
-    assert not edge.ok and "edge of the range" in edge.problems[0]
+    assert not edge.ok and "mass terms driven to the fit's floor" in edge.problems[0]
+
+
+def test_a_mass_term_at_its_floor_fails_other_bounds_are_warned_of(flights):
+    from vehicle.sysid.verdict import at_bounds
+
+    _, sig = flights["A", "yaw"]
+    ident = identify([("x", sig)], VEH, START, Options(free=("Izz",)))
+    prob, x = ident.problem, ident.result.x.copy()
+    assert at_bounds(prob, x, ident.result.params) == ([], [])
+    lo, hi = prob.bounds
+    x[prob.physical.index("Izz")] = lo[prob.physical.index("Izz")]
+    x[prob.physical.index("Yv")] = hi[prob.physical.index("Yv")]
+    floor, other = at_bounds(prob, x, prob.params(x)[0])
+    assert floor == [f"Izz {0.05 * ident.base['Izz']:.4g}"]
+    assert other == ["Yv -5700"]  # 10× set A's −570

@@ -341,9 +341,13 @@ def _finish(o, vehicle, windows, warnings, data, U, init, carried, initial_set, 
         analytic = None  # a vehicle file without the nonlinear coefficients
     n_poles = len(summary_fit.tf.poles())
     longest = max(float(w.end - w.t0) for w in st.windows)
+    floor, edge = at_bounds(prob, res.x, res.params)
+    if edge:
+        warnings.append("at a bound of the fit (5 % or 10× the initial model), held there: "
+                        + ", ".join(edge))
     verdict = judge(plane, res.params, mass, roots[:n_poles], pole_stderr(
         {"real": pz_se[:n_roots], "imag": pz_se[n_roots:]}, n_poles), longest,
-        at_bounds=at_bounds(prob, res.x, res.params))
+        at_bounds=floor)
     say("done", {"rms": res.rms_after})
     return Identification(
         options=o, windows=windows, warnings=warnings, data=data, U=U,

@@ -9,9 +9,11 @@ A fit that brings the RMS down can still be useless. :func:`judge` rejects one t
 - **unstable where the data do not show it**: a pole of the fitted plane in the right half
   plane, unless the data pin it there (its real part more than two standard errors above 0)
   and it is fast enough to show within the windows (it at least doubles over the longest);
-- **at the edge of the range**: a coefficient (or the inertia tied to one) at a bound of the fit
-  (5 % or 10× its initial value): the fit wanted it beyond, where nothing physical is (an
-  inertia of 23 kg·m² for a 632 kg vehicle 3.6 m long);
+- **a mass term driven to zero**: an inertia (free, or tied to its control derivative) or an
+  added mass left at the fit's lower bound, 5 % of its initial value — the fit wanted it
+  smaller still, toward zero or the wrong sign, and only the bound stopped it (an inertia of
+  23 kg·m² for a 632 kg vehicle 3.6 m long). Other coefficients at a bound are warned of
+  (:func:`at_bounds`), not failed;
 - **not pinned**: a pole (the heading's free integrator aside) whose standard error — the
   Cramér–Rao bound of these data at their noise (:func:`vehicle.sysid.trust.tf_stderr`) —
   is above ``limit`` (25 %) of its magnitude.
@@ -110,12 +112,12 @@ def judge(plane: str, params: dict, mass, poles: np.ndarray, pole_stderr: np.nda
     limit : float
         Largest relative standard error of a pole.
     at_bounds : sequence of str
-        Coefficients the fit left at a bound, described (see :func:`at_bounds`).
+        Mass terms the fit left at their lower bound, described (see :func:`at_bounds`).
     """
     problems = _physical(plane, params, mass)
     if at_bounds:
-        problems.append("at the edge of the range the fit allows (5 % to 10× the initial "
-                        "model): " + ", ".join(at_bounds))
+        problems.append("mass terms driven to the fit's floor of 5 % of the initial model "
+                        "(it wanted them smaller, toward zero): " + ", ".join(at_bounds))
     poles = np.asarray(poles, dtype=complex)
     se = np.asarray(pole_stderr, dtype=float)
     live = np.abs(poles) > 1e-9
@@ -146,17 +148,24 @@ def pole_stderr(roots_re_im_se: dict, n_poles: int) -> np.ndarray:
 
 
 
-def at_bounds(prob, x: np.ndarray, params: dict) -> list[str]:
-    """The free coefficients of ``prob`` at a bound at ``x``, e.g. ``"Z_ẇ −31.6"``; a control
-    derivative held there by its tied inertia's bound is given as the inertia."""
+def at_bounds(prob, x: np.ndarray, params: dict) -> tuple[list[str], list[str]]:
+    """Free coefficients of ``prob`` at a bound at ``x``: ``(mass terms at their floor, the
+    rest)``, each described like ``"Z_ẇ −31.6"``; a control derivative held by its tied
+    inertia's bound is given as the inertia."""
     lo, hi = prob.bounds
-    out = []
+    inertia, added, added_mass = _MASS_TERMS[prob.plane]
+    floor, other = [], []
     for j, name in enumerate(prob.physical):
-        if name in ("offset", "delay") or not (x[j] <= lo[j] + 1e-5 or x[j] >= hi[j] - 1e-5):
+        low, high = x[j] <= lo[j] + 1e-5, x[j] >= hi[j] - 1e-5
+        if name in ("offset", "delay") or not (low or high):
             continue
         if prob.tie_alpha is not None and name == pm.CONTROL[prob.plane]:
-            inertia = pm.INERTIA[prob.plane]
-            out.append(f"{inertia} {params[inertia]:.4g} kg·m² (follows {name})")
-        else:
-            out.append(f"{_SYM.get(name, name)} {params[name]:.4g}")
-    return out
+            # the inertia's floor or ceiling, whichever this end of N_δ is
+            i_value = params[inertia]
+            text = f"{inertia} {i_value:.4g} kg·m² (follows {name})"
+            at_floor = i_value <= 0.06 * abs(prob.base[inertia])
+            (floor if at_floor else other).append(text)
+            continue
+        text = f"{_SYM.get(name, name)} {params[name]:.4g}"
+        (floor if low and name in (inertia, added, added_mass) else other).append(text)
+    return floor, other
