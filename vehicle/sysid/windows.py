@@ -214,7 +214,7 @@ def find_windows(signals: dict[str, Signal], plane: str, window_s: float | None 
 
 def _extent(signals, plane, t0, end, window_s, after_s, last, nxt, lin):
     """``(t1, t_end, note)`` of a step starting at ``t0`` (see :func:`find_windows`)."""
-    step_end = min(end if end is not None else last, last)
+    step_end = max(t0, min(end if end is not None else last, last))
     if window_s is None:
         stop, why = linear_until(signals, plane, t0, t0, step_end, lin, saturation=False)
         t1 = step_end if not why else min(step_end, max(t0 + MIN_STEP_S, stop))
@@ -296,13 +296,13 @@ def screen_windows(signals: dict[str, Signal], windows: list[Window],
 def _reason(signals: dict[str, Signal], w: Window, window_s: float | None,
             lim: ScreenLimits) -> str:
     plane, other = w.plane, OTHER_PLANE[w.plane]
+    rate = _inside(signals.get(RATE_VAR[plane]), w.t0, w.end)
+    if rate is None or rate.size < 5:
+        return f"too few {RATE_VAR[plane]} samples in the window"
     length = w.t1 - w.t0
     need = HELD_S if window_s is None else lim.min_length_fraction * window_s
     if w.origin != "hand" and length < need - 1e-9:
         return f"only {length:.1f} s before the step ended (needs at least {need:.1f} s)"
-    rate = _inside(signals.get(RATE_VAR[plane]), w.t0, w.end)
-    if rate is None or rate.size < 5:
-        return f"too few {RATE_VAR[plane]} samples in the window"
     # The command may reach the log a moment after the marker: grace of HELD_GRACE_S.
     cmd = _inside(signals.get(DESIRED_VAR[plane]), w.t0 + HELD_GRACE_S, w.t1 - 1e-6)
     if cmd is None and _inside(signals.get(ACTUAL_VAR[plane]), w.t0, w.end) is None:
