@@ -106,11 +106,13 @@ def _plant_latency(h: float) -> float:
     return res.delay
 
 
-def _json(capsys, argv):
+def _json(capsys, argv, status=(0,)):
     code = cli.main(["sysid", *argv, "--quiet", "--json"])
     cap = capsys.readouterr()
-    assert code == 0, cap.err
-    return json.loads(cap.out)
+    assert code in status, cap.err
+    d = json.loads(cap.out)
+    assert (code == 3) == (not d["verdict"]["ok"])  # exit 3 exactly when not trusted
+    return d
 
 
 def _roots(pairs):
@@ -134,12 +136,18 @@ def _errors(d, plane):
 
 
 def _offset(plane):
-    return ["--offset-deg", "-6"] if plane == "yaw" else []
+    return ["--offset-deg", "-6" if plane == "yaw" else "0"]
+
+
+#: The thesis's procedure, as issue 6 measured it: 10 s windows, the modelled duct angle, the
+#: rate alone (the defaults of issue 16 choose otherwise; tests/test_sysid_perturbed.py).
+THESIS_WINDOWS = ["--window-s", "10", "--after-s", "0", "--input", "model"]
+THESIS = [*THESIS_WINDOWS, "--no-velocity"]
 
 
 @pytest.mark.parametrize("plane", ["yaw", "pitch"])
 def test_recovery_on_the_linear_truth_within_5_percent(capsys, flights, plane):
-    d = _json(capsys, [flights[f"{plane}_linear"], "--plane", plane, *_offset(plane),
+    d = _json(capsys, [flights[f"{plane}_linear"], "--plane", plane, *_offset(plane), *THESIS,
                        "--after-s", AFTER_S, "--delay-s", str(flights["lead_s"])])
     assert d["U"] == pytest.approx(1.3) and d["initial_set"] == "A"
     assert len(d["windows"]) == 4 and all(w["accepted"] for w in d["windows"])
@@ -169,7 +177,7 @@ def test_the_steps_alone_cannot_pin_the_poles_the_report_says_so(capsys, flights
     worst = {}
     for plane in ("yaw", "pitch"):
         d = _json(capsys, [flights[f"{plane}_linear"], "--plane", plane, *_offset(plane),
-                           "--delay-s", str(flights["lead_s"])])
+                           *THESIS, "--delay-s", str(flights["lead_s"])], status=(0, 3))
         assert d["rms_after"]["overall"] <= 0.5 * d["rms_before"]["overall"]
         err = _errors(d, plane)
         worst[plane] = max(float(np.max(se)) for _, se in err.values())
@@ -180,8 +188,8 @@ def test_the_steps_alone_cannot_pin_the_poles_the_report_says_so(capsys, flights
 
 
 def test_estimated_latency_agrees_with_the_simulators_lead(capsys, flights):
-    d = _json(capsys, [flights["yaw_linear"], "--offset-deg", "-6", "--after-s", AFTER_S,
-                       "--estimate-delay"])
+    d = _json(capsys, [flights["yaw_linear"], "--offset-deg", "-6", *THESIS, "--after-s",
+                       AFTER_S, "--estimate-delay"])
     assert d["delay_estimated"] and d["delay_stderr_s"] < 0.003
     assert abs(d["delay_s"] - flights["lead_s"]) < 3.0 * d["delay_stderr_s"]
     err = _errors(d, "yaw")
@@ -198,7 +206,7 @@ def _mean_speed(path, windows):
 @pytest.mark.parametrize("plane", ["yaw", "pitch"])
 def test_nonlinear_steps_fit_beats_the_analytic_linearisation(capsys, flights, plane):
     path = flights[f"{plane}_nonlinear"]
-    d = _json(capsys, [path, "--plane", plane, *_offset(plane)])
+    d = _json(capsys, [path, "--plane", plane, *_offset(plane), *THESIS], status=(0, 3))
     an = d["rms_analytic"]
     U = _mean_speed(path, d["windows"])
     print(f"\n{plane} nonlinear steps: fitted set RMS {d['rms_after']['overall']:.3f} deg/s, "
@@ -223,7 +231,7 @@ def test_nonlinear_steps_fit_beats_the_analytic_linearisation(capsys, flights, p
 def test_velocity_with_mass_terms_at_truth_within_10_percent(capsys, flights, plane):
     fix = {"yaw": ["Yvdot=-616", "Izz=548"], "pitch": ["Zwdot=-652", "Iyy=659"]}[plane]  # T9.3
     d = _json(capsys, [flights[f"{plane}_linear"], "--plane", plane, *_offset(plane),
-                       "--use-velocity", "--fix", *fix])
+                       *THESIS_WINDOWS, "--use-velocity", "--fix", *fix])
     names = {"yaw": ("Yv", "Nv", "Yr", "Nr", "Ydr", "Ndr"),
              "pitch": ("Zw", "Mw", "Zq", "Mq", "Zde", "Mde")}[plane]
     truth = getattr(TRUTH, plane)
@@ -231,3 +239,20 @@ def test_velocity_with_mass_terms_at_truth_within_10_percent(capsys, flights, pl
     print(f"\n{plane} with DVL velocity, mass terms at truth: "
           + ", ".join(f"{k} {100 * e:+.1f}%" for k, e in errs.items()))
     assert all(abs(e) < 0.10 for e in errs.values()), errs
+
+
+@pytest.mark.parametrize("plane", ["yaw", "pitch"])
+def test_nonlinear_steps_with_no_options(capsys, flights, plane):
+    """The newcomer's command on the nonlinear simulator: what it chose, the offset it found
+    (the truth is −6° on the rudder, none on the elevator), and a verdict it stands by."""
+    d = _json(capsys, [flights[f"{plane}_nonlinear"], "--plane", plane], status=(0, 3))
+    print(f"\n{plane} nonlinear, no options: offset {d['offset_deg']:.2f}°; windows "
+          + "; ".join(f"{w['t0']:.1f}-{w['t_end'] or w['t1']:.1f} s ({w['note']})"
+                      for w in d["windows"])
+          + f"; RMS per window {np.round(d['rms_after']['windows'], 3)}; "
+          + d["verdict"]["line"])
+    assert d["offset_estimated"] and any("zero offset estimated" in p for p in d["defaults"])
+    assert d["offset_deg"] == pytest.approx(-6.0 if plane == "yaw" else 0.0, abs=2.0)
+    assert all(w["note"] for w in d["windows"])  # each says why it ends where it does
+    assert d["rms_after"]["overall"] < d["rms_before"]["overall"]
+    assert d["verdict"]["ok"] or d["verdict"]["problems"]

@@ -9,7 +9,8 @@ from set A, finds the steps, the recovery, the offset and the input itself. Chec
 
 - poles and zeros within 5 %, the RMS rate error at least halved, the fit trusted;
 - the same logs with every ``SYSID_STEP``, ``HELM_LEG`` and ``*_CONTROL`` line deleted give the
-  same fit within 1 %;
+  same fit within 1 % (the command sources find the steps), and so do they with every line's
+  source made the same (the deflection signals alone);
 - with ``NAV_YAW_RATE`` (and the DVL's ``NAV_V``) deleted, the rate differentiated from
   ``NAV_HEADING`` gives the yaw poles within 10 %.
 
@@ -76,14 +77,17 @@ def _errors(d, plane):
     return out
 
 
-def _without(path, out, names=(), suffixes=()):
-    """A copy of an .alog without the lines of some variables (the field after the time)."""
+def _without(path, out, names=(), suffixes=(), sources=False):
+    """A copy of an .alog without the lines of some variables (the field after the time);
+    with ``sources``, every line's source is one name (no app can be told from another)."""
     lines = []
     for line in path.read_text().splitlines(keepends=True):
-        parts = line.split()
-        if (not line.startswith("%") and len(parts) > 1
-                and (parts[1] in names or parts[1].endswith(tuple(suffixes)))):
-            continue
+        parts = line.split(None, 3)
+        if not line.startswith("%") and len(parts) > 1:
+            if parts[1] in names or parts[1].endswith(tuple(suffixes)):
+                continue
+            if sources and len(parts) == 4:
+                line = f"{parts[0]:<15s} {parts[1]:<20s} {'app':<15s} {parts[3]}"
         lines.append(line)
     out.write_text("".join(lines))
     return out
@@ -118,10 +122,16 @@ def test_without_markers_legs_and_loop_flags_the_same_fit(capsys, flights, plane
     assert "SYSID_STEP" not in bare.read_text() and "_CONTROL" not in bare.read_text()
     d = _sysid(capsys, bare, plane)
     assert [w["origin"] for w in d["windows"]] == ["source"] * 4
-    for a, b in zip(d["windows"], full["windows"], strict=True):
-        assert a["t0"] == pytest.approx(b["t0"], abs=0.11)
-    for kind in ("poles", "zeros"):
-        np.testing.assert_allclose(_roots(d, kind), _roots(full, kind), rtol=0.01)
+    # and with no sources either: the deflection signals alone
+    alone = _without(flights[plane], tmp_path / "alone.alog", ("SYSID_STEP", "HELM_LEG"),
+                     ("_CONTROL",), sources=True)
+    d2 = _sysid(capsys, alone, plane)
+    assert [w["origin"] for w in d2["windows"]] == ["signal"] * 4
+    for got in (d, d2):
+        for a, b in zip(got["windows"], full["windows"], strict=True):
+            assert a["t0"] == pytest.approx(b["t0"], abs=0.11)
+        for kind in ("poles", "zeros"):
+            np.testing.assert_allclose(_roots(got, kind), _roots(full, kind), rtol=0.01)
 
 
 def test_heading_alone_gives_the_yaw_poles_within_10_percent(capsys, flights, tmp_path):
