@@ -1,4 +1,7 @@
-"""``auv forward-design`` stops at a fit the identification does not trust (issue 16)."""
+"""``auv forward-design`` stops at a fit the identification does not trust (issue 16).
+
+That a trusted fit goes on to the tuning is tests/test_forward_design_pipeline.py, end to end.
+"""
 
 import argparse
 import json
@@ -20,7 +23,8 @@ VEH = load_vehicle("caribou_extended")
 def logs(tmp_path_factory):
     d = tmp_path_factory.mktemp("fd_stop")
     out = {}
-    for mission, steps in (("rudder_steps", RUDDER_STEPS), ("elevator_steps", ELEVATOR_STEPS)):
+    for mission, steps in (("rudder_steps", RUDDER_STEPS[:2]), ("elevator_steps",
+                                                            ELEVATOR_STEPS[:2])):
         sig = simulate_mission(VEH, VEH.linear_sets["C1_3"], steps, depth_m=8.0,
                                rng=np.random.default_rng(7))
         path = d / f"{mission}.alog"
@@ -37,19 +41,9 @@ def _args(**kw):
     return argparse.Namespace(**{**base, **kw})
 
 
-def test_a_trusted_fit_goes_on_to_the_tuning(logs, tmp_path):
-    said = []
-    fitted, fits, files = identify_planes(logs, VEH, VEH.linear_sets["A"], _args(), tmp_path,
-                                          said.append)
-    assert set(fits) == {"yaw", "pitch"}
-    speed = fitted.U
-    assert speed == pytest.approx(1.3)
-    assert (tmp_path / "fit_yaw.json").is_file() and (tmp_path / "fit_pitch.json").is_file()
-
-
 def test_an_untrusted_fit_stops_before_the_tuning(logs, tmp_path):
     # 2 s of each step and no recovery: the poles are not pinned to ±25 %
-    with pytest.raises(PipelineError, match=r"yaw fit: yaw fit NOT TRUSTED \(exit 3\): these "
+    with pytest.raises(PipelineError, match=r"yaw fit: yaw fit NOT TRUSTED \(exit 3\): .*these "
                                             r"data pin the poles only to .*stopped before"):
         identify_planes(logs, VEH, VEH.linear_sets["A"], _args(yaw_window_s=2.0), tmp_path,
                         lambda line: None)

@@ -56,6 +56,13 @@ def flights(tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="module")
+def fits():
+    """The no-option fits of the full logs, once (``{plane: JSON}``), filled by the first test
+    that needs one."""
+    return {}
+
+
 def _sysid(capsys, path, plane, *extra):
     code = cli.main(["sysid", str(path), "--plane", plane, "--quiet", "--json", *extra])
     cap = capsys.readouterr()
@@ -94,8 +101,8 @@ def _without(path, out, names=(), suffixes=(), sources=False):
 
 
 @pytest.mark.parametrize("plane", ["yaw", "pitch"])
-def test_no_options_within_5_percent_and_the_rms_halved(capsys, flights, plane):
-    d = _sysid(capsys, flights[plane], plane)
+def test_no_options_within_5_percent_and_the_rms_halved(capsys, flights, fits, plane):
+    d = fits[plane] = _sysid(capsys, flights[plane], plane)
     poles, zeros = _errors(d, plane)
     print(f"\nhidden truth, {plane}, no options: poles {np.round(100 * poles, 2)} %, zeros "
           f"{np.round(100 * zeros, 2)} %; RMS {d['rms_before']['overall']:.3f} -> "
@@ -115,8 +122,9 @@ def test_no_options_within_5_percent_and_the_rms_halved(capsys, flights, plane):
 
 
 @pytest.mark.parametrize("plane", ["yaw", "pitch"])
-def test_without_markers_legs_and_loop_flags_the_same_fit(capsys, flights, plane, tmp_path):
-    full = _sysid(capsys, flights[plane], plane)
+def test_without_markers_legs_and_loop_flags_the_same_fit(capsys, flights, fits, plane,
+                                                          tmp_path):
+    full = fits[plane] if plane in fits else _sysid(capsys, flights[plane], plane)
     bare = _without(flights[plane], tmp_path / "bare.alog", ("SYSID_STEP", "HELM_LEG"),
                     ("_CONTROL",))
     assert "SYSID_STEP" not in bare.read_text() and "_CONTROL" not in bare.read_text()
