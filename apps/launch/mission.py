@@ -135,8 +135,13 @@ def _read(path: Path) -> tuple[dict, dict]:
     except OSError as exc:
         raise MissionError(f"{path}: cannot read: {exc.strerror}") from None
     try:
-        node = yaml.compose(text)
-        data = yaml.safe_load(text)
+        try:  # libyaml's parser when there is one; errors in pure PyYAML's words
+            fast = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+            node = yaml.compose(text, Loader=fast)
+            data = yaml.load(text, Loader=fast)  # noqa: S506 - a safe loader
+        except yaml.YAMLError:
+            node = yaml.compose(text)
+            data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         line = f"{mark.line + 1}" if mark else "?"

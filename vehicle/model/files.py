@@ -66,9 +66,23 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in MODELS_DIR.glob("*.yaml")))
         raise VehicleFileError(f"{path}: no such vehicle file (packaged vehicles: {known})")
-    root, _ = compose_file(path)
-    veh = build(Vehicle, Context(str(path)), root, "")
+    try:  # the same text gives the same (frozen) vehicle: every app of a run loads the file
+        key = (str(path), path.read_bytes())
+    except OSError:
+        key = None
+    veh = _LOADED.get(key) if key is not None else None
+    if veh is None:
+        root, _ = compose_file(path)
+        veh = build(Vehicle, Context(str(path)), root, "")
+        if key is not None:
+            if len(_LOADED) >= 32:
+                _LOADED.clear()
+            _LOADED[key] = veh
     return dataclasses.replace(veh, path=str(path))
+
+
+#: (path, file bytes) -> the vehicle built from them (:func:`load_vehicle`).
+_LOADED: dict[tuple[str, bytes], Vehicle] = {}
 
 
 def _edit(path_in: str | Path, section: str, name: str, plain: dict,
