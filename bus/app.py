@@ -20,7 +20,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
-from bus.community import Community
+from bus.member import Member
 from bus.wire import Message
 
 
@@ -70,7 +70,7 @@ class App:
     #: need not wait for it to read the tick's mail).
     MAIL_AFTER_TICK: ClassVar[bool] = False
 
-    def __init__(self, config: Any, community: Community, name: str | None = None) -> None:
+    def __init__(self, config: Any, community: Member, name: str | None = None) -> None:
         self.config = config
         self.community = community
         self.name = name or self.NAME
@@ -80,6 +80,7 @@ class App:
         self.config_warnings: list[str] = []
         self.run_warnings: dict[str, str] = {}
         self._last_appcast = -1e18
+        self._lockstep_t = 0.0  # the last lockstep tick (s)
         #: Wall-clock epoch (s) of community time 0 (set by :func:`bus.process.run_app`).
         self.time_origin = time.time()
 
@@ -122,7 +123,8 @@ class App:
         return self.community.notify(name, value, self.t, aux)
 
     def register(self, pattern: str, **kw: Any) -> None:
-        """Register for a variable name or pattern (see :meth:`Community.register`)."""
+        """Register for a variable name or pattern (see
+        :meth:`bus.community.Community.register`)."""
         self.community.register(pattern, **kw)
 
     def run_warning(self, key: str, text: str) -> None:
@@ -151,6 +153,32 @@ class App:
         }
 
     # -- one step ------------------------------------------------------------------------
+    @property
+    def lockstep_deferred(self) -> bool:
+        """Lockstep: whether this app has work after its tick's frame is sent (its mail
+        taken after the tick, or an :meth:`after_tick`)."""
+        return self.MAIL_AFTER_TICK or type(self).after_tick is not App.after_tick
+
+    def lockstep_tick(self, t: float, dt: float) -> list:
+        """One lockstep tick at ``t`` (s), ticks of ``dt`` s: the mail posted before the tick
+        (unless ``MAIL_AFTER_TICK``), :meth:`step`; returns the tick's frame of posts. The one
+        implementation of an app's tick, for processes (:mod:`bus.process`) and in one
+        process (:mod:`bus.local`)."""
+        com = self.community
+        self._lockstep_t = t
+        self.step(t, [] if self.MAIL_AFTER_TICK else com.fetch_mail(until=t - dt / 2))
+        return com.take_frame()
+
+    def lockstep_after(self, dt: float) -> None:
+        """The work of a lockstep tick after its frame is sent: with ``MAIL_AFTER_TICK`` the
+        mail posted before that tick, then :meth:`after_tick`."""
+        if self.MAIL_AFTER_TICK:
+            msgs = self.community.fetch_mail(until=self._lockstep_t - dt / 2)
+            if msgs:
+                self.mail_count += len(msgs)
+                self.on_new_mail(msgs)
+        self.after_tick()
+
     def step(self, t: float, msgs: list[Message]) -> None:
         """Deliver ``msgs`` and iterate at ``t``; post APPCAST when due."""
         self.t = t

@@ -20,17 +20,14 @@ gossip then joins everyone in a full mesh (which survives the death of the first
 
 from __future__ import annotations
 
-import collections
 import contextlib
-import math
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
 
 from bus import history, liveliness, wire
-from bus.frames import FrameReceiver
-from bus.mailbox import Mailbox
+from bus.member import Member
 from bus.netconf import DEFAULT_PORT, NetConfig, make_zenoh_config, rendezvous_endpoint
 from bus.wire import Message
 
@@ -50,7 +47,7 @@ def direct(fn: Callable):
     return zenoh.handlers.Callback(fn, indirect=False)
 
 
-class Community(FrameReceiver, Mailbox):
+class Community(Member):
     """One app's membership of a community; use as a context manager.
 
     Parameters
@@ -92,53 +89,19 @@ class Community(FrameReceiver, Mailbox):
         period: int = 1,
         relay_ticks: bool = True,
     ) -> None:
-        #: Variable -> apps allowed to post it, checked on relayed lockstep frames (the
-        #: per-variable keys are guarded by Zenoh's access control); from ``net.security``.
-        self.writers = dict(net.security.writers) if net and net.security else {}
-        self.app = wire.check_name(app)
-        self._src_json = wire.json_text(self.app)
-        self.community = wire.check_community(community)
+        super().__init__(app, community, time_fn=time_fn, retain_received=retain_received,
+                         frame_mode=frame_mode, period=period,
+                         writers=net.security.writers if net and net.security else None)
         self.net = net or NetConfig()
         self.port = port
-        self.time_fn = time_fn
-        self.retain_received = retain_received
-        self.period = max(1, int(period))
         self.relay_ticks = relay_ticks
         self._session = None
         self._publishers: dict[str, object] = {}
         self._subs: list[object] = []
         self._keep: list[object] = []
-        self._mail: collections.deque[tuple[str, bytes, bool]] = collections.deque()
-        self._mail_event = threading.Event()
-        self._latest: dict[str, bytes] = {}
-        self._types: dict[str, str] = {}
-        self._patterns: list[tuple[str, bool]] = []
-        self._last: dict[tuple[str, str], tuple[int, float]] = {}
-        self._held: list[Message] = []
-        #: Lockstep: community time of the first tick this member received. The frames carry
-        #: everything posted from then on, so history replies that new are dropped: otherwise
-        #: a reply racing the frames would move a message into another tick's batch.
-        self._first_tick_t: float | None = None
-        #: Set once the lockstep master's last relay (``k = -1``, sent before it stops the
-        #: apps) has been filed into the mail.
-        self.final_relay = threading.Event()
-        self._seq = 0
-        self.frame_mode = frame_mode
-        self._frame: list[bytes] = []
         self._frame_sub = None
-        self._callbacks: list[tuple[str, Callable[[Message], None]]] = []
-        #: Frame mode: a frame line's name (bytes) -> (name, for the mail queue, callbacks),
-        #: or None for a name nobody here registered (rebuilt on every registration).
-        self._routes: dict[bytes, tuple[str, bool, tuple] | None] = {}
-        #: Frame mode: finds the lines of registered names (:func:`bus.wire.frame_scanner`).
-        self._scan = None
-        self._tick_listeners: list[Callable[[int, float], None]] = []
         self._joined = False
         self._timers: list[threading.Timer] = []
-        self._name_time: dict[str, float] = {}
-        self.stats: collections.Counter[str] = collections.Counter()
-        self.warnings: collections.deque[str] = collections.deque(maxlen=50)
-        self.sent_counts: collections.Counter[str] = collections.Counter()
 
     # -- session -------------------------------------------------------------------------
     def __enter__(self) -> Community:
@@ -202,67 +165,35 @@ class Community(FrameReceiver, Mailbox):
             raise RuntimeError("community session is not open")
         return self._session
 
-    # -- posting -------------------------------------------------------------------------
-    def notify(self, name: str, value: float | str | bytes, t: float | None = None,
-               aux: str = "") -> bool:
-        """Post ``name = value``; returns False (counted and warned) if the kind does not match.
+    # -- posting (the checks and counters: bus.member.Member.notify) ----------------------
+    def _prepare(self, name: str) -> None:
+        if self.frame_mode:
+            super()._prepare(name)
+        elif name not in self._publishers:
+            self._declare_publisher(wire.check_name(name))
 
-        Parameters
-        ----------
-        name:
-            Variable name.
-        value:
-            float/int (double), str (string) or bytes (binary).
-        t:
-            Community time of the post (default: now).
-        aux:
-            Auxiliary source text (MOOS ``src:aux``).
-        """
-        if type(value) is float and not aux and self._types.get(name) == "D":
-            # the common post (a double of a known double variable): no Message object
-            tt = self.time_fn() if t is None else float(t)
-            pub = None if self.frame_mode else self._publishers.get(name)
-            if math.isfinite(value) and math.isfinite(tt) and (self.frame_mode or pub):
-                self._seq += 1
-                body = wire.encode_double(value, tt, self._src_json, self._seq)
-                self._latest[name] = body
-                if pub is None:
-                    self._frame.append(b"%s %s" % (name.encode(), body))
-                else:
-                    pub.put(body)  # type: ignore[attr-defined]
-                self.sent_counts[name] += 1
-                self.stats["sent"] += 1
-                return True
-        pub = self._publishers.get(name)
+    def _post_double(self, name: str, value: float, t: float) -> bool:
+        pub = None if self.frame_mode else self._publishers.get(name)
         if pub is None and not self.frame_mode:
-            pub = self._declare_publisher(wire.check_name(name))
-        elif self.frame_mode and name not in self._types:
-            wire.check_name(name)
-        kind = "D" if type(value) is float else wire.kind_of(value)
-        fixed = self._types.setdefault(name, kind)
-        if fixed != kind:
-            self._reject("type", f"notify {name}: {wire.KIND_NAMES[kind]} value but the variable"
-                         f" is {wire.KIND_NAMES[fixed]}")
             return False
         self._seq += 1
-        msg = Message(name, value, kind, self.time_fn() if t is None else float(t), self.app,
-                      aux, self._seq)
+        body = wire.encode_double(value, t, self._src_json, self._seq)
+        self._latest[name] = body
+        if pub is None:
+            self._frame.append(b"%s %s" % (name.encode(), body))
+        else:
+            pub.put(body)  # type: ignore[attr-defined]
+        return True
+
+    def _post(self, msg: Message) -> None:
         if self.frame_mode:
             line = wire.frame_line(msg)
             self._frame.append(line)
-            self._latest[name] = line[len(name) + 1:]
+            self._latest[msg.name] = line[len(msg.name) + 1:]
         else:
             payload = wire.encode(msg)
-            self._latest[name] = payload  # one dict store: atomic under the GIL
-            pub.put(payload)  # type: ignore[attr-defined]
-        self.sent_counts[name] += 1
-        self.stats["sent"] += 1
-        return True
-
-    def take_frame(self) -> list[bytes]:
-        """The posts collected since the last call (frame mode), as named payloads."""
-        frame, self._frame = self._frame, []
-        return frame
+            self._latest[msg.name] = payload  # one dict store: atomic under the GIL
+            self._publishers[msg.name].put(payload)  # type: ignore[attr-defined]
 
     def _declare_publisher(self, name: str):
         import zenoh
@@ -295,11 +226,7 @@ class Community(FrameReceiver, Mailbox):
             Ask the community for the latest value of each matching variable already posted.
         """
         keyexpr = wire.pattern_key(self.community, pattern)
-        self._patterns.append((pattern, allow_nonfinite))
-        self._routes.clear()
-        self._scan = None
-        if callback is not None:
-            self._callbacks.append((pattern, callback))
+        self._add_pattern(pattern, allow_nonfinite, callback)
         self._ensure_frame_sub()
         if callback is None:
             def handler(sample, _q=self._mail, _e=self._mail_event) -> None:
@@ -323,7 +250,7 @@ class Community(FrameReceiver, Mailbox):
 
     def add_tick_listener(self, fn: Callable[[int, float], None]) -> None:
         """Call ``fn(k, t)`` for every lockstep tick, after its relayed mail is queued."""
-        self._tick_listeners.append(fn)
+        super().add_tick_listener(fn)
         self._ensure_frame_sub()
 
     def _ensure_frame_sub(self) -> None:

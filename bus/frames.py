@@ -56,17 +56,19 @@ class FrameReceiver:
             fn(k, t)
 
     def _route(self, raw: bytes) -> tuple[str, bool, tuple] | None:
-        """Where a frame line named ``raw`` goes: (name, to the mail queue, its callbacks)."""
-        name = raw.decode("utf-8", "replace")
-        route = None
-        if any(fnmatch.fnmatchcase(name, p) for p, _a in self._patterns):
-            cbs = tuple(cb for pat, cb in self._callbacks if fnmatch.fnmatchcase(name, pat))
-            cb_pats = {pat for pat, _cb in self._callbacks}
-            mail = any(fnmatch.fnmatchcase(name, p) for p, _a in self._patterns
-                       if p not in cb_pats)
-            route = (name, mail, cbs)
-        self._routes[raw] = route
+        """Where a frame line named ``raw`` goes (:meth:`_route_name`), cached by ``raw``."""
+        route = self._routes[raw] = self._route_name(raw.decode("utf-8", "replace"))
         return route
+
+    def _route_name(self, name: str) -> tuple[str, bool, tuple] | None:
+        """Where a post of ``name`` goes: (name, to the mail queue, its callbacks), or None
+        if no registration matches it."""
+        if not any(fnmatch.fnmatchcase(name, p) for p, _a in self._patterns):
+            return None
+        cbs = tuple(cb for pat, cb in self._callbacks if fnmatch.fnmatchcase(name, pat))
+        cb_pats = {pat for pat, _cb in self._callbacks}
+        mail = any(fnmatch.fnmatchcase(name, p) for p, _a in self._patterns if p not in cb_pats)
+        return (name, mail, cbs)
 
     def _frame_messages(self, frames: list[tuple[str, bytes]], callbacks: bool = False) -> list:
         """The accepted messages of a tick's frames ``[(app, frame), ...]`` for the mail queue

@@ -219,28 +219,19 @@ def _loop_lockstep(app: App, com: Community, follower: LockstepFollower, dt: flo
                    stop: threading.Event) -> None:
     pending, idle = threading.Event(), threading.Event()
     idle.set()
-    mail_after = app.MAIL_AFTER_TICK
-    deferred = mail_after or type(app).after_tick is not App.after_tick
-    last_t = [0.0]
+    deferred = app.lockstep_deferred
 
     def tick() -> None:
         if deferred and not idle.wait(5.0):  # the previous tick's after_tick comes first
             raise RuntimeError("after_tick of the previous tick did not finish within 5 s")
-        t = last_t[0] = follower.t
-        app.step(t, [] if mail_after else com.fetch_mail(until=t - dt / 2))
-        follower.finish(com.take_frame())
+        follower.finish(app.lockstep_tick(follower.t, dt))
         if deferred:
             idle.clear()
             pending.set()
 
     def after() -> None:
         try:
-            if mail_after:
-                msgs = com.fetch_mail(until=last_t[0] - dt / 2)
-                if msgs:
-                    app.mail_count += len(msgs)
-                    app.on_new_mail(msgs)
-            app.after_tick()
+            app.lockstep_after(dt)
         finally:
             idle.set()
 
