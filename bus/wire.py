@@ -213,15 +213,12 @@ def from_obj(name: str, obj: object, now: float | Callable[[], float]) -> Messag
         elif k == "S":
             if not isinstance(v, str):
                 raise WireError("type", f"{name}: kind S with a {type(v).__name__} value")
-            if len(v) > MAX_VALUE_BYTES:
-                raise WireError("size", f"{name}: string of {len(v)} characters")
             value = v
         else:
             if not isinstance(v, str):
                 raise WireError("type", f"{name}: kind B needs base64 text")
             value = base64.b64decode(v, validate=True)
-            if len(value) > MAX_VALUE_BYTES:
-                raise WireError("size", f"{name}: binary of {len(value)} bytes")
+        _check_size(name, k, value)
         t = float(obj["t"]) if "t" in obj else float(now() if callable(now) else now)
         if not math.isfinite(t):
             raise WireError("undecodable", f"{name}: non-finite time")
@@ -235,6 +232,29 @@ def from_obj(name: str, obj: object, now: float | Callable[[], float]) -> Messag
     except (TypeError, ValueError, OverflowError) as exc:
         raise WireError("undecodable", f"{name}: {exc}") from None
     return Message(name, value, k, t, src, aux, seq)
+
+
+def _check_size(name: str, kind: str, value: float | str | bytes) -> None:
+    """Raise the ``size`` error of a string or binary value longer than MAX_VALUE_BYTES."""
+    if kind == "S" and len(value) > MAX_VALUE_BYTES:
+        raise WireError("size", f"{name}: string of {len(value)} characters")
+    if kind == "B" and len(value) > MAX_VALUE_BYTES:
+        raise WireError("size", f"{name}: binary of {len(value)} bytes")
+
+
+def check_carried(msg: Message) -> None:
+    """Raise the :class:`WireError` that :func:`decode` raises on the payload :func:`encode`
+    makes of ``msg`` (an oversized value, a non-finite time): the check of a carrier that
+    passes messages on without encoding them (:mod:`bus.local`). Finite or not, a double's
+    value is the receiver's to judge (:meth:`bus.mailbox.Mailbox._admit`)."""
+    if msg.kind != "D":
+        if 6 * len(msg.value) + 200 > 4 * MAX_VALUE_BYTES:  # the payload may be too long
+            n = len(encode(msg))
+            if n > 4 * MAX_VALUE_BYTES:
+                raise WireError("size", f"{msg.name}: payload of {n} bytes")
+        _check_size(msg.name, msg.kind, msg.value)
+    if not math.isfinite(msg.time):
+        raise WireError("undecodable", f"{msg.name}: non-finite time")
 
 
 def encode_frame(k: int, lines: list[bytes]) -> bytes:

@@ -1,0 +1,289 @@
+"""A community in one process: the members of :mod:`bus.member` without a network.
+
+The in-process runner (``auv launch --inproc``, ``auv batch``) runs the same app classes with
+the same lockstep semantics as processes on Zenoh (:mod:`bus.clock`, :mod:`bus.clock_master`,
+:func:`bus.process.run_app`), in one thread:
+
+- :class:`LocalMember` is a member whose posts are :class:`bus.wire.Message` objects collected
+  in its lockstep frame; the frames it receives are lists of them. Everything a member does
+  on receipt is :class:`bus.member.Member`'s (routing by registration, admission, the mail in
+  time order, the tick messages), so a post reaches the same apps, is accepted or rejected
+  by the same rules and is counted the same way as on Zenoh. What encoding and decoding would
+  reject on the way (an oversized value, a non-finite time) is checked with the same errors
+  (:func:`bus.wire.check_carried`).
+- :class:`LocalLockstep` is the clock master and every app's side of the protocol: at tick
+  ``k`` the frames the apps posted at tick ``k − 1`` are sorted by app; each period group
+  scheduled at ``k`` gets the frames since its previous tick, files them into its mail and
+  steps (:meth:`bus.app.App.lockstep_tick`, then :meth:`bus.app.App.lockstep_after`); the
+  observer (the launcher's member) gets every tick's frames first. :meth:`LocalLockstep.finish`
+  is the master's last relay and the stop in the launcher's order (the logger last).
+
+An app whose tick raises is a dead process: it leaves the schedule and the liveliness
+watchers (the helm's ``required_apps``) see it go. Nothing here imports Zenoh.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import operator
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from bus import wire
+from bus.member import Member
+from bus.wire import Message, WireError
+
+_APP = operator.itemgetter(0)
+
+
+class LocalMember(Member):
+    """One app's membership of an in-memory community (lockstep frame mode only).
+
+    Parameters
+    ----------
+    hub:
+        The :class:`LocalLockstep` the member belongs to (liveliness).
+    app, community, time_fn, period, retain_received:
+        As :class:`bus.member.Member`.
+    """
+
+    def __init__(self, hub: LocalLockstep, app: str, community: str, *,
+                 time_fn: Callable[[], float], period: int = 1,
+                 retain_received: bool = False) -> None:
+        super().__init__(app, community, time_fn=time_fn, retain_received=retain_received,
+                         frame_mode=True, period=period)
+        self.hub = hub
+
+    # -- posting -------------------------------------------------------------------------
+    def _post_double(self, name: str, value: float, t: float) -> bool:
+        self._seq += 1
+        self._frame.append(Message(name, value, "D", t, self.app, "", self._seq))
+        return True
+
+    def _post(self, msg: Message) -> None:
+        # the value as a receiver decodes it: doubles as float, binary as bytes
+        if msg.kind == "D":
+            msg.value = float(msg.value)
+        elif msg.kind == "B":
+            msg.value = bytes(msg.value)
+        self._frame.append(msg)
+
+    # -- registering ---------------------------------------------------------------------
+    def register(self, pattern: str, *, allow_nonfinite: bool = False,
+                 callback: Callable[[Message], None] | None = None,
+                 history: bool = True) -> None:
+        """As :meth:`bus.community.Community.register` (no history: every post of the
+        lockstep reaches a member in its frames)."""
+        wire.pattern_key(self.community, pattern)  # the same check of the pattern
+        self._add_pattern(pattern, allow_nonfinite, callback)
+
+    def watch_alive(self, on_change: Callable[[str, bool, float], None]) -> None:
+        """Call ``on_change(app, alive, monotonic_time)`` on every join and death, with history."""
+        self.hub.watch_alive(on_change)
+
+    def alive(self, timeout: float = 1.0) -> list[str]:
+        """Names of the apps alive now."""
+        return self.hub.alive()
+
+    # -- receiving -----------------------------------------------------------------------
+    def _frame_messages(self, frames: list[tuple[str, list[Message]]],
+                        callbacks: bool = False) -> list:
+        """:meth:`bus.frames.FrameReceiver._frame_messages` for frames of messages: the same
+        routes, write rules and admission, for the mail or the callbacks."""
+        out = []
+        routes, writers, admit = self._routes, self.writers, self._admit
+        for app, msgs in frames:
+            for m in msgs:
+                route = routes.get(m.name, False)
+                if route is False:
+                    route = routes[m.name] = self._route_name(m.name)
+                if route is None:
+                    continue
+                _name, mail, cbs = route
+                if (not cbs) if callbacks else (cbs or not mail):
+                    continue
+                if writers and m.name in writers and app not in writers[m.name]:
+                    self._reject("acl", f"{m.name} in the frame of {app}: not a writer of it")
+                    continue
+                if m.kind != "D" or m.time != m.time or m.time in _INF:
+                    try:
+                        wire.check_carried(m)
+                    except WireError as exc:
+                        self._reject(exc.reason, str(exc))
+                        continue
+                a = admit(m, None, False)
+                if a is not None:
+                    out.append((a, cbs, mail) if callbacks else a)
+        return out
+
+
+_INF = (float("inf"), float("-inf"))
+
+
+@dataclass
+class _Entry:
+    """An app in the schedule."""
+
+    name: str
+    app: object
+    member: LocalMember
+    period: int
+    deferred: bool
+    dead: bool = False
+
+
+class LocalLockstep:
+    """The lockstep clock of one in-memory community (see the module docstring).
+
+    Parameters
+    ----------
+    community:
+        Community name.
+    dt:
+        Tick length (s of community time), as :class:`bus.clock_master.LockstepMaster`.
+    timing:
+        Sum each app's wall time per tick (:meth:`tick_ms`; two clock reads per app tick).
+    """
+
+    def __init__(self, community: str, dt: float, timing: bool = False) -> None:
+        if not 0.0 < dt <= 10.0:
+            raise ValueError(f"lockstep tick must be in (0, 10] s, got {dt}")
+        self.community = wire.check_community(community)
+        self.dt = float(dt)
+        self.k = -1
+        self.observer: LocalMember | None = None
+        self._entries: dict[str, _Entry] = {}
+        #: Period -> its apps, and the frames since that period's last tick.
+        self._groups: dict[int, list[_Entry]] = {}
+        self._pending: dict[int, list] = {}
+        self._frames: list[tuple[str, list[Message]]] = []
+        self._watchers: list[Callable[[str, bool, float], None]] = []
+        #: App -> (tick time, exception, traceback text) of an app whose tick raised.
+        self.errors: dict[str, tuple[float, BaseException, str]] = {}
+        self.t = 0.0
+        self._timing: dict[str, list] | None = {} if timing else None
+
+    def _now(self) -> float:
+        return self.t
+
+    # -- members -------------------------------------------------------------------------
+    def member(self, app: str, period: int = 1) -> LocalMember:
+        """A new member (an app's community) ticking every ``period`` ticks."""
+        if app in self._entries or (self.observer is not None and self.observer.app == app):
+            raise ValueError(f"an app named {app!r} is in the community already")
+        return LocalMember(self, app, self.community, time_fn=self._now, period=period)
+
+    def add_observer(self, name: str = "launch") -> LocalMember:
+        """The member that gets every tick's frames first and posts nothing (the launcher)."""
+        self.observer = LocalMember(self, name, self.community, time_fn=self._now)
+        return self.observer
+
+    def add(self, app, period: int) -> None:
+        """Schedule ``app`` (a started :class:`bus.app.App` on a member of :meth:`member`)."""
+        e = _Entry(app.name, app, app.community, max(1, int(period)), app.lockstep_deferred)
+        self._entries[e.name] = e
+        self._groups.setdefault(e.period, []).append(e)
+        self._pending.setdefault(e.period, [])
+        for fn in list(self._watchers):
+            fn(e.name, True, time.monotonic())
+
+    def watch_alive(self, on_change: Callable[[str, bool, float], None]) -> None:
+        """Liveliness: joins (those so far at once) and deaths of the scheduled apps."""
+        self._watchers.append(on_change)
+        for e in list(self._entries.values()):
+            if not e.dead:
+                on_change(e.name, True, time.monotonic())
+
+    def alive(self) -> list[str]:
+        """Names of the scheduled apps that have not died."""
+        return sorted(n for n, e in self._entries.items() if not e.dead)
+
+    # -- ticking -------------------------------------------------------------------------
+    def step(self) -> None:
+        """Run tick ``k + 1``: relay the last tick's frames, step every app scheduled at it."""
+        self.k += 1
+        k = self.k
+        t = self.t = round(k * self.dt, 9)
+        frames, self._frames = sorted(self._frames, key=_APP), []
+        for pending in self._pending.values():
+            pending.extend(frames)
+        if self.observer is not None:
+            self.observer.deliver_tick(k, t, frames)
+        for p in sorted(self._pending):
+            if k % p:
+                continue
+            mine, self._pending[p] = self._pending[p], []
+            for e in self._groups[p]:
+                if e.dead:
+                    continue
+                t0 = time.perf_counter() if self._timing is not None else 0.0
+                e.member.deliver_tick(k, t, mine)
+                try:
+                    self._frames.append((e.name, e.app.lockstep_tick(t, self.dt)))
+                    if e.deferred:
+                        e.app.lockstep_after(self.dt)
+                except Exception as exc:  # the process would exit: it dies
+                    self._die(e, exc)
+                if self._timing is not None:
+                    acc = self._timing.setdefault(e.name, [0.0, 0])
+                    acc[0] += time.perf_counter() - t0
+                    acc[1] += 1
+
+    def run(self, keep_going: Callable[[float], bool],
+            on_poll: Callable[[float], None] | None = None, poll_s: float = 0.5) -> None:
+        """Tick while ``keep_going(t)`` is true after each complete tick at ``t`` (as
+        :meth:`bus.clock_master.LockstepMaster.run_inline`); ``on_poll(t)`` every ``poll_s``
+        s of wall time (progress)."""
+        next_poll = time.monotonic() + poll_s
+        step = self.step
+        while True:
+            step()
+            if not keep_going(self.t):
+                return
+            if on_poll is not None and time.monotonic() >= next_poll:
+                next_poll = time.monotonic() + poll_s
+                on_poll(self.t)
+
+    def tick_ms(self) -> dict[str, float]:
+        """With ``timing``: each app's mean wall time (ms) per tick of its own, mail included."""
+        return {n: round(1e3 * s / max(c, 1), 4) for n, (s, c) in sorted(
+            (self._timing or {}).items())}
+
+    def _die(self, e: _Entry, exc: BaseException) -> None:
+        e.dead = True
+        self.errors[e.name] = (self.t, exc, traceback.format_exc())
+        group = self._groups[e.period]
+        if all(x.dead for x in group):
+            self._pending.pop(e.period, None)  # no app of that period left
+        with contextlib.suppress(Exception):  # a dying app's clean-up may fail too
+            e.app.on_shutdown()
+        for fn in list(self._watchers):
+            fn(e.name, False, time.monotonic())
+
+    def finish(self) -> None:
+        """The end of a run, as the launcher ends one: the master's last relay (the frames of
+        the last tick and every period's pending ones, ``k = -1``), then every app stopped
+        (its ``on_shutdown``), the apps with after-tick work (the logger) last, after their
+        after-tick turn with the relayed mail."""
+        frames, self._frames = sorted(self._frames, key=_APP), []
+        t = round(max(self.k, 0) * self.dt, 9)
+        for pending in self._pending.values():
+            pending.extend(frames)
+        if self.observer is not None:
+            self.observer.deliver_tick(wire.FINAL_RELAY, t, frames)
+        for p in sorted(self._pending):
+            mine, self._pending[p] = self._pending[p], []
+            for e in self._groups[p]:
+                if not e.dead:
+                    e.member.deliver_tick(wire.FINAL_RELAY, t, mine)
+        live = [e for e in self._entries.values() if not e.dead]
+        for e in [*(e for e in live if not e.deferred), *(e for e in live if e.deferred)]:
+            try:
+                if e.deferred:
+                    e.app.lockstep_after(self.dt)
+                e.app.on_shutdown()
+            except Exception as exc:
+                e.dead = True
+                self.errors[e.name] = (self.t, exc, traceback.format_exc())
