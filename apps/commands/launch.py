@@ -1,6 +1,8 @@
 """``auv launch MISSION``: fly a mission with every app its own process (pAntler).
 
-``--lockstep`` / ``--warp N`` choose the clock (overriding the mission's), ``--seed`` the
+``--lockstep`` / ``--warp N`` choose the clock (overriding the mission's); ``--inproc`` runs
+the same apps in lockstep in this one process on an in-memory bus (no Zenoh: the same
+``.alog`` for the same seed, hundreds of times faster than real time); ``--seed`` the
 simulator's noise, ``--out DIR`` the run folder, ``-D key.path=value`` overrides any mission
 value. A bad mission exits with status 2 before anything starts; a failed app or an unfinished
 mission exits with status 1.
@@ -23,6 +25,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--lockstep", action="store_true", help="deterministic, as fast as possible")
     g.add_argument("--warp", type=float, default=None, help="real time × N")
+    g.add_argument("--inproc", action="store_true",
+                   help="every app in this process on an in-memory bus, lockstep (the same "
+                        "logs as --lockstep, no Zenoh)")
+    p.add_argument("--no-rrd", action="store_true",
+                   help="the logger writes the .alog only (no Rerun recording)")
     p.add_argument("--tick", type=float, default=None, help="lockstep tick (s)")
     p.add_argument("--seed", type=int, default=None, help="simulator noise seed")
     p.add_argument("--out", default=None, help="run folder (default runs/<mission>-<time>)")
@@ -51,7 +58,13 @@ def run(args: argparse.Namespace) -> int:
     if args.timeout is not None:
         ov.append(f"timeout_s={args.timeout}")
     if args.secure:
+        if args.inproc:
+            raise UsageError("--secure protects the Zenoh links between processes; an --inproc "
+                             "run has none (drop one of the two)")
         ov.append("security.enabled=true")
+    if args.inproc:
+        ov.append("clock.mode=lockstep")
+
     try:
         mission = load_mission(args.mission, ov)
     except MissionError as exc:
@@ -67,7 +80,21 @@ def run(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(text, file=sys.stderr, flush=True)
 
-    res = launch(mission, Path(args.out) if args.out else None, progress=say)
+    if args.no_rrd:
+        import dataclasses
+
+        mission = dataclasses.replace(mission, apps=tuple(
+            dataclasses.replace(a, config=dataclasses.replace(a.config, rrd=False))
+            if a.kind == "logger" else a for a in mission.apps))
+    if args.inproc:
+        if mission.security_enabled:
+            raise UsageError(f"{mission.path}: security: enabled protects the Zenoh links "
+                             "between processes; an --inproc run has none")
+        from apps.launch.inproc import launch_inproc
+
+        res = launch_inproc(mission, Path(args.out) if args.out else None, progress=say)
+    else:
+        res = launch(mission, Path(args.out) if args.out else None, progress=say)
     alog = res.run_dir / f"{mission.name}.alog"
     rows = []
     if alog.exists():
