@@ -85,10 +85,15 @@ class _Axis:
         self.out = float(self.C @ np.array(self.x) + self.D * value)
 
     def step(self, target: float, max_step: float) -> float:
-        self.limited = rate_limit(self.limited, target, max_step)
+        """Rate-limit ``target`` (rad) towards the last limited value by at most ``max_step``
+        and advance the model one step; returns the angle at the end of the step."""
+        # (rate_limit inlined: this runs twice per physics step)
+        d = target - self.limited
+        lim = self.limited = self.limited + (-max_step if d < -max_step else
+                                             (max_step if d > max_step else d))
         # x_{k+1} = A x_k + B u_k with the held input u_k; the output is y = C x_{k+1} + D u_k,
         # the angle at the end of the step (D = 0 for these strictly proper models).
-        self.x, self.out = self._update(self.x, self.limited)
+        self.x, self.out = self._update(self.x, lim)
         return self.out
 
 
@@ -185,10 +190,13 @@ class Tailcone:
             if self._moved:
                 self._swing_left = self.check_steps
             self._moved = False
-        target = clip(rudder_cmd, self.limit)
+        lim = self.limit  # (clip inlined: this runs every physics step)
+        target = -lim if rudder_cmd < -lim else (lim if rudder_cmd > lim else rudder_cmd)
         if self._swing_left > 0:
             target += self.swing
             self._swing_left -= 1
-        self._rudder.step(target, self.max_step)
-        self._elevator.step(clip(elevator_cmd, self.limit), self.max_step)
-        return self.rudder, self.elevator
+        rudder = self._rudder.step(target, self.max_step) + self.rudder_offset
+        elevator = self._elevator.step(
+            -lim if elevator_cmd < -lim else (lim if elevator_cmd > lim else elevator_cmd),
+            self.max_step)
+        return rudder, elevator

@@ -99,12 +99,16 @@ class _Plant:
         self.noise = noise
         self.thrust = 0.0
         self.t = 0.0
+        self._last_dt, self._last_n = None, 0
 
     def _substeps(self, dt: float) -> int:
+        if dt == self._last_dt:
+            return self._last_n
         n = round(dt / self.h)
         if n < 1 or abs(n * self.h - dt) > 1e-9 * max(1.0, dt):
             raise ValueError(f"step dt = {dt} s is not a whole number of physics steps "
                              f"h = {self.h} s")
+        self._last_dt, self._last_n = dt, n
         return n
 
     def nav(self, rng: np.random.Generator | None = None) -> dict[str, float]:
@@ -137,34 +141,52 @@ class NonlinearPlant(_Plant):
                  rudder_offset_deg: float | None = None, position_check: bool | None = None,
                  noise: Noise = Noise(), roll_compensation: bool = False) -> None:
         super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise)
-        self.model = build_model(vehicle)
-        self._advance = make_stepper(self.model, h)
+        self.model, self._advance = _compiled(vehicle, h)
         self.state = np.array(state0, dtype=float)
         self.roll_compensation = roll_compensation
 
     def step(self, dt: float, thrust: float, rudder_cmd: float, elevator_cmd: float) -> None:
         """Advance ``dt`` s with thrust fraction and commanded duct angles (rad) held."""
-        from vehicle.model.propulsion import roll_compensate
-
         n = self._substeps(dt)
-        self.thrust = min(max(float(thrust), 0.0), 1.0)
+        self.thrust = thrust = min(max(float(thrust), 0.0), 1.0)
         if self.roll_compensation:
+            from vehicle.model.propulsion import roll_compensate
+
             elevator_cmd, rudder_cmd = roll_compensate(elevator_cmd, rudder_cmd, self.state[3])
         s = tuple(self.state.tolist())
-        r0, e0 = self.tailcone.rudder, self.tailcone.elevator
+        tc, advance = self.tailcone, self._advance
+        r0, e0 = tc.rudder, tc.elevator
         for _ in range(n):
-            r1, e1 = self.tailcone.step(rudder_cmd, elevator_cmd)
+            r1, e1 = tc.step(rudder_cmd, elevator_cmd)
             # the fin moves during the step: hold the mean of its end values (holding the end
             # value would lead the logged angle by half a physics step)
-            s = self._advance(s, self.thrust, 0.5 * (r0 + r1), 0.5 * (e0 + e1), 1)
+            s = advance(s, thrust, 0.5 * (r0 + r1), 0.5 * (e0 + e1), 1)
             r0, e0 = r1, e1
             if s[2] > 0.0:
                 s = tuple(surface_clamp(np.array(s)).tolist())
-        state = np.array(s)
-        if not np.all(np.isfinite(state)):
+        if not math.isfinite(sum(s)):  # a NaN or an infinity anywhere makes the sum one
             raise FloatingPointError(f"nonlinear model state is not finite at t={self.t:.2f} s")
-        self.state = state
+        self.state = np.array(s)
         self.t += n * self.h
+
+
+#: repr(vehicle) -> its compiled model and the steppers made of it, by step h.
+_MODELS: dict[str, tuple[object, dict[float, object]]] = {}
+
+
+def _compiled(vehicle, h: float):
+    """The vehicle's compiled model and its RK4 stepper for step ``h`` (s), built once per
+    vehicle and step in a process (compiling takes ~0.1 s; a batch flies one vehicle often)."""
+    key = repr(vehicle)
+    entry = _MODELS.get(key)
+    if entry is None:
+        if len(_MODELS) >= 8:
+            _MODELS.clear()
+        entry = _MODELS[key] = (build_model(vehicle), {})
+    model, steppers = entry
+    if h not in steppers:
+        steppers[h] = make_stepper(model, h)
+    return model, steppers[h]
 
 
 class LinearPlant(_Plant):
