@@ -55,6 +55,13 @@ class LocalMember(Member):
         super().__init__(app, community, time_fn=time_fn, retain_received=retain_received,
                          frame_mode=True, period=period)
         self.hub = hub
+        self._mail_event = _NoEvent()
+        #: The frames relayed to this member since its last tick (:class:`LocalLockstep`).
+        self._inbox: list[tuple[str, list[Message]]] = []
+
+    def _take_inbox(self) -> list[tuple[str, list[Message]]]:
+        inbox, self._inbox = self._inbox, []
+        return inbox
 
     # -- posting -------------------------------------------------------------------------
     def _post_double(self, name: str, value: float, t: float) -> bool:
@@ -78,6 +85,7 @@ class LocalMember(Member):
         lockstep reaches a member in its frames)."""
         wire.pattern_key(self.community, pattern)  # the same check of the pattern
         self._add_pattern(pattern, allow_nonfinite, callback)
+        self.hub._index.clear()
 
     def watch_alive(self, on_change: Callable[[str, bool, float], None]) -> None:
         """Call ``on_change(app, alive, monotonic_time)`` on every join and death, with history."""
@@ -90,36 +98,71 @@ class LocalMember(Member):
     # -- receiving -----------------------------------------------------------------------
     def _frame_messages(self, frames: list[tuple[str, list[Message]]],
                         callbacks: bool = False) -> list:
-        """:meth:`bus.frames.FrameReceiver._frame_messages` for frames of messages: the same
-        routes, write rules and admission, for the mail or the callbacks."""
-        out = []
-        routes, writers, admit = self._routes, self.writers, self._admit
+        """:meth:`bus.frames.FrameReceiver._frame_messages` for frames of messages (only
+        this member's: the relay routed them): the same routes, write rules and admission,
+        for the mail or the callbacks. Admission is the value rules
+        (:meth:`bus.mailbox.Mailbox._admit_values`): an in-memory member is never handed a
+        message twice, nor a history reply."""
+        out: list = []
+        plain = not self._callbacks and not self.writers  # every post goes to the mail
+        if plain and callbacks:
+            return out
         for app, msgs in frames:
-            for m in msgs:
-                route = routes.get(m.name, False)
-                if route is False:
-                    route = routes[m.name] = self._route_name(m.name)
-                if route is None:
-                    continue
-                _name, mail, cbs = route
-                if (not cbs) if callbacks else (cbs or not mail):
-                    continue
-                if writers and m.name in writers and app not in writers[m.name]:
-                    self._reject("acl", f"{m.name} in the frame of {app}: not a writer of it")
-                    continue
-                if m.kind != "D" or m.time != m.time or m.time in _INF:
-                    try:
-                        wire.check_carried(m)
-                    except WireError as exc:
-                        self._reject(exc.reason, str(exc))
-                        continue
-                a = admit(m, None, False)
-                if a is not None:
-                    out.append((a, cbs, mail) if callbacks else a)
+            if not plain:
+                msgs = self._routed(app, msgs, callbacks)
+            if not all(m.kind == "D" and -_INF < m.time < _INF for m in msgs):
+                msgs = [m for m in msgs if self._carried(m)]
+            ok = self._admit_values(msgs)
+            if callbacks:
+                routes = self._routes
+                out += [(m, routes[m.name][2], routes[m.name][1]) for m in ok]
+            else:
+                out += ok
+        if out:
+            self.stats["received"] += len(out)
         return out
 
+    def _routed(self, app: str, msgs: list[Message], callbacks: bool) -> list[Message]:
+        """The posts of ``app``'s frame for the callbacks, or for the mail, that ``app`` may
+        write (:attr:`writers`)."""
+        routes, writers, out = self._routes, self.writers, []
+        for m in msgs:
+            route = routes.get(m.name, False)
+            if route is False:
+                route = routes[m.name] = self._route_name(m.name)
+            if route is None or (not route[2] if callbacks else (route[2] or not route[1])):
+                continue
+            if writers and m.name in writers and app not in writers[m.name]:
+                self._reject("acl", f"{m.name} in the frame of {app}: not a writer of it")
+                continue
+            out.append(m)
+        return out
 
-_INF = (float("inf"), float("-inf"))
+    def _carried(self, m: Message) -> bool:
+        """Whether ``m`` would survive encoding and decoding (else counted and warned)."""
+        try:
+            wire.check_carried(m)
+        except WireError as exc:
+            self._reject(exc.reason, str(exc))
+            return False
+        return True
+
+
+class _NoEvent:
+    """The mail event of a member that nobody waits on (one thread: no lock)."""
+
+    def set(self) -> None:
+        """Nothing to wake."""
+
+    def clear(self) -> None:
+        """Nothing to reset."""
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Never blocks: there is nobody to post meanwhile."""
+        return False
+
+
+_INF = float("inf")
 
 
 @dataclass
@@ -136,6 +179,11 @@ class _Entry:
 
 class LocalLockstep:
     """The lockstep clock of one in-memory community (see the module docstring).
+
+    The relay routes each post once, to the members registered for its name (each member's
+    inbox holds the frames since its last tick, with only its posts), instead of every
+    member reading every post: what the regular expression of a Zenoh member's frame scan
+    does at C speed (:func:`bus.wire.frame_scanner`).
 
     Parameters
     ----------
@@ -155,10 +203,13 @@ class LocalLockstep:
         self.k = -1
         self.observer: LocalMember | None = None
         self._entries: dict[str, _Entry] = {}
-        #: Period -> its apps, and the frames since that period's last tick.
+        #: Period -> its apps (the periods in order in ``_periods``).
         self._groups: dict[int, list[_Entry]] = {}
-        self._pending: dict[int, list] = {}
+        self._periods: list[int] = []
+        #: The frames of the tick being run, [(app, [Message, ...]), ...].
         self._frames: list[tuple[str, list[Message]]] = []
+        #: Variable name -> the members registered for it (rebuilt on every registration).
+        self._index: dict[str, list[LocalMember]] = {}
         self._watchers: list[Callable[[str, bool, float], None]] = []
         #: App -> (tick time, exception, traceback text) of an app whose tick raised.
         self.errors: dict[str, tuple[float, BaseException, str]] = {}
@@ -178,6 +229,7 @@ class LocalLockstep:
     def add_observer(self, name: str = "launch") -> LocalMember:
         """The member that gets every tick's frames first and posts nothing (the launcher)."""
         self.observer = LocalMember(self, name, self.community, time_fn=self._now)
+        self._index.clear()
         return self.observer
 
     def add(self, app, period: int) -> None:
@@ -185,7 +237,8 @@ class LocalLockstep:
         e = _Entry(app.name, app, app.community, max(1, int(period)), app.lockstep_deferred)
         self._entries[e.name] = e
         self._groups.setdefault(e.period, []).append(e)
-        self._pending.setdefault(e.period, [])
+        self._periods = sorted(self._groups)
+        self._index.clear()
         for fn in list(self._watchers):
             fn(e.name, True, time.monotonic())
 
@@ -200,34 +253,60 @@ class LocalLockstep:
         """Names of the scheduled apps that have not died."""
         return sorted(n for n, e in self._entries.items() if not e.dead)
 
+    # -- relaying ------------------------------------------------------------------------
+    def _targets(self, name: str) -> list[LocalMember]:
+        members = [e.member for e in self._entries.values() if not e.dead]
+        if self.observer is not None:
+            members.append(self.observer)
+        out = self._index[name] = [m for m in members if m._route_name(name) is not None]
+        return out
+
+    def _relay(self) -> None:
+        """File the frames of the tick just run, sorted by app as the master sorts them, into
+        the inboxes of the members registered for each post."""
+        frames, self._frames = sorted(self._frames, key=_APP), []
+        index = self._index
+        for app, msgs in frames:
+            per: dict[LocalMember, list[Message]] = {}
+            for m in msgs:
+                targets = index.get(m.name)
+                if targets is None:
+                    targets = self._targets(m.name)
+                for mem in targets:
+                    got = per.get(mem)
+                    if got is None:
+                        per[mem] = [m]
+                    else:
+                        got.append(m)
+            for mem, got in per.items():
+                mem._inbox.append((app, got))
+
     # -- ticking -------------------------------------------------------------------------
     def step(self) -> None:
         """Run tick ``k + 1``: relay the last tick's frames, step every app scheduled at it."""
         self.k += 1
         k = self.k
         t = self.t = round(k * self.dt, 9)
-        frames, self._frames = sorted(self._frames, key=_APP), []
-        for pending in self._pending.values():
-            pending.extend(frames)
+        self._relay()
         if self.observer is not None:
-            self.observer.deliver_tick(k, t, frames)
-        for p in sorted(self._pending):
+            self.observer.deliver_tick(k, t, self.observer._take_inbox())
+        timing, dt = self._timing, self.dt
+        for p in self._periods:
             if k % p:
                 continue
-            mine, self._pending[p] = self._pending[p], []
             for e in self._groups[p]:
                 if e.dead:
                     continue
-                t0 = time.perf_counter() if self._timing is not None else 0.0
-                e.member.deliver_tick(k, t, mine)
+                t0 = time.perf_counter() if timing is not None else 0.0
+                e.member.deliver_tick(k, t, e.member._take_inbox())
                 try:
-                    self._frames.append((e.name, e.app.lockstep_tick(t, self.dt)))
+                    self._frames.append((e.name, e.app.lockstep_tick(t, dt)))
                     if e.deferred:
-                        e.app.lockstep_after(self.dt)
+                        e.app.lockstep_after(dt)
                 except Exception as exc:  # the process would exit: it dies
                     self._die(e, exc)
-                if self._timing is not None:
-                    acc = self._timing.setdefault(e.name, [0.0, 0])
+                if timing is not None:
+                    acc = timing.setdefault(e.name, [0.0, 0])
                     acc[0] += time.perf_counter() - t0
                     acc[1] += 1
 
@@ -254,9 +333,8 @@ class LocalLockstep:
     def _die(self, e: _Entry, exc: BaseException) -> None:
         e.dead = True
         self.errors[e.name] = (self.t, exc, traceback.format_exc())
-        group = self._groups[e.period]
-        if all(x.dead for x in group):
-            self._pending.pop(e.period, None)  # no app of that period left
+        self._index.clear()  # no more posts for it
+        e.member._take_inbox()
         with contextlib.suppress(Exception):  # a dying app's clean-up may fail too
             e.app.on_shutdown()
         for fn in list(self._watchers):
@@ -264,21 +342,16 @@ class LocalLockstep:
 
     def finish(self) -> None:
         """The end of a run, as the launcher ends one: the master's last relay (the frames of
-        the last tick and every period's pending ones, ``k = -1``), then every app stopped
-        (its ``on_shutdown``), the apps with after-tick work (the logger) last, after their
-        after-tick turn with the relayed mail."""
-        frames, self._frames = sorted(self._frames, key=_APP), []
+        the last tick and every member's frames since its last tick, ``k = -1``), then every
+        app stopped (its ``on_shutdown``), the apps with after-tick work (the logger) last,
+        after their after-tick turn with the relayed mail."""
         t = round(max(self.k, 0) * self.dt, 9)
-        for pending in self._pending.values():
-            pending.extend(frames)
+        self._relay()
         if self.observer is not None:
-            self.observer.deliver_tick(wire.FINAL_RELAY, t, frames)
-        for p in sorted(self._pending):
-            mine, self._pending[p] = self._pending[p], []
-            for e in self._groups[p]:
-                if not e.dead:
-                    e.member.deliver_tick(wire.FINAL_RELAY, t, mine)
+            self.observer.deliver_tick(wire.FINAL_RELAY, t, self.observer._take_inbox())
         live = [e for e in self._entries.values() if not e.dead]
+        for e in live:
+            e.member.deliver_tick(wire.FINAL_RELAY, t, e.member._take_inbox())
         for e in [*(e for e in live if not e.deferred), *(e for e in live if e.deferred)]:
             try:
                 if e.deferred:

@@ -18,6 +18,7 @@ import operator
 from bus import wire
 from bus.wire import Message, WireError
 
+_isfinite = math.isfinite
 #: Delivery order of mail: (time, source, seq, name), as :meth:`Message.sort_key`.
 _SORT_KEY = operator.attrgetter("time", "source", "seq", "name")
 
@@ -54,13 +55,7 @@ class Mailbox:
             last = self._last.get((name, m.source))
             if last is not None and m.seq <= last[0] and m.time <= last[1]:
                 return None  # seen already (by history and by subscription)
-        fixed = self._types.setdefault(name, m.kind)
-        if fixed != m.kind:
-            self._reject("type", f"{name} from {m.source}: {wire.KIND_NAMES[m.kind]} value but "
-                         f"the variable is {wire.KIND_NAMES[fixed]}")
-            return None
-        if m.kind == "D" and not math.isfinite(m.value) and not self._allows_nonfinite(name):
-            self._reject("nonfinite", f"{name} from {m.source}: non-finite value {m.value}")
+        if not self._admit_values((m,)):
             return None
         if m.seq:
             self._last[(name, m.source)] = (m.seq, m.time)
@@ -70,6 +65,26 @@ class Mailbox:
             self._latest[name] = payload
         self.stats["received"] += 1
         return m
+
+    def _admit_values(self, msgs) -> list[Message]:
+        """The rules on messages' values; returns those that pass. A variable's kind is the
+        one its first value seen fixed, and NaN/inf pass only where a registration allows
+        them (a rejection is counted and warned). A carrier that cannot deliver a duplicate
+        or a history reply (:mod:`bus.local`) needs only these of :meth:`_admit`'s checks."""
+        types, out = self._types, []
+        for m in msgs:
+            name, kind = m.name, m.kind
+            fixed = types.get(name)
+            if fixed is None:
+                fixed = types[name] = kind
+            if fixed != kind:
+                self._reject("type", f"{name} from {m.source}: {wire.KIND_NAMES[kind]} value "
+                             f"but the variable is {wire.KIND_NAMES[fixed]}")
+            elif kind == "D" and not _isfinite(m.value) and not self._allows_nonfinite(name):
+                self._reject("nonfinite", f"{name} from {m.source}: non-finite value {m.value}")
+            else:
+                out.append(m)
+        return out
 
     def fetch_mail(self, until: float | None = None) -> list[Message]:
         """Accept and return the mail received so far, sorted by (time, source, seq).
@@ -91,13 +106,16 @@ class Mailbox:
             m = self._accept(key, payload, bool(how))
             if m is not None:
                 got.append(m)
-        if until is None or not got or max(m.time for m in got) <= until:
-            out, self._held = got, []
-        else:
-            out = [m for m in got if m.time <= until]
-            self._held = [m for m in got if m.time > until]
-        out.sort(key=_SORT_KEY)
-        return out
+        self._held = []
+        if not got:
+            return got
+        got.sort(key=_SORT_KEY)  # time first: what is held back is a tail of the sorted mail
+        if until is not None and got[-1].time > until:
+            i = len(got) - 1
+            while i > 0 and got[i - 1].time > until:
+                i -= 1
+            got, self._held = got[:i], got[i:]
+        return got
 
     def wait_mail(self, timeout: float) -> bool:
         """Block up to ``timeout`` s until mail arrives; True if there is some."""
