@@ -68,14 +68,29 @@ _NOISY = (("NAV_HEADING", "angle_deg"), ("NAV_PITCH", "angle_deg"), ("NAV_ROLL",
           ("NAV_Y", "position_m"), ("NAV_DEPTH", "depth_m"))
 
 
+_NOISY_NAMES = tuple(k for k, _attr in _NOISY)
+
+
+def _sds(noise: Noise) -> tuple[float, ...]:
+    """The standard deviation of each of :data:`_NOISY`, in its order (cached per noise)."""
+    sds = _SDS.get(noise)
+    if sds is None:
+        if len(_SDS) >= 64:
+            _SDS.clear()
+        sds = _SDS[noise] = tuple(getattr(noise, attr) for _k, attr in _NOISY)
+    return sds
+
+
+_SDS: dict[Noise, tuple[float, ...]] = {}
+
+
 def add_noise(nav: dict[str, float], noise: Noise, rng: np.random.Generator | None) -> dict:
     """Bus values with Gaussian noise (heading re-wrapped into [0, 360))."""
     if rng is None:
         return nav
     out = dict(nav)
     z = rng.standard_normal(len(_NOISY)).tolist()  # one draw per tick: same order every run
-    for (k, attr), zi in zip(_NOISY, z, strict=True):
-        sd = getattr(noise, attr)
+    for k, sd, zi in zip(_NOISY_NAMES, _sds(noise), z, strict=True):
         if sd:
             out[k] += sd * zi
     out["NAV_DEPTH"] = max(0.0, out["NAV_DEPTH"])
