@@ -68,7 +68,7 @@ def rate_limit(previous: float, target: float, max_step: float) -> float:
 
 
 class _Axis:
-    """Rate limiter + discrete 4th-order model of one axis (a compiled float update)."""
+    """The state of one axis: its rate limiter's output and its discrete 4th-order model."""
 
     def __init__(self, ch, h: float) -> None:
         num, den = channel_tf(ch)
@@ -76,7 +76,6 @@ class _Axis:
         A, B = zoh(a, b, h)
         self.A, self.B, self.C, self.D = A, B[:, 0], C[0], float(D[0, 0])
         self._ss_gain = np.linalg.solve(np.eye(len(A)) - A, self.B)
-        self._update = _affine_update(self.A, self.B, self.C, self.D)
         self.reset(0.0)
 
     def reset(self, value: float) -> None:
@@ -84,30 +83,33 @@ class _Axis:
         self.x = tuple(float(v) for v in self._ss_gain * value)  # steady state for ``value``
         self.out = float(self.C @ np.array(self.x) + self.D * value)
 
-    def step(self, target: float, max_step: float) -> float:
-        """Rate-limit ``target`` (rad) towards the last limited value by at most ``max_step``
-        and advance the model one step; returns the angle at the end of the step."""
-        # (rate_limit inlined: this runs twice per physics step)
-        d = target - self.limited
-        lim = self.limited = self.limited + (-max_step if d < -max_step else
-                                             (max_step if d > max_step else d))
-        # x_{k+1} = A x_k + B u_k with the held input u_k; the output is y = C x_{k+1} + D u_k,
-        # the angle at the end of the step (D = 0 for these strictly proper models).
-        self.x, self.out = self._update(self.x, lim)
-        return self.out
 
-
-def _affine_update(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float):
-    """Compile ``f(x, u) -> (A x + B u, C (A x + B u) + D u)`` on float tuples."""
+def _affine_lines(ax: _Axis, tag: str) -> tuple[list[str], str]:
+    """Source lines of ``n = A x + B u`` for axis ``ax`` (names ``<tag>x``, ``<tag>u``,
+    ``<tag>n0`` …) and the expression of its output ``C n + D u``."""
+    A, B, C, D = ax.A, ax.B, ax.C, ax.D
     n = len(A)
-    xs = [f"x{i}" for i in range(n)]
-    lines = ["def update(x, u):", f"    {', '.join(xs)}{',' if n == 1 else ''} = x"]
+    xs = [f"{tag}x{i}" for i in range(n)]
+    lines = [f"    {', '.join(xs)}{',' if n == 1 else ''} = {tag}x"]
     for i in range(n):
-        terms = [f"{float(A[i, j])!r} * x{j}" for j in range(n) if A[i, j] != 0.0]
-        lines.append(f"    n{i} = " + " + ".join(terms + [f"{float(B[i])!r} * u"]))
-    out = " + ".join([f"{float(C[i])!r} * n{i}" for i in range(n)] + [f"{D!r} * u"])
-    lines.append(f"    return ({', '.join(f'n{i}' for i in range(n))},), {out}")
-    return compile_function(lines, "float", "<tailcone axis>", "update")
+        terms = [f"{float(A[i, j])!r} * {tag}x{j}" for j in range(n) if A[i, j] != 0.0]
+        lines.append(f"    {tag}n{i} = " + " + ".join(terms + [f"{float(B[i])!r} * {tag}u"]))
+    out = " + ".join([f"{float(C[i])!r} * {tag}n{i}" for i in range(n)] + [f"{D!r} * {tag}u"])
+    return lines, out
+
+
+def _pair_update(rudder: _Axis, elevator: _Axis):
+    """Compile ``f(rx, ru, ex, eu) -> (rn, ry, en, ey)``: both axes' ``n = A x + B u`` and
+    output ``y = C n + D u`` on float tuples (one call per physics step)."""
+    lines = ["def update(rx, ru, ex, eu):"]
+    outs = []
+    for tag, ax in (("r", rudder), ("e", elevator)):
+        body, out = _affine_lines(ax, tag)
+        lines += body
+        n = len(ax.A)
+        outs += [f"({', '.join(f'{tag}n{i}' for i in range(n))},)", out]
+    lines.append(f"    return {', '.join(outs)}")
+    return compile_function(lines, "float", "<tailcone axes>", "update")
 
 
 class Tailcone:
@@ -154,6 +156,7 @@ class Tailcone:
         self.swing = pc.swing
         self._rudder = _Axis(params.rudder, h)
         self._elevator = _Axis(params.elevator, h)
+        self._update = _pair_update(self._rudder, self._elevator)
         self.reset()
 
     def reset(self, rudder: float = 0.0, elevator: float = 0.0) -> None:
@@ -190,13 +193,19 @@ class Tailcone:
             if self._moved:
                 self._swing_left = self.check_steps
             self._moved = False
-        lim = self.limit  # (clip inlined: this runs every physics step)
+        # each command clipped to the limit, then rate-limited from the last limited value
+        # (clip and rate_limit inlined: this runs every physics step)
+        lim, ms, r, e = self.limit, self.max_step, self._rudder, self._elevator
         target = -lim if rudder_cmd < -lim else (lim if rudder_cmd > lim else rudder_cmd)
         if self._swing_left > 0:
             target += self.swing
             self._swing_left -= 1
-        rudder = self._rudder.step(target, self.max_step) + self.rudder_offset
-        elevator = self._elevator.step(
-            -lim if elevator_cmd < -lim else (lim if elevator_cmd > lim else elevator_cmd),
-            self.max_step)
-        return rudder, elevator
+        d = target - r.limited
+        ru = r.limited = r.limited + (-ms if d < -ms else (ms if d > ms else d))
+        target = -lim if elevator_cmd < -lim else (lim if elevator_cmd > lim else elevator_cmd)
+        d = target - e.limited
+        eu = e.limited = e.limited + (-ms if d < -ms else (ms if d > ms else d))
+        # x_{k+1} = A x_k + B u_k with the held input u_k; the output is y = C x_{k+1} + D u_k,
+        # the angle at the end of the step (D = 0 for these strictly proper models).
+        r.x, r.out, e.x, e.out = self._update(r.x, ru, e.x, eu)
+        return r.out + self.rudder_offset, e.out
