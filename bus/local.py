@@ -99,8 +99,9 @@ class LocalMember(Member):
     def _frame_messages(self, frames: list[tuple[str, list[Message]]],
                         callbacks: bool = False) -> list:
         """:meth:`bus.frames.FrameReceiver._frame_messages` for frames of messages (only
-        this member's: the relay routed them): the same routes, write rules and admission,
-        for the mail or the callbacks. Admission is the value rules
+        this member's: the relay routed them, and dropped those that encoding and decoding
+        would have, :func:`_carried`): the same routes, write rules and admission, for the
+        mail or the callbacks. Admission is the value rules
         (:meth:`bus.mailbox.Mailbox._admit_values`): an in-memory member is never handed a
         message twice, nor a history reply."""
         out: list = []
@@ -110,8 +111,6 @@ class LocalMember(Member):
         for app, msgs in frames:
             if not plain:
                 msgs = self._routed(app, msgs, callbacks)
-            if not all(m.kind == "D" and -_INF < m.time < _INF for m in msgs):
-                msgs = [m for m in msgs if self._carried(m)]
             ok = self._admit_values(msgs)
             if callbacks:
                 routes = self._routes
@@ -138,14 +137,16 @@ class LocalMember(Member):
             out.append(m)
         return out
 
-    def _carried(self, m: Message) -> bool:
-        """Whether ``m`` would survive encoding and decoding (else counted and warned)."""
-        try:
-            wire.check_carried(m)
-        except WireError as exc:
-            self._reject(exc.reason, str(exc))
-            return False
-        return True
+def _carried(m: Message, targets: list[LocalMember]) -> bool:
+    """Whether ``m`` would survive encoding and decoding; if not, each member it was for
+    counts and warns the rejection, as each Zenoh member would on decoding it."""
+    try:
+        wire.check_carried(m)
+    except WireError as exc:
+        for mem in targets:
+            mem._reject(exc.reason, str(exc))
+        return False
+    return True
 
 
 class _NoEvent:
@@ -272,6 +273,8 @@ class LocalLockstep:
                 targets = index.get(m.name)
                 if targets is None:
                     targets = self._targets(m.name)
+                if (m.kind != "D" or not -_INF < m.time < _INF) and not _carried(m, targets):
+                    continue
                 for mem in targets:
                     got = per.get(mem)
                     if got is None:

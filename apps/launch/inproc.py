@@ -36,7 +36,8 @@ def _cpu_s() -> float:
 
 
 def launch_inproc(mission: Mission, out: Path | None = None, *, progress=print,
-                  rrd: bool | None = None, timing: bool = False) -> RunResult:
+                  rrd: bool | None = None, timing: bool = False,
+                  record: tuple[str, ...] = ()) -> RunResult:
     """Fly ``mission`` in this process; returns when it is over (see the module docstring).
 
     Parameters
@@ -51,6 +52,10 @@ def launch_inproc(mission: Mission, out: Path | None = None, *, progress=print,
         Whether the logger writes the ``.rrd`` too (None: as the mission says).
     timing:
         Measure each app's wall time per tick (``RunResult.tick_ms``).
+    record:
+        Variable names or patterns to keep in memory, as posted (``RunResult.recorded``, a
+        :class:`bus.logs.types.Log`): figures without writing and reading back an ``.alog``
+        (whose doubles are rounded to 5 decimals, times to the ms).
     """
     t_wall0 = time.monotonic()
     stamp = time.strftime("%Y%m%d-%H%M%S")
@@ -68,8 +73,11 @@ def launch_inproc(mission: Mission, out: Path | None = None, *, progress=print,
         indent=2, default=str))
     lock = LocalLockstep(community, tick, timing=timing)
     done: list[str] = []
-    lock.add_observer("launch").register("MISSION_DONE",
-                                         callback=lambda m: done.append(str(m.value)))
+    observer = lock.add_observer("launch")
+    observer.register("MISSION_DONE", callback=lambda m: done.append(str(m.value)))
+    kept: list = []
+    for pattern in record:
+        observer.register(pattern, allow_nonfinite=True, callback=kept.append)
     started = []
     try:
         for a in mission.apps:
@@ -143,8 +151,22 @@ def launch_inproc(mission: Mission, out: Path | None = None, *, progress=print,
             res.events.append(f"{name}: {tb.rstrip()}")
     res.exit_codes = {app.name: 1 if app.name in lock.errors else 0 for app, _p in started}
     res.tick_ms = lock.tick_ms()
+    if record:
+        res.recorded = _as_log(kept, run_dir / f"{mission.name}.recorded")
     res.wall_time = time.monotonic() - t_wall0
     res.mission_done = done[-1] if done else ""
     if not res.ended:
         res.ended = res.mission_done or "stopped"
     return res
+
+
+def _as_log(msgs: list, path: Path):
+    """The recorded messages as a :class:`bus.logs.types.Log` (format ``"memory"``)."""
+    from bus.logs.types import Log, series_from_lists
+
+    kinds = {"D": "double", "S": "string", "B": "binary"}
+    series = series_from_lists([m.name for m in msgs], [m.time for m in msgs],
+                               [m.value for m in msgs],
+                               [f"{m.source}:{m.aux}" if m.aux else m.source for m in msgs],
+                               {m.name: kinds[m.kind] for m in msgs})
+    return Log(path, "memory", series, lines=len(msgs))

@@ -66,6 +66,8 @@ class RunResult:
     run_wall_time: float = 0.0
     #: CPU seconds (user + system) over that same span (Linux), per app and ``launch``.
     run_cpu: dict[str, float] = field(default_factory=dict)
+    #: In-process runs asked to record variables: them, as posted (a ``bus.logs.Log``).
+    recorded: object = None
 
     @property
     def ok(self) -> bool:

@@ -202,6 +202,15 @@ def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
     return keys, v
 
 
+def override(key: str, value: Any) -> str:
+    """The ``-D`` text ``key=value`` that :func:`parse_override` reads back as ``value``
+    exactly (floats bit for bit, strings that look like numbers quoted)."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=10**9)
+    if text.endswith("\n...\n"):
+        text = text[:-5]
+    return f"{key}={text.rstrip()}"
+
+
 def _apply(data: dict, keys: tuple[str, ...], value: Any) -> tuple:
     """Set ``value`` at ``keys`` (list items by index); returns the path with indices as ints."""
     d: Any = data
