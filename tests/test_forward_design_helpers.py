@@ -282,23 +282,31 @@ def test_mission_derived_goals():
         fd._goals(["zeta_slow"])
 
 
-def test_agreement_columns_designed_to_flown():
+def test_agreement_columns_designed_to_flown(tmp_path):
     from apps.commands.forward_design.report import agreement
+    from apps.launch.flights import StepCheck, fly, gain_overrides
+    from apps.launch.mission import override
     from vehicle.design.goals import TuneGoals
     from vehicle.model.files import load_vehicle
 
     veh = load_vehicle("caribou_extended")
     lin = veh.linear_sets["A"]
+    g = veh.gain_sets["A1"]
     table = {"A1": {"heading_change": {"overshoot_deg": 9.3}, "depth_change":
                     {"overshoot_m": 0.18}}}
-    plans = {"heading_change": [(280.0, 4.0, 20.0), (300.0, 4.0, 60.0)]}
-    a = agreement(veh, lin, {"A1": veh.gain_sets["A1"]}, TuneGoals(), table, plans)
+    # "the heading change flown on the fitted set": here the check's own 20° step on A
+    with StepCheck(veh, {"A": lin}, TuneGoals(), workdir=tmp_path) as chk:
+        _res, log = fly(str(chk.mission), [override("apps.sim.set", "check_0"),
+                                           override("apps.helm.plan.1.heading_deg", 300.0),
+                                           *gain_overrides(g)], tmp_path / "heading")
+    a = agreement(veh, lin, {"A1": g}, TuneGoals(), table, {"A1": {"heading_change": log}})
     h, d = a["A1"]["heading"], a["A1"]["depth"]
     assert h["flown"] == pytest.approx(9.3 / 20.0) and d["flown"] == pytest.approx(0.18)
     assert "mission" in h and "mission" not in d
     # the tick delays move a continuous figure little; the mission equals the step here
     assert h["pade"] == pytest.approx(h["polynomial"], abs=5e-3)
-    assert h["mission"] == pytest.approx(h["sampled"], abs=2e-3)
+    assert h["mission"] == pytest.approx(h["sampled"], abs=1e-12)
+    assert h["sampled"] == pytest.approx(h["pade"], abs=2e-3)
 
 
 def test_speed_robustness_rows_are_the_loops_worst():

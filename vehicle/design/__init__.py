@@ -8,7 +8,7 @@
 - :mod:`~vehicle.design.objective`: the tuner's loop models and score.
 - :mod:`~vehicle.design.search`: the tuner's staged search.
 - :mod:`~vehicle.design.robust`: speed sets and the robustness report.
-- :mod:`~vehicle.design.sampled`: the 10 Hz loop's tick delays, and the sampled-loop emulation.
+- :mod:`~vehicle.design.sampled`: the 10 Hz loop's tick delays (Padé) for the tuner.
 - :mod:`~vehicle.design.performance`: closed-loop figures from recorded arrays.
 - :mod:`~vehicle.design.forward`: the numerical steps of ``auv forward-design``.
 

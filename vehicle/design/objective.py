@@ -24,8 +24,9 @@ Loop model: the thesis's continuous loops with the apps' tick delays as first-or
 factors (``TuneGoals.model_delay``, :mod:`vehicle.design.sampled`); the figures quoted below
 were computed without them (the delays move them by well under 1 %).
 :func:`vehicle.design.search.tune` can further check the overshoot goals on the
-emulated sampled loop (``sampled=vehicle``), which adds the ±15° clip and 15°/s rate limit
-of the §9 steps and the pitch app's finite-difference desired-pitch rate.
+sampled loop the apps fly (``sampled=check``, the steps flown by the apps in one process),
+which adds the ±15° clip and 15°/s rate limit of the §9 steps and the pitch app's
+finite-difference desired-pitch rate.
 
 Why not σ alone (the literal "fast slow poles")? With the PI zero ``−Ki/Kp`` in the flown
 reference path, σ can be raised by *lowering* Kp at fixed Ki (σ ≈ Ki/Kp). On model A with

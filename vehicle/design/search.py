@@ -32,7 +32,7 @@ from vehicle.design.objective import PENALTY, LoopScore, goal_delays, loop_score
 from vehicle.model.params import GainSet, PIDGains
 
 __all__ = ["CASCADES", "StageResult", "TuneResult", "tune", "tune_stage", "with_values",
-           "START", "sampled_overshoots"]
+           "START"]
 
 CASCADES = {
     "joint": (("heading",), ("pitch", "depth")),
@@ -174,8 +174,8 @@ class TuneResult:
         Wall time of the whole search.
     calibration : tuple of dict
         The sampled-loop check (``tune(sampled=...)``): per round the polynomial overshoot
-        bounds in force and the emulated overshoots of the gains then held (the last entry
-        is the result's).
+        bounds in force and the flown overshoots of the gains then held (the last entry is
+        the result's).
     """
 
     gains: GainSet
@@ -206,29 +206,14 @@ def _finish(base: GainSet, goals: TuneGoals, sets: dict) -> GainSet:
                    depth=replace(base.depth, kd=0.0, ki_limit=d_lim))
 
 
-def sampled_overshoots(vehicle, sets: dict, gains: GainSet, goals: TuneGoals) -> dict:
-    """Overshoot (fraction) of the goals' heading and depth steps flown by the sampled-loop
-    emulation (:func:`vehicle.design.sampled.step_overshoot`: ticks, clip, rate limit), the
-    largest over ``sets``: ``{"heading": ..., "depth": ...}``."""
-    from vehicle.design.sampled import step_overshoot
-
-    period = max(1, round(goals.depth_tick / goals.tick))
-    steps = {"heading": goals.heading_step_deg, "depth": goals.depth_step}
-    return {loop: max(step_overshoot(vehicle, lin, gains, loop, steps[loop], tick=goals.tick,
-                                     depth_period=period, max_pitch_deg=goals.max_pitch_deg,
-                                     desired_rate_tau=goals.desired_rate_tau_s)
-                      for lin in sets.values())
-            for loop in goals.overshoot}
-
-
 def _stage_values(loops: tuple, gains: GainSet) -> dict:
     return {n: {k: getattr(getattr(gains, n), k) for k, _lo, _hi in BOUNDS[n]} for n in loops}
 
 
-def _sampled_rounds(vehicle, sets, plants, goals, cascade, seed, maxiter, popsize, progress,
+def _sampled_rounds(check, sets, plants, goals, cascade, seed, maxiter, popsize, progress,
                     rounds, gains, base, stages):
-    """The sampled-loop check of :func:`tune`: re-search the loops whose emulated step
-    overshoots, with the polynomial bound scaled by goal/emulated. A re-search that does not
+    """The sampled-loop check of :func:`tune`: re-search the loops whose flown step
+    overshoots, with the polynomial bound scaled by goal/flown. A re-search that does not
     at least halve a loop's excess over its goal is undone and that loop left alone: its
     overshoot comes from what the polynomial bound does not reach (e.g. the clip of the §9
     step or the desired-pitch rate kick of a small one), and chasing it would only starve
@@ -237,7 +222,7 @@ def _sampled_rounds(vehicle, sets, plants, goals, cascade, seed, maxiter, popsiz
     bound = dict(goals.overshoot)
     active = set(target)
     calibration = []
-    got = sampled_overshoots(vehicle, sets, gains, goals)
+    got = check(gains)
     for rnd in range(rounds + 1):
         calibration.append({"round": rnd, "bound": dict(bound), "sampled": dict(got)})
         if progress is not None:
@@ -257,7 +242,7 @@ def _sampled_rounds(vehicle, sets, plants, goals, cascade, seed, maxiter, popsiz
                 st = tune_stage(loops, new_base, plants, g2, seed, maxiter, popsize, progress)
                 new_base = with_values(new_base, st.values)
                 new_stages[loops] = st
-        new_got = sampled_overshoots(vehicle, sets, _finish(new_base, goals, sets), goals)
+        new_got = check(_finish(new_base, goals, sets))
         for k in over:
             if new_got[k] - target[k] > 0.5 * (got[k] - target[k]):
                 loops = next(lp for lp in CASCADES[cascade] if k in lp)
@@ -266,12 +251,12 @@ def _sampled_rounds(vehicle, sets, plants, goals, cascade, seed, maxiter, popsiz
                 active -= set(loops)
                 trial = {**trial, **{n: bound[n] for n in loops if n in bound}}
                 if progress is not None:
-                    progress(f"sampled-loop check: {k}: a tighter bound moved the emulated "
+                    progress(f"sampled-loop check: {k}: a tighter bound moved the flown "
                              f"overshoot only to {100 * new_got[k]:.1f} %; kept the previous "
                              f"{' + '.join(loops)} gains (goal missed on the sampled loop)")
         base, stages, bound = new_base, new_stages, trial
         gains = _finish(base, goals, sets)
-        got = sampled_overshoots(vehicle, sets, gains, goals)
+        got = check(gains)
     return gains, base, stages, calibration
 
 
@@ -294,16 +279,18 @@ def tune(sets: dict, mass, actuator, goals: TuneGoals | None = None, cascade: st
         Search settings (:func:`tune_stage`).
     progress : callable, optional
         Receives progress lines.
-    sampled : vehicle.model.params.Vehicle, optional
-        Check the overshoot goals on the sampled loop the apps fly
-        (:func:`sampled_overshoots`; the vehicle supplies the actuator and mass): where a
-        loop's emulated step overshoots its goal, its stage is searched again with the
-        polynomial model's bound scaled by goal/emulated, at most ``rounds`` times. The
-        emulation adds what the polynomials leave out: the ±15° clip and the 15°/s rate limit
-        of the §9 steps, and the pitch app's finite-difference rate of the desired pitch.
-        A loop whose emulated overshoot does not respond to the tighter bound is left as it
-        was (the goal is then reported missed in ``calibration``, not chased by a degraded
-        design).
+    sampled : callable, optional
+        Check the overshoot goals on the sampled loop the apps fly: ``sampled(gains)``
+        returns ``{"heading": overshoot, "depth": overshoot}`` (fractions of the goals'
+        steps, the worst over ``sets``) of the goals' heading and depth steps flown with
+        ``gains`` (e.g. :class:`apps.launch.flights.StepCheck`: the apps themselves, in one
+        process). Where a loop's flown step overshoots its goal, its stage is searched again
+        with the polynomial model's bound scaled by goal/flown, at most ``rounds`` times.
+        The flight adds what the polynomials leave out: the ±15° clip and the 15°/s rate
+        limit of the §9 steps, and the pitch app's finite-difference rate of the desired
+        pitch. A loop whose flown overshoot does not respond to the tighter bound is left as
+        it was (the goal is then reported missed in ``calibration``, not chased by a
+        degraded design).
     rounds : int
         Most re-searches per loop.
     """

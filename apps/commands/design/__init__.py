@@ -73,8 +73,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="--tune: trim elevator at 1.5 m/s the depth integral must hold "
                         "(default 0.9)")
     p.add_argument("--no-sampled-check", action="store_true",
-                   help="--tune: skip the check of the overshoot goals on the emulated sampled "
-                        "loop the apps fly (0.1 s ticks, ±15° clip, 15°/s rate limit)")
+                   help="--tune: skip the check of the overshoot goals on the §9 steps flown "
+                        "by the apps in this process (0.1 s ticks, ±15° clip, 15°/s rate "
+                        "limit)")
     p.add_argument("--seed", type=int, default=0, help="--tune: search seed (default 0)")
     p.add_argument("--maxiter", type=int, default=30,
                    help="--tune: generations per stage (default 30)")

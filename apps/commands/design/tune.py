@@ -53,6 +53,7 @@ def _round(gains):
 
 def run_tune(args: argparse.Namespace) -> int:
     from apps.errors import UsageError
+    from apps.launch.flights import StepCheck
     from vehicle.design.search import tune
     from vehicle.model.files import with_gain_set
     from vehicle.model.params import VehicleFileError
@@ -72,9 +73,15 @@ def run_tune(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(line, file=sys.stderr, flush=True)
 
-    res = tune(sets, veh.linear_mass, veh.actuator, goals, cascade=args.cascade,
-               seed=args.seed, maxiter=args.maxiter, popsize=args.popsize, progress=say,
-               sampled=None if args.no_sampled_check else veh)
+    # the overshoot goals checked on the steps flown by the apps in this process
+    check = None if args.no_sampled_check else StepCheck(veh, sets, goals)
+    try:
+        res = tune(sets, veh.linear_mass, veh.actuator, goals, cascade=args.cascade,
+                   seed=args.seed, maxiter=args.maxiter, popsize=args.popsize, progress=say,
+                   sampled=check)
+    finally:
+        if check is not None:
+            check.close()
     gains = _round(res.gains)
     written = None
     if args.out:

@@ -20,18 +20,18 @@ rudder zero offset — and sensor noise):
    the yaw plane, 0.46 against 0.09 deg/s) adds a set with the start model's plane at the
    mission speed, so that the goals hold on both;
 4. tune new gains on those sets (H6's :func:`vehicle.design.search.tune`, the thesis's
-   loop structure) — in a second process while the A1 closed-loop missions fly (``--serial``:
-   one after the other) — and write them, with the fitted sets, into a copy of the vehicle
-   file. Goals given to the tuner besides its defaults: the integral limits sized for the trim
+   loop structure) and write them, with the fitted sets, into a copy of the vehicle file.
+   Goals given to the tuner besides its defaults: the integral limits sized for the trim
    rudder, elevator and pitch measured in the step missions' approach legs; the overshoot
    bound of the §8 holding goals over the §9 changes flown (2° of 20°, 0.1 m of 1 m: 10 %);
    the missions' sensor noise, and at most ``--noise-margin`` (0.8) times the fin jitter the
    start gains make of it (at the noise floor that jitter sets the straight-run bands);
    ``--goal KEY=VALUE`` sets any other :class:`vehicle.design.goals.TuneGoals` field.
    The loops are modelled with the missions' 0.1 s tick delays (Padé), and the overshoot goals
-   are checked on the emulated sampled loop (:mod:`vehicle.design.sampled`: ticks, ±15° clip,
-   15°/s rate limit, the pitch app's desired-pitch difference) on every tuning set — a loop
-   that overshoots there is searched again with a tighter polynomial bound;
+   are checked on the §9 steps flown by the apps on every tuning set
+   (:class:`apps.launch.flights.StepCheck`: ticks, ±15° clip, 15°/s rate limit, the pitch
+   app's desired-pitch difference) — a loop that overshoots there is searched again with a
+   tighter polynomial bound;
 5. fly ``straight_run`` (400 s; figures over its last 150 s, after ``--settle-s`` 250 s in
    which the integrators take up the trims: the new heading and depth integrals have time
    constants of ~40–60 s, and their tail would otherwise show in bands that are at the
@@ -39,17 +39,21 @@ rudder zero offset — and sensor noise):
    gains and print the comparison (:mod:`vehicle.design.performance`). Straight-run bands at
    the sensor-noise floor for both gain sets that differ by less than two seed-to-seed spreads
    of the noise's own band are reported as ties (:func:`vehicle.design.performance.verdict`). The
-   designed overshoot (continuous, Padé, sampled) is printed beside the flown one, with the
-   missions emulated on the fitted set: that column against the flown one is the fitted
-   model's own error.
+   designed overshoot (continuous, Padé, the step flown on the fitted set) is printed beside
+   the flown one, with the missions flown again on the fitted set: that column against the
+   flown one is the fitted model's own error.
+
+Every mission flies with the apps in this process (``auv launch --inproc``: the logs the
+processes would write, in a fraction of the time).
 
 ``--reuse-steps DIR`` identifies from the step missions of an earlier report folder instead of
 flying them again.
 
 The report folder (``--out``, default ``runs/forward_design-<time>``) holds the run folders
-(logs ``.alog``/``.rrd``), ``fit_yaw.json``/``fit_pitch.json`` and their figures, the vehicle
-copy, ``compare_<mission>.png``, ``forward_design.json`` and ``summary.md``. Progress goes to
-stderr; ``--json`` prints ``{"A1": {MISSION: {METRIC: value}}, "new": {…}, "gains_new": {…}}``
+(logs ``.alog``/``.rrd``; ``step_check/`` and ``on_fit/`` the flights on the fitted sets),
+``fit_yaw.json``/``fit_pitch.json`` and their figures, the vehicle copy,
+``compare_<mission>.png``, ``forward_design.json`` and ``summary.md``. Progress goes to stderr;
+``--json`` prints ``{"A1": {MISSION: {METRIC: value}}, "new": {…}, "gains_new": {…}}``
 (plus ``unsettled``, ``report`` and ``wall_time_s``).
 """
 
@@ -126,8 +130,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    metavar="[MISSION:]KEY=VALUE",
                    help="mission override for every mission, or only MISSION's")
     p.add_argument("--serial", action="store_true",
-                   help="tune first, then fly (default: the tuner searches in a second "
-                        "process while the A1 missions fly)")
+                   help=argparse.SUPPRESS)  # no effect: tuning and flying share this process
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 

@@ -92,8 +92,10 @@ def durations(args) -> dict[str, list[str]]:
 
 # ----------------------------------------------------------------------------- flying
 def fly(mission_name: str, overrides: list[str], run_dir: Path, say) -> Path:
-    """Fly one mission; returns its ``.alog``. Raises PipelineError if it did not finish."""
-    from apps.launch.launcher import launch
+    """Fly one mission with the apps in this process (:func:`apps.launch.inproc.
+    launch_inproc`: the logs the processes would write); returns its ``.alog``. Raises
+    PipelineError if it did not finish."""
+    from apps.launch.inproc import launch_inproc
     from apps.launch.mission import MissionError, load_mission
 
     try:
@@ -102,7 +104,7 @@ def fly(mission_name: str, overrides: list[str], run_dir: Path, say) -> Path:
         raise UsageError(str(exc)) from None
     tag = f"{run_dir.parent.name}/{run_dir.name}"
     say(f"{tag}: flying {mission_name}")
-    res = launch(mission, run_dir, progress=lambda line: say(f"  {tag}: {line}"))
+    res = launch_inproc(mission, run_dir, progress=lambda line: say(f"  {tag}: {line}"))
     if not res.ok:
         raise PipelineError(f"{mission_name} in {run_dir} did not finish: "
                             f"{res.mission_done or res.ended}; {'; '.join(res.failures)}")

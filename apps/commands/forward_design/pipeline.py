@@ -11,8 +11,6 @@ import dataclasses
 import json
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 
 from apps.commands.forward_design.missions import (
@@ -42,7 +40,7 @@ from apps.commands.forward_design.report import (
 from apps.errors import UsageError
 from apps.jsonutil import jsonable as _jsonable
 
-__all__ = ["pipeline", "identify_planes", "tune_gains", "tune_worker", "worst_a1", "GOALS"]
+__all__ = ["pipeline", "identify_planes", "tune_gains", "worst_a1", "GOALS"]
 
 #: Scale of each figure for "which does A1 do worst": the §8 holding goals (heading 2°, depth
 #: 0.1 m; overshoots likewise), T11.1's pitch band of controller B (2.5°) and, for settling,
@@ -134,12 +132,18 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
     return seed, summaries, files
 
 
-def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, say):
-    """The tuning step: H6's tuner, :func:`vehicle.design.search.tune`, on ``sets``.
+def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, say,
+               workdir: Path | None = None):
+    """The tuning step: H6's tuner, :func:`vehicle.design.search.tune`, on ``sets``, its
+    overshoot goals checked on the steps flown by the apps in this process
+    (:class:`apps.launch.flights.StepCheck`; its files in ``workdir``, default a temporary
+    folder).
 
     Generation lines of the search go to ``say`` at most every 2 s. Returns its
     ``TuneResult`` (``.gains``, ``.score(loop)``, ``.feasible``, ``.seconds``).
     """
+    from apps.launch.flights import StepCheck
+
     try:
         from vehicle.design.search import tune
     except ImportError as exc:  # pragma: no cover - the tuner ships with the package
@@ -154,20 +158,9 @@ def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, sa
         last[0] = now
         say(f"tune: {line.strip()}")
 
-    return tune(sets, veh.linear_mass, veh.actuator, goals, seed=seed, maxiter=maxiter,
-                popsize=popsize, progress=progress, sampled=veh)
-
-
-def tune_worker(sets: dict, vehicle_path: str, goals, seed: int, maxiter: int, popsize: int,
-                quiet: bool, t0: float):
-    """:func:`tune_gains` in a worker process (spawned; progress straight to stderr, with
-    the parent's clock ``t0``, a ``time.monotonic()`` value)."""
-    from apps.commands.forward_design.missions import Say
-    from vehicle.model.files import load_vehicle
-
-    say = Say(quiet)
-    say.t0 = t0
-    return tune_gains(sets, load_vehicle(vehicle_path), goals, seed, maxiter, popsize, say)
+    with StepCheck(veh, sets, goals, workdir=workdir) as check:
+        return tune(sets, veh.linear_mass, veh.actuator, goals, seed=seed, maxiter=maxiter,
+                    popsize=popsize, progress=progress, sampled=check)
 
 
 def _tune_doc(tuned, goals) -> dict:
@@ -196,6 +189,29 @@ def worst_a1(table: dict) -> dict:
     return {"mission": mission, "metric": metric, "A1": a, "new": b,
             "ratio_value": finite_or_none(r), "ratio": "inf" if math.isinf(r) else f"{r:.2f}x",
             "relative_to_goal": best[0]}
+
+
+def _fly_on_fit(over, out: Path, vfile: Path, set_name: str, extras: dict, say) -> dict:
+    """``{gains key: {mission: recorded log}}`` of the heading and depth changes flown on
+    linear set ``set_name`` of ``vfile`` (run folders under ``out/on_fit``)."""
+    from apps.launch.flights import FlightError, fly
+    from apps.launch.mission import MissionError
+
+    fit = [f"apps.sim.vehicle={vfile.resolve()}", "apps.sim.model=linear",
+           f"apps.sim.set={set_name}"]
+    logs: dict = {}
+    for key, extra in extras.items():
+        for m in ("heading_change", "depth_change"):
+            try:
+                _res, logs.setdefault(key, {})[m] = fly(m, [*over(m, extra), *fit],
+                                                        out / "on_fit" / key / m)
+            except MissionError as exc:
+                raise UsageError(str(exc)) from None
+            except FlightError as exc:
+                raise PipelineError(f"{key} {m} on the fitted set: {exc}") from None
+    say(f"flown on the fitted set {set_name}: " + ", ".join(
+        f"{k} {m}" for k, v in logs.items() for m in v))
+    return logs
 
 
 def _out_dir(args) -> Path:
@@ -297,9 +313,8 @@ def pipeline(args, say) -> dict:
                                                  goals.overshoot.items())
         + f"; fin jitter from sensor noise: {args.gains} {jitter0:.2f}° RMS, asking for at "
         f"most {goals.deflection_noise_deg:.2f}°")
-    say(f"tune: {len(sets)} sets ({', '.join(f'{k} U {v.U:.2f}' for k, v in sets.items())})"
-        + ("" if args.serial else "; searching while the A1 missions fly"))
-    # 4. tuning, overlapped with 5a. the A1 closed-loop missions
+    say(f"tune: {len(sets)} sets ({', '.join(f'{k} U {v.U:.2f}' for k, v in sets.items())})")
+    # 4. tuning, then 5a. the A1 closed-loop missions (every mission flies in this process)
     table, details, cl_logs = {"A1": {}, "new": {}}, {"A1": {}, "new": {}}, {}
 
     def fly_closed(key: str, extra: list[str]) -> None:
@@ -312,20 +327,9 @@ def pipeline(args, say) -> dict:
                 raise PipelineError(f"{key} {m}: {exc}") from None
             say(f"{key} {m}: " + ", ".join(f"{n} {v:.3g}" for n, v in table[key][m].items()))
 
-    tune_args = (sets, veh.path, goals, args.seed, args.tune_maxiter, args.tune_popsize,
-                 args.quiet, say.t0)
-    if args.serial:
-        tuned = tune_worker(*tune_args)
-        fly_closed("A1", [f"gains={args.gains}"])
-    else:
-        with ProcessPoolExecutor(1, mp_context=get_context("spawn")) as pool:
-            job = pool.submit(tune_worker, *tune_args)
-            try:
-                fly_closed("A1", [f"gains={args.gains}"])
-            except BaseException:
-                job.cancel()
-                raise
-            tuned = job.result()
+    tuned = tune_gains(sets, veh, goals, args.seed, args.tune_maxiter, args.tune_popsize, say,
+                       out / "step_check")
+    fly_closed("A1", [f"gains={args.gains}"])
     new = tuned.gains
     vfile = out / f"{veh.name}_forward.yaml"
     try:
@@ -351,16 +355,15 @@ def pipeline(args, say) -> dict:
         p = plot_compare(m, cl_logs[m], out)
         if p is not None:
             files.append(p)
-    from apps.commands.forward_design.report import agreement, noise_floors, plan_of
+    from apps.commands.forward_design.report import agreement, noise_floors
 
     floors = noise_floors(details, noise)
-    from vehicle.sim.plant import Noise
-
-    plans = {m: plan_of(cl_logs[m][args.gains]) for m in ("heading_change", "depth_change")}
-    fly_kw = {"noise": Noise(noise["noise_angle_deg"], noise["noise_rate_dps"],
-                             noise["noise_depth"]), "seed": args.seed,
-              "preset": "field_faults", "position_check": bool(args.position_check)}
-    agree = agreement(veh, nominal, {"A1": gains0, "new": new}, goals, table, plans, fly_kw,
+    # the heading and depth changes flown again with the simulator on the nominal fitted set
+    # (the missions' faults, noise and seed): against the truth's, the fitted model's error
+    on_fit = _fly_on_fit(over, out, vfile, next(iter(sets)),
+                         {"A1": [f"gains={args.gains}"], "new": [f"gains={args.name}",
+                                                                 *ctrl_new]}, say)
+    agree = agreement(veh, nominal, {"A1": gains0, "new": new}, goals, table, on_fit,
                       {"new": goals.desired_rate_tau_s})
     for key, loops_ in agree.items():
         say(f"designed vs flown overshoot, {key}: " + "; ".join(

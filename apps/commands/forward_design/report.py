@@ -109,58 +109,45 @@ def mission_figures(mission: str, log, settle_s: float) -> tuple[dict, dict]:
     return {f"overshoot_{unit}": w.overshoot, "settling_s": w.settling_s}, detail
 
 
-def plan_of(log) -> list[tuple[float, float, float]]:
-    """The plan a mission log flew as ``[(heading_deg, depth_m, duration_s), ...]`` from time 0
-    (the first leg includes the time before the helm's first leg marker)."""
-    return [(g["heading_deg"], g["depth_m"], g["t1"] - g["t0"] + (g["t0"] if i == 0 else 0.0))
-            for i, g in enumerate(legs(log))]
-
-
-def agreement(veh, nominal, gains: dict, goals, table: dict, plans: dict | None = None,
-              fly_kw: dict | None = None, taus: dict | None = None) -> dict:
+def agreement(veh, nominal, gains: dict, goals, table: dict, on_fit: dict | None = None,
+              taus: dict | None = None) -> dict:
     """Designed vs flown overshoot of the heading and depth changes, per gain set.
 
     ``polynomial``: the continuous loop without delays; ``pade``: with the tick delays
-    (what the tuner bounds); ``sampled``: the emulated community on the nominal fitted set
-    (:func:`vehicle.design.sampled.step_overshoot`; noise-free, no faults); ``mission``: the
-    mission's plan emulated on that set with the missions' faults, noise and seed
-    (:func:`vehicle.design.sampled.plan_overshoot`, ``plans`` ``{mission: [(heading_deg,
-    depth_m, duration_s), ...]}`` and ``fly_kw``); ``flown``: the closed-loop mission on the
-    truth. Fractions of the step. ``mission`` vs ``flown`` is the fitted model's own error.
-    ``taus``: the pitch app's desired-rate low-pass (s) each gain set flies with (default 0).
+    (what the tuner bounds); ``sampled``: the goals' step flown by the apps on the nominal
+    fitted set (:class:`apps.launch.flights.StepCheck`; noise-free, no faults); ``mission``:
+    the mission flown on that set with the missions' faults, noise and seed (``on_fit``
+    ``{gains key: {mission: recorded log}}``, :func:`apps.launch.flights.flown_overshoot`);
+    ``flown``: the closed-loop mission on the truth. Fractions of the step. ``mission`` vs
+    ``flown`` is the fitted model's own error. ``taus``: the pitch app's desired-rate low-pass
+    (s) each gain set flies with (default 0).
     """
+    from apps.launch.flights import StepCheck, flown_overshoot
     from vehicle.design import responses
     from vehicle.design.objective import goal_delays, loop_polys, plant_polys
-    from vehicle.design.sampled import plan_overshoot, step_overshoot
 
-    period = max(1, round(goals.depth_tick / goals.tick))
     steps = {"heading": goals.heading_step_deg, "depth": goals.depth_step}
     flown = {"heading": ("heading_change", "overshoot_deg"),
              "depth": ("depth_change", "overshoot_m")}
     out = {}
-    for key, g in gains.items():
-        out[key] = {}
-        tau = (taus or {}).get(key, 0.0)
-        for loop in ("heading", "depth"):
-            row = {}
-            for label, (inner, outer) in (("polynomial", (0.0, 0.0)),
-                                          ("pade", goal_delays(goals))):
-                pl = plant_polys(nominal, veh.linear_mass, veh.actuator, inner)
-                lp = loop_polys(loop, pl, g, goals.pitch_path, goals.ref_path, outer, tau)
-                row[label] = responses.step_figures(lp, 200.0, 2048).overshoot
-            row["sampled"] = step_overshoot(veh, nominal, g, loop, steps[loop],
-                                            tick=goals.tick, depth_period=period,
-                                            max_pitch_deg=goals.max_pitch_deg,
-                                            desired_rate_tau=tau)
-            m, metric = flown[loop]
-            if plans and m in plans:
-                row["mission"] = plan_overshoot(veh, nominal, g, plans[m], loop, tick=goals.tick,
-                                                depth_period=period,
-                                                max_pitch_deg=goals.max_pitch_deg,
-                                                desired_rate_tau=tau,
-                                                **(fly_kw or {})) / steps[loop]
-            row["flown"] = table[key][m][metric] / steps[loop]
-            out[key][loop] = row
+    with StepCheck(veh, {"nominal": nominal}, goals) as check:
+        for key, g in gains.items():
+            out[key] = {}
+            tau = (taus or {}).get(key, 0.0)
+            for loop in ("heading", "depth"):
+                row = {}
+                for label, (inner, outer) in (("polynomial", (0.0, 0.0)),
+                                              ("pade", goal_delays(goals))):
+                    pl = plant_polys(nominal, veh.linear_mass, veh.actuator, inner)
+                    lp = loop_polys(loop, pl, g, goals.pitch_path, goals.ref_path, outer, tau)
+                    row[label] = responses.step_figures(lp, 200.0, 2048).overshoot
+                row["sampled"] = check.step_overshoot("nominal", g, loop, tau)
+                m, metric = flown[loop]
+                log = (on_fit or {}).get(key, {}).get(m)
+                if log is not None:
+                    row["mission"] = flown_overshoot(log, loop) / steps[loop]
+                row["flown"] = table[key][m][metric] / steps[loop]
+                out[key][loop] = row
     return out
 
 
@@ -275,8 +262,8 @@ def markdown(doc: dict) -> str:
     if doc.get("agreement"):
         cols = ("polynomial", "pade", "sampled", "mission", "flown")
         L += ["Designed vs flown overshoot (fraction of the step; polynomial = continuous loop, "
-              "pade = with the tick delays as the tuner models them, sampled = the emulated "
-              "community on the nominal fitted set, noise-free; mission = the mission emulated "
+              "pade = with the tick delays as the tuner models them, sampled = the step flown "
+              "by the apps on the nominal fitted set, noise-free; mission = the mission flown "
               "on that set with its faults, noise and seed; flown = the mission on the truth):",
               "", "| gains | loop | " + " | ".join(cols) + " |", "|---" * (len(cols) + 2) + "|"]
         for key, loops in doc["agreement"].items():
