@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import types
 import typing
@@ -135,7 +136,7 @@ def from_mapping(cls: type, mapping: Mapping[str, Any] | None, source: str = "co
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ConfigError(f"{source}: unknown key {k!r}{hint}; valid keys: {', '.join(fields)}",
                           (*path, k))
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     kwargs = {}
     for name, f in fields.items():
         where = f"{source}: {name}"
@@ -166,6 +167,13 @@ def from_mapping(cls: type, mapping: Mapping[str, Any] | None, source: str = "co
         return cls(**kwargs)
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"{source}: {exc}", path) from None
+
+
+@functools.lru_cache(maxsize=256)
+def _hints(cls: type) -> dict[str, Any]:
+    """A config class's field types (resolved once per class: from_mapping runs per app per
+    mission, hundreds of times in a batch)."""
+    return typing.get_type_hints(cls)
 
 
 def describe(cls: type) -> list[dict[str, Any]]:

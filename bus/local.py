@@ -65,8 +65,9 @@ class LocalMember(Member):
 
     # -- posting -------------------------------------------------------------------------
     def _post_double(self, name: str, value: float, t: float) -> bool:
+        # (name, value, time, seq): the relay makes the Message, if anyone registered for it
         self._seq += 1
-        self._frame.append(Message(name, value, "D", t, self.app, "", self._seq))
+        self._frame.append((name, value, t, self._seq))
         return True
 
     def _post(self, msg: Message) -> None:
@@ -270,11 +271,20 @@ class LocalLockstep:
         for app, msgs in frames:
             per: dict[LocalMember, list[Message]] = {}
             for m in msgs:
-                targets = index.get(m.name)
-                if targets is None:
-                    targets = self._targets(m.name)
-                if (m.kind != "D" or not -_INF < m.time < _INF) and not _carried(m, targets):
-                    continue
+                if type(m) is tuple:  # a finite double of the common path: (name, v, t, seq)
+                    targets = index.get(m[0])
+                    if targets is None:
+                        targets = self._targets(m[0])
+                    if not targets:
+                        continue  # nobody registered for it: no message to make
+                    m = Message(m[0], m[1], "D", m[2], app, "", m[3])
+                else:
+                    targets = index.get(m.name)
+                    if targets is None:
+                        targets = self._targets(m.name)
+                    if (m.kind != "D" or not -_INF < m.time < _INF) and \
+                            not _carried(m, targets):
+                        continue
                 for mem in targets:
                     got = per.get(mem)
                     if got is None:

@@ -205,7 +205,8 @@ def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
 def override(key: str, value: Any) -> str:
     """The ``-D`` text ``key=value`` that :func:`parse_override` reads back as ``value``
     exactly (floats bit for bit, strings that look like numbers quoted)."""
-    text = yaml.safe_dump(value, default_flow_style=True, width=10**9)
+    text = yaml.dump(value, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
+                     default_flow_style=True, width=10**9)
     if text.endswith("\n...\n"):
         text = text[:-5]
     return f"{key}={text.rstrip()}"

@@ -72,16 +72,17 @@ _NOISY_NAMES = tuple(k for k, _attr in _NOISY)
 
 
 def _sds(noise: Noise) -> tuple[float, ...]:
-    """The standard deviation of each of :data:`_NOISY`, in its order (cached per noise)."""
-    sds = _SDS.get(noise)
-    if sds is None:
+    """The standard deviation of each of :data:`_NOISY`, in its order (cached per noise
+    object: a dataclass's hash is slow to compute every tick)."""
+    entry = _SDS.get(id(noise))
+    if entry is None or entry[0] is not noise:
         if len(_SDS) >= 64:
             _SDS.clear()
-        sds = _SDS[noise] = tuple(getattr(noise, attr) for _k, attr in _NOISY)
-    return sds
+        entry = _SDS[id(noise)] = (noise, tuple(getattr(noise, attr) for _k, attr in _NOISY))
+    return entry[1]
 
 
-_SDS: dict[Noise, tuple[float, ...]] = {}
+_SDS: dict[int, tuple[Noise, tuple[float, ...]]] = {}
 
 
 def add_noise(nav: dict[str, float], noise: Noise, rng: np.random.Generator | None) -> dict:
