@@ -28,6 +28,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("design", "apps.commands.design", "closed-loop analysis and gain tuning"),
     ("interface", "apps.commands.interface", "the apps' bus variables (type, units, example)"),
     ("forward-design", "apps.commands.forward_design", "the whole design loop: steps, fit, tune, compare"),  # noqa: E501
+    ("batch", "apps.commands.batch", "Monte Carlo batches of in-process missions on Dask"),
 ]
 
 

@@ -1,0 +1,109 @@
+"""One flight of a batch, in a worker: its vehicle copy, its mission in-process, its row.
+
+:func:`fly` never raises: a flight that cannot start (a drawn value its vehicle file rejects,
+say) or whose run raises is a row with ``status = error`` and the error, and the batch goes
+on. The flight's folder keeps ``mission.json`` and, when ``vehicle.*`` keys vary, the perturbed
+``vehicle.yaml`` (so any flight can be looked at or flown again); its ``.alog`` (and ``.rrd``)
+only with ``--keep-logs`` (``--rrd``): a batch's figures come from the variables recorded in
+memory, and without the logger the other apps fly exactly the same (none reads its posts).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+import yaml
+
+__all__ = ["Job", "fly", "mission_for", "vehicle_copy"]
+
+#: libyaml's safe loader and dumper when there are (the vehicle file, once per flight).
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """What a worker gets: the batch spec, the flight and its folder."""
+
+    spec: object
+    flight: object
+    out: str
+
+
+def vehicle_copy(src: Path, edits: list[tuple[tuple[str, ...], object]], dest: Path) -> Path:
+    """Write ``src`` with ``edits`` ((path in the file, value), …) to ``dest`` (comments go;
+    the header names the source and the changes)."""
+    data = yaml.load(src.read_text(encoding="utf-8"), Loader=_LOADER)  # noqa: S506 - safe
+    changed = data
+    for path, value in edits:
+        node = changed
+        for k in path[:-1]:
+            node = node[int(k)] if isinstance(node, list) else node[k]
+        if isinstance(node, list):
+            node[int(path[-1])] = value
+        else:
+            node[path[-1]] = value
+    head = "".join(f"#   {'.'.join(p)}: {v!r}\n" for p, v in edits)
+    dest.write_text(f"# A perturbed copy of {src} (auv batch), with\n{head}"
+                    + yaml.dump(changed, Dumper=_DUMPER, sort_keys=False), encoding="utf-8")
+    return dest
+
+
+def mission_for(spec, flight, out: Path | None):
+    """The flight's validated mission: the batch's overrides, its seed, its levels and draws;
+    a vehicle copy in ``out`` (or a temporary folder) when vehicle keys vary."""
+    from apps.batch.plan import sim_vehicle_file
+    from apps.launch.mission import load_mission, override
+    from vehicle.model.files import vehicle_path
+
+    values = dict((*flight.levels, *flight.draws))
+    by_key = {v.key: v for v in spec.varies}
+    ov = [*spec.overrides, override("seed", flight.seed)]
+    ov += [override(k, val) for k, val in values.items() if not by_key[k].vehicle]
+    edits = [(by_key[k].path, val) for k, val in values.items() if by_key[k].vehicle]
+    if not edits:
+        return load_mission(spec.mission, ov)
+    base = load_mission(spec.mission, ov)
+    src = sim_vehicle_file(base)
+    folder = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="auv-batch-"))
+    folder.mkdir(parents=True, exist_ok=True)
+    dest = vehicle_copy(src, edits, folder / "vehicle.yaml")
+    same = [a.name for a in base.apps if "vehicle" in a.config.__dataclass_fields__
+            and vehicle_path(a.config.vehicle).resolve() == src.resolve()]
+    return load_mission(spec.mission, [*ov, *(override(f"apps.{n}.vehicle", str(dest))
+                                              for n in same)])
+
+
+def fly(job: Job) -> dict:
+    """Fly one flight; its table row (see the module docstring)."""
+    from apps.batch.figures import RECORD, flight_figures
+    from apps.launch.inproc import launch_inproc
+
+    t0 = time.monotonic()
+    spec, flight = job.spec, job.flight
+    out = Path(job.out)
+    row = flight.head()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        mission = mission_for(spec, flight, out)
+        if not spec.keep_logs:
+            mission = dataclasses.replace(
+                mission, apps=tuple(a for a in mission.apps if a.kind != "logger"))
+        with open(out / "apps.log", "w") as log, contextlib.redirect_stderr(log):
+            res = launch_inproc(mission, out, progress=lambda _line: None, rrd=spec.rrd,
+                                record=RECORD)  # the apps' warnings into the flight's folder
+        row.update(flight_figures(res))
+        if res.failures:
+            (out / "failures.txt").write_text("\n".join([*res.failures, *res.events]) + "\n")
+        row["error"] = ""
+    except Exception as exc:  # the batch goes on: the row says what happened
+        row.update(status="error", error=f"{type(exc).__name__}: {exc}")
+        with contextlib.suppress(OSError):
+            (out / "error.txt").write_text(traceback.format_exc())
+    row["wall_time_s"] = round(time.monotonic() - t0, 4)
+    return row

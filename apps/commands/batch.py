@@ -1,0 +1,132 @@
+"""``auv batch MISSION --runs N``: a Monte Carlo batch of in-process missions on Dask.
+
+``auv batch MISSION --runs N [--seed-start S] [--vary KEY=DIST …] [-D KEY=VALUE …]
+[--workers W | --scheduler tcp://HOST:8786] [--out DIR] [--format parquet|csv] [--rrd]
+[--keep-logs] [--retry-errors]``
+
+Each run flies the mission with the apps in one process (``auv launch --inproc``), with seed
+``S + run`` and its draws of every ``--vary`` (grammar: :mod:`apps.batch.vary`). The table of
+every flight's figures (:mod:`apps.batch.figures`) is ``DIR/flights.parquet`` (or ``.csv``);
+the percentiles are printed and written to ``DIR/summary.json``, the distributions drawn in
+``DIR/distributions.png``. The same command again continues the batch: the flights in the
+table are not flown again (``--runs`` may grow). The default ``DIR`` is
+``runs/batch-<mission>-<hash of the spec>``, so the same batch finds its table.
+
+Batch flights do not write logs (``--keep-logs``: the ``.alog``; ``--rrd``: the ``.rrd`` as
+well, which costs more than the rest of the logger); every flight is reproducible from its
+seed and draws (its folder keeps ``mission.json`` and its vehicle copy).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+NAME = "batch"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``auv batch``."""
+    p.add_argument("mission", help="mission file, or a name in missions/ (straight_run)")
+    p.add_argument("--runs", type=int, required=True, help="number of runs (seeds)")
+    p.add_argument("--seed-start", type=int, default=1, help="seed of run 0 (default 1)")
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=DIST",
+                   help="a value drawn per run: vehicle.<file key> or a mission key, "
+                        "normal:MEAN:SD, uniform:LO:HI (numbers or % of the nominal), "
+                        "choice:A,B, or a list A,B flown for every run")
+    p.add_argument("-D", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a mission value for every run, as auv launch -D")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the local Dask cluster (default: the CPU count)")
+    g.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786",
+                   help="a running Dask scheduler (dask scheduler / dask worker)")
+    p.add_argument("--out", default=None, help="batch folder (default runs/batch-<mission>-"
+                                               "<spec hash>)")
+    p.add_argument("--format", choices=("parquet", "csv"), default="parquet",
+                   help="table format (default parquet)")
+    p.add_argument("--rrd", action="store_true", help="also write each flight's .rrd")
+    p.add_argument("--keep-logs", action="store_true", help="keep each flight's .alog")
+    p.add_argument("--retry-errors", action="store_true",
+                   help="fly again the flights the table holds as errors (could not fly)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def run_batch(mission: str, runs: int, *, seed_start: int = 1, varies=(), overrides=(),
+              workers: int | None = None, scheduler: str | None = None, out=None,
+              fmt: str = "parquet", rrd: bool = False, keep_logs: bool = False,
+              retry_errors: bool = False, quiet: bool = False, say=None) -> dict:
+    """Plan, fly what the table lacks, summarise; returns a document of what happened."""
+    import json
+    import time
+
+    from apps.batch import cluster, report
+    from apps.batch.flight import Job
+    from apps.batch.plan import flights, make_spec
+    from apps.batch.table import open_batch
+
+    say = say or (lambda text: None if quiet else print(text, file=sys.stderr, flush=True))
+    rrd = bool(rrd)
+    spec = make_spec(mission, list(overrides), list(varies), seed_start, rrd,
+                     keep_logs or rrd)
+    folder = Path(out) if out else Path("runs") / f"batch-{spec.name}-{spec.digest}"
+    table = open_batch(folder, spec.doc(), fmt)
+    every = flights(spec, runs)
+    todo = table.missing(every, spec.factor_keys, retry_errors)
+    reused = len(every) - len(todo)
+    say(f"batch: {spec.name}, {len(every)} flights ({runs} runs"
+        + (f" × {len(every) // runs} levels" if len(every) > runs else "")
+        + f"), {reused} already in {table.path}, {len(todo)} to fly")
+    t0 = time.monotonic()
+    jobs = [Job(spec, f, str(folder / "flights" / f.name)) for f in todo]
+    try:
+        complete = cluster.run(jobs, lambda row: table.add(row, spec.factor_keys),
+                               workers=workers, scheduler=scheduler, say=say,
+                               progress=not quiet)
+    finally:
+        table.write()
+    wall = time.monotonic() - t0
+    ids = {f.ident for f in every}
+    rows = [r for r in table.rows if table.ident(r, spec.factor_keys) in ids]
+    drawn = [v.key for v in spec.varies if not v.factor]
+    doc = report.summary(rows, spec.factor_keys, drawn)
+    report.write(folder, doc)
+    png = report.plot(rows, spec.factor_keys, drawn, folder / "distributions.png",
+                      f"{spec.name}: {len(rows)} flights")
+    flown = [r for r in rows if r.get("status") in ("ok", "failed")]
+    new_rows = [r for r in rows if (r["run"], r.get("flight")) in
+                {(j.flight.run, j.flight.name) for j in jobs}]
+    mission_s = sum(float(r.get("sim_time_s", 0.0)) for r in new_rows)
+    doc.update({"folder": str(folder), "table": str(table.path), "reused": reused,
+                "flown": len(new_rows), "complete": complete, "wall_time_s": round(wall, 3),
+                "mission_s_flown": round(mission_s, 1), "png": str(png) if png else None,
+                "flown_ok_or_failed": len(flown)})
+    (folder / "last_run.json").write_text(json.dumps(
+        {k: doc[k] for k in ("reused", "flown", "complete", "wall_time_s",
+                             "mission_s_flown")}, indent=1))
+    return doc
+
+
+def run(args: argparse.Namespace) -> int:
+    """``auv batch``."""
+    import json
+
+    from apps.batch.report import format_summary
+    from apps.errors import UsageError
+
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers {args.workers}: expected at least 1")
+    doc = run_batch(args.mission, args.runs, seed_start=args.seed_start, varies=args.vary,
+                    overrides=args.overrides, workers=args.workers, scheduler=args.scheduler,
+                    out=args.out, fmt=args.format, rrd=args.rrd, keep_logs=args.keep_logs,
+                    retry_errors=args.retry_errors, quiet=args.quiet)
+    if args.json:
+        print(json.dumps(doc))
+    else:
+        print(format_summary(doc))
+        print(f"table: {doc['table']} ({doc['reused']} flights reused, {doc['flown']} flown "
+              f"in {doc['wall_time_s']:.1f} s)" + (f"; figure: {doc['png']}" if doc["png"]
+                                                   else ""))
+    return 0 if doc["complete"] else 1
