@@ -19,7 +19,7 @@ from pathlib import Path
 
 import yaml
 
-__all__ = ["Job", "fly", "mission_for", "vehicle_copy"]
+__all__ = ["Job", "fly", "mission_for", "sim_vehicle_file", "vehicle_copy"]
 
 #: libyaml's safe loader and dumper when there are (the vehicle file, once per flight).
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -54,10 +54,20 @@ def vehicle_copy(src: Path, edits: list[tuple[tuple[str, ...], object]], dest: P
     return dest
 
 
+def sim_vehicle_file(mission) -> Path:
+    """The vehicle file the mission's simulator flies."""
+    from apps.errors import UsageError
+    from vehicle.model.files import vehicle_path
+
+    sims = [a for a in mission.apps if a.kind == "sim"]
+    if not sims:
+        raise UsageError(f"{mission.path}: no sim app: nothing flies a vehicle")
+    return vehicle_path(sims[0].config.vehicle)
+
+
 def mission_for(spec, flight, out: Path | None):
     """The flight's validated mission: the batch's overrides, its seed, its levels and draws;
     a vehicle copy in ``out`` (or a temporary folder) when vehicle keys vary."""
-    from apps.batch.plan import sim_vehicle_file
     from apps.launch.mission import load_mission, override
     from vehicle.model.files import vehicle_path
 

@@ -17,7 +17,6 @@ import itertools
 import json
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import yaml
 
@@ -90,19 +89,10 @@ def _mission_root(mission) -> dict:
             "clock": mission.clock}
 
 
-def sim_vehicle_file(mission) -> Path:
-    """The vehicle file the mission's simulator flies."""
-    from vehicle.model.files import vehicle_path
-
-    sims = [a for a in mission.apps if a.kind == "sim"]
-    if not sims:
-        raise UsageError(f"{mission.path}: no sim app: nothing flies a vehicle")
-    return vehicle_path(sims[0].config.vehicle)
-
-
 def make_spec(mission_name: str, overrides: list[str], varies: list[str], seed_start: int,
               rrd: bool = False, keep_logs: bool = False) -> Spec:
     """Parse and check the batch (every ``--vary`` key against the nominal mission)."""
+    from apps.batch.flight import sim_vehicle_file
     from apps.launch.mission import MissionError, load_mission, resolve
 
     vs = tuple(parse_vary(t) for t in varies)
