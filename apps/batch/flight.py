@@ -104,9 +104,8 @@ def fly(job: Job) -> dict:
         if not spec.keep_logs:
             mission = dataclasses.replace(
                 mission, apps=tuple(a for a in mission.apps if a.kind != "logger"))
-        with open(out / "apps.log", "w") as log, contextlib.redirect_stderr(log):
-            res = launch_inproc(mission, out, progress=lambda _line: None, rrd=spec.rrd,
-                                record=RECORD)  # the apps' warnings into the flight's folder
+        res = launch_inproc(mission, out, progress=lambda _line: None, rrd=spec.rrd,
+                            record=RECORD)
         row.update(flight_figures(res))
         if res.failures:
             (out / "failures.txt").write_text("\n".join([*res.failures, *res.events]) + "\n")

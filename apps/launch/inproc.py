@@ -10,14 +10,18 @@ header and the run folder's path aside). Zenoh is never imported.
 
 An app whose start-up fails is reported and nothing runs; one whose tick raises is a process
 that died: the helm sees it go (``required_apps``), the failure and its traceback are in the
-result, and the run ends :data:`~apps.launch.launcher.GRACE_S` mission seconds later.
+result, and the run ends :data:`~apps.launch.launcher.GRACE_S` mission seconds later. What the
+apps print (their warnings) goes to ``apps.log`` in the run folder, as a process's output goes
+to its ``<app>.log``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import json
 import resource
+import sys
 import time
 import uuid
 from pathlib import Path
@@ -61,6 +65,20 @@ def launch_inproc(mission: Mission, out: Path | None = None, *, progress=print,
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = Path(out) if out else Path("runs") / f"{mission.name}-{stamp}"
     run_dir.mkdir(parents=True, exist_ok=True)
+    terminal = sys.stderr
+
+    def say(line: str) -> None:  # the caller's progress, on the caller's stderr
+        with contextlib.redirect_stderr(terminal):
+            progress(line)
+
+    # what the apps print (their warnings) goes to the run folder, as a process's <app>.log
+    with open(run_dir / "apps.log", "w", encoding="utf-8") as log, \
+            contextlib.redirect_stderr(log):
+        return _launch(mission, run_dir, say, rrd, timing, record, t_wall0)
+
+
+def _launch(mission: Mission, run_dir: Path, progress, rrd, timing, record,
+            t_wall0: float) -> RunResult:
     community = f"{mission.name.replace('_', '-')}-{uuid.uuid4().hex[:8]}"
     res = RunResult(run_dir, community)
     tick = mission.clock.tick
