@@ -212,6 +212,7 @@ class LocalLockstep:
         self._frames: list[tuple[str, list[Message]]] = []
         #: Variable name -> the members registered for it (rebuilt on every registration).
         self._index: dict[str, list[LocalMember]] = {}
+        self._recorders: list[LocalMember] = []
         self._watchers: list[Callable[[str, bool, float], None]] = []
         #: App -> (tick time, exception, traceback text) of an app whose tick raised.
         self.errors: dict[str, tuple[float, BaseException, str]] = {}
@@ -233,6 +234,17 @@ class LocalLockstep:
         self.observer = LocalMember(self, name, self.community, time_fn=self._now)
         self._index.clear()
         return self.observer
+
+    def add_recorder(self, patterns: tuple[str, ...], name: str = "recorder") -> LocalMember:
+        """A member that keeps every post matching ``patterns`` (NaN/inf allowed) and never
+        ticks: after :meth:`finish` its ``fetch_mail()`` returns them all, in time order
+        (cheaper than a callback per post)."""
+        rec = LocalMember(self, name, self.community, time_fn=self._now)
+        for p in patterns:
+            rec.register(p, allow_nonfinite=True)
+        self._recorders.append(rec)
+        self._index.clear()
+        return rec
 
     def add(self, app, period: int) -> None:
         """Schedule ``app`` (a started :class:`bus.app.App` on a member of :meth:`member`)."""
@@ -260,6 +272,7 @@ class LocalLockstep:
         members = [e.member for e in self._entries.values() if not e.dead]
         if self.observer is not None:
             members.append(self.observer)
+        members += self._recorders
         out = self._index[name] = [m for m in members if m._route_name(name) is not None]
         return out
 
@@ -363,8 +376,8 @@ class LocalLockstep:
         if self.observer is not None:
             self.observer.deliver_tick(wire.FINAL_RELAY, t, self.observer._take_inbox())
         live = [e for e in self._entries.values() if not e.dead]
-        for e in live:
-            e.member.deliver_tick(wire.FINAL_RELAY, t, e.member._take_inbox())
+        for mem in [*(e.member for e in live), *self._recorders]:
+            mem.deliver_tick(wire.FINAL_RELAY, t, mem._take_inbox())
         for e in [*(e for e in live if not e.deferred), *(e for e in live if e.deferred)]:
             try:
                 if e.deferred:

@@ -5,7 +5,11 @@
 - ``auv bench soak [--hours 2]``: a long lockstep straight run with all apps: logged against
   posted message counts, each app's memory growth, the warnings raised.
 - ``auv bench mission [NAME] [--json]``: lockstep real-time factor of a mission with every app a
-  process (whole run, and the running part without start-up and shutdown).
+  process (whole run, and the running part without start-up and shutdown); ``--inproc``: the
+  in-process runner's figures beside the simulator alone and that multi-process figure
+  (:mod:`apps.launch.bench`).
+- ``auv bench batch [--json]``: 200 runs of ``straight_run`` with two varied coefficients on 2
+  workers (:mod:`apps.batch.bench`); run again, it reuses the table.
 """
 
 from __future__ import annotations
@@ -27,6 +31,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                        "processes")
     m.add_argument("name", nargs="?", default="rudder_steps")
     m.add_argument("--json", action="store_true", help="print one JSON object")
+    m.add_argument("--inproc", action="store_true",
+                   help="the in-process runner (whole run, running part, without the .rrd or "
+                        "the logger) beside the simulator alone and the multi-process run")
+    m.add_argument("--reps", type=int, default=5, help="--inproc: runs of each variant")
+    m.add_argument("--no-multiprocess", action="store_true",
+                   help="--inproc: leave out the multi-process run")
+    bb = sub.add_parser("batch", help="200 straight runs with two varied coefficients on 2 "
+                                      "workers: wall time, runs/min, mission-s per wall-s")
+    bb.add_argument("--json", action="store_true", help="print one JSON object")
+    bb.add_argument("--runs", type=int, default=200, help="runs (default 200)")
+    bb.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    bb.add_argument("--out", default="runs/bench_batch",
+                    help="batch folder (default runs/bench_batch; kept: a second run reuses "
+                         "its table)")
+    bb.add_argument("--fresh", action="store_true", help="remove the batch folder first")
     k = sub.add_parser("soak", help="a long lockstep mission: logged vs posted, memory growth")
     k.add_argument("--hours", type=float, default=2.0, help="mission time (h)")
     k.add_argument("--json", action="store_true", help="print one JSON object")
@@ -80,8 +99,17 @@ def run(args: argparse.Namespace) -> int:
         from bus.bench import run_bench
 
         res = run_bench(round_trips=args.round_trips, burst=args.burst, progress=not args.json)
+    elif args.what == "mission" and args.inproc:
+        from apps.launch.bench import bench_inproc
+
+        res = bench_inproc(args.name, max(1, args.reps),
+                           None if args.no_multiprocess else _bench_mission)
     elif args.what == "mission":
         res = _bench_mission(args.name)
+    elif args.what == "batch":
+        from apps.batch.bench import bench_batch
+
+        res = bench_batch(args.runs, args.workers, args.out, args.fresh)
     elif args.what == "soak":
         from apps.commands.soak import run_soak
 

@@ -93,9 +93,7 @@ def _launch(mission: Mission, run_dir: Path, progress, rrd, timing, record,
     done: list[str] = []
     observer = lock.add_observer("launch")
     observer.register("MISSION_DONE", callback=lambda m: done.append(str(m.value)))
-    kept: list = []
-    for pattern in record:
-        observer.register(pattern, allow_nonfinite=True, callback=kept.append)
+    recorder = lock.add_recorder(tuple(record)) if record else None
     started = []
     try:
         for a in mission.apps:
@@ -169,8 +167,8 @@ def _launch(mission: Mission, run_dir: Path, progress, rrd, timing, record,
             res.events.append(f"{name}: {tb.rstrip()}")
     res.exit_codes = {app.name: 1 if app.name in lock.errors else 0 for app, _p in started}
     res.tick_ms = lock.tick_ms()
-    if record:
-        res.recorded = _as_log(kept, run_dir / f"{mission.name}.recorded")
+    if recorder is not None:
+        res.recorded = _as_log(recorder.fetch_mail(), run_dir / f"{mission.name}.recorded")
     res.wall_time = time.monotonic() - t_wall0
     res.mission_done = done[-1] if done else ""
     if not res.ended:
