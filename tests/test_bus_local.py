@@ -1,0 +1,176 @@
+"""The in-memory community (bus.local): the lockstep semantics of bus.clock in one thread —
+mail posted before the tick, period groups, mail after the tick, the last relay — and a
+member's admission rules (bus.mailbox) on posts that are never encoded."""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+
+import pytest
+
+from bus.app import App, BaseConfig
+from bus.local import LocalLockstep
+from bus.wire import MAX_VALUE_BYTES
+
+
+@dataclass(frozen=True)
+class ProbeConfig(BaseConfig):
+    """A test app's settings."""
+
+    appcast_interval: float = 0.0
+    posts: tuple = ()               # (name, kind) posted every iteration
+    patterns: tuple = ()            # registered
+    nonfinite: bool = False
+    fail_at: float = -1.0           # raise in iterate at this time (s)
+    app_tick: float = field(default=10.0, metadata={"range": (0.01, 1000.0)})
+
+
+class Probe(App):
+    """Posts ``posts`` each iteration (its value: the iteration count) and records its mail."""
+
+    NAME = "probe"
+    Config = ProbeConfig
+
+    def on_start_up(self) -> None:
+        self.got: list[tuple[float, list]] = []  # (tick time, [(name, value, time, src)])
+        self.afters = 0
+        for p in self.config.patterns:
+            self.register(p, allow_nonfinite=self.config.nonfinite)
+
+    def on_new_mail(self, msgs) -> None:
+        self.got.append((self.t, [(m.name, m.value, m.time, m.source) for m in msgs]))
+
+    def iterate(self, t: float) -> None:
+        if 0 <= self.config.fail_at <= t:
+            raise RuntimeError("probe failure")
+        n = float(self.iterations)
+        for name, kind in self.config.posts:
+            value = {"D": n, "S": f"n={n:g}", "N": math.nan, "L": "x" * (MAX_VALUE_BYTES + 1),
+                     "B": b"\x00\x01"}[kind]
+            self.notify(name, value)
+
+
+class LateProbe(Probe):
+    """A probe that takes its mail after the tick (as the logger)."""
+
+    MAIL_AFTER_TICK = True
+
+    def after_tick(self) -> None:
+        self.afters += 1
+
+
+def community(*apps, dt: float = 0.1):
+    """A started LocalLockstep with ``(cls, name, config)`` apps; returns (lock, {name: app})."""
+    lock = LocalLockstep("test", dt)
+    out = {}
+    for cls, name, cfg in apps:
+        config = ProbeConfig(**cfg)
+        period = max(1, round(1.0 / (config.app_tick * dt)))
+        app = cls(config, lock.member(name, period), name)
+        app.on_start_up()
+        out[name] = (app, period)
+    for app, period in out.values():
+        lock.add(app, period)
+    return lock, {n: a for n, (a, _p) in out.items()}
+
+
+def test_each_app_sees_the_mail_posted_before_its_tick():
+    lock, apps = community((Probe, "a", {"posts": (("X", "D"),)}),
+                           (Probe, "b", {"patterns": ("X",)}))
+    for _ in range(4):
+        lock.step()
+    got = apps["b"].got
+    # tick k (t = 0.1 k) brings a's post of tick k-1, with its time and source
+    assert got == [(round(0.1 * k, 9), [("X", float(k - 1), round(0.1 * (k - 1), 9), "a")])
+                   for k in (1, 2, 3)]
+
+
+def test_a_slower_app_gets_every_tick_of_its_period():
+    lock, apps = community((Probe, "a", {"posts": (("X", "D"),)}),
+                           (Probe, "slow", {"patterns": ("X",), "app_tick": 2.0}))
+    for _ in range(11):
+        lock.step()
+    slow = apps["slow"]
+    assert slow.iterations == 3  # ticks 0, 5, 10
+    times = [t for t, _m in slow.got]
+    assert times == [0.5, 1.0]
+    assert [v for _n, v, _t, _s in slow.got[1][1]] == [5.0, 6.0, 7.0, 8.0, 9.0]
+
+
+def test_mail_after_the_tick_and_the_last_relay():
+    """A MAIL_AFTER_TICK app iterates before its mail and gets it in its after-tick turn; at
+    the finish the last relay brings the posts of the final tick, which wait in its mail for
+    its stop (the logger takes them in on_shutdown), as on Zenoh."""
+    lock, apps = community((Probe, "a", {"posts": (("X", "D"),)}),
+                           (LateProbe, "log", {"patterns": ("X",)}))
+    for _ in range(3):
+        lock.step()
+    log = apps["log"]
+    assert log.afters == 3 and [t for t, _m in log.got] == [0.1, 0.2]
+    assert log.mail_count == 2
+    lock.finish()  # the final relay: a's post of tick 2
+    assert log.got[-1][1] == [("X", 1.0, 0.1, "a")] and log.afters == 4
+    rest = log.community.fetch_mail()
+    assert [(m.name, m.value, m.time) for m in rest] == [("X", 2.0, 0.2)]
+
+
+def test_admission_on_the_receiver_kind_nonfinite_size():
+    """The rules of Mailbox on posts that were never encoded: the first kind seen fixes a
+    variable's (a later post of another kind is rejected), NaN only where allowed, values
+    past MAX_VALUE_BYTES rejected as encoding would ('size'); every rejection counted."""
+    lock, apps = community((Probe, "a", {"posts": (("V", "D"), ("N", "N"), ("L", "L"))}),
+                           (Probe, "c", {"posts": (("V", "S"), ("BIN", "B"))}),
+                           (Probe, "strict", {"patterns": ("*",)}),
+                           (Probe, "lax", {"patterns": ("N",), "nonfinite": True}))
+    for _ in range(3):
+        lock.step()
+    strict, lax = apps["strict"], apps["lax"]
+    names = {(n, src) for _t, msgs in strict.got for n, _v, _tt, src in msgs}
+    # a is first in each tick's sorted frames: V is a double for strict, c's string rejected
+    assert ("V", "a") in names and ("V", "c") not in names and ("BIN", "c") in names
+    assert ("N", "a") not in names and ("L", "a") not in names
+    st = strict.community.stats
+    assert st["rejected_type"] == 2 and st["rejected_nonfinite"] == 2 and st["rejected_size"] == 2
+    assert all(math.isnan(v) for _t, msgs in lax.got for _n, v, _tt, _s in msgs)
+    assert len(lax.got) == 2 and lax.community.stats.get("rejected", 0) == 0
+
+
+def test_an_app_whose_tick_raises_dies_and_the_others_go_on():
+    seen = []
+    lock, apps = community((Probe, "a", {"posts": (("X", "D"),), "fail_at": 0.25}),
+                           (Probe, "b", {"patterns": ("X",)}))
+    lock.watch_alive(lambda app, up, _t: seen.append((app, up)))
+    for _ in range(6):
+        lock.step()
+    assert "a" in lock.errors and lock.errors["a"][0] == pytest.approx(0.3)
+    assert "probe failure" in lock.errors["a"][2]
+    assert ("a", False) in seen and lock.alive() == ["b"]
+    assert apps["b"].iterations == 6 and apps["a"].iterations == 3
+
+
+def test_names_and_patterns_are_checked_as_on_zenoh():
+    lock = LocalLockstep("test", 0.1)
+    m = lock.member("x")
+    from bus.wire import WireError
+
+    with pytest.raises(WireError, match="name"):
+        m.register("bad name")
+    with pytest.raises(WireError, match="name"):
+        m.notify("no spaces", 1.0)
+    with pytest.raises(ValueError, match="already"):
+        lock.add(Probe(ProbeConfig(), m, "x"), 1)
+        lock.member("x")
+    with pytest.raises(ValueError, match="tick"):
+        LocalLockstep("test", 0.0)
+
+
+def test_the_in_memory_community_does_not_import_zenoh():
+    import subprocess
+
+    code = ("import sys; import bus.local, bus.app, apps.launch.inproc; "
+            "print('zenoh' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert out.stdout.strip() == "False"
