@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -65,9 +64,9 @@ def sim_vehicle_file(mission) -> Path:
     return vehicle_path(sims[0].config.vehicle)
 
 
-def mission_for(spec, flight, out: Path | None):
+def mission_for(spec, flight, out: Path):
     """The flight's validated mission: the batch's overrides, its seed, its levels and draws;
-    a vehicle copy in ``out`` (or a temporary folder) when vehicle keys vary."""
+    a vehicle copy in ``out`` when vehicle keys vary."""
     from apps.launch.mission import load_mission, override
     from vehicle.model.files import vehicle_path
 
@@ -80,7 +79,7 @@ def mission_for(spec, flight, out: Path | None):
         return load_mission(spec.mission, ov)
     base = load_mission(spec.mission, ov)
     src = sim_vehicle_file(base)
-    folder = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="auv-batch-"))
+    folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     dest = vehicle_copy(src, edits, folder / "vehicle.yaml")
     same = [a.name for a in base.apps if "vehicle" in a.config.__dataclass_fields__

@@ -16,7 +16,9 @@ import hashlib
 import itertools
 import json
 import re
+import tempfile
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import yaml
 
@@ -38,18 +40,26 @@ class Flight:
     @property
     def name(self) -> str:
         """Folder name: ``00042`` or ``00042-B`` (the run, then each level)."""
-        tail = "".join("-" + re.sub(r"[^A-Za-z0-9_.]+", "_", str(v)) for _k, v in self.levels)
+        tail = "".join("-" + re.sub(r"[^A-Za-z0-9_.]+", "_", level_text(v))
+                       for _k, v in self.levels)
         return f"{self.run:05d}{tail}"
 
     @property
     def ident(self) -> tuple:
         """What the table knows the flight by: the run and its levels as text."""
-        return (int(self.run), *(str(v) for _k, v in self.levels))
+        return (int(self.run), *(level_text(v) for _k, v in self.levels))
 
     def head(self) -> dict:
-        """The row's first columns: run, seed, the levels and the draws under their keys."""
+        """The row's first columns: run, seed, the levels (as text: a table column of one
+        type, read back as written) and the draws under their keys."""
         return {"run": self.run, "seed": self.seed, "flight": self.name,
-                **{k: v for k, v in self.levels}, **{k: v for k, v in self.draws}}
+                **{k: level_text(v) for k, v in self.levels}, **{k: v for k, v in self.draws}}
+
+
+def level_text(value) -> str:
+    """A listed value as the table writes it: text as given, anything else as JSON
+    (``100``, ``3.5``, ``true``)."""
+    return value if isinstance(value, str) else json.dumps(value)
 
 
 @dataclass(frozen=True)
@@ -153,7 +163,8 @@ def check(spec: Spec) -> None:
 
     first = flights(spec, 1)[0]
     try:
-        mission_for(spec, first, None)
+        with tempfile.TemporaryDirectory(prefix="auv-batch-check-") as d:
+            mission_for(spec, first, Path(d))
     except MissionError as exc:
         raise UsageError(f"run 0's mission with the draws: {exc}") from None
     except ValueError as exc:
