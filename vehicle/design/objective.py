@@ -179,6 +179,11 @@ def violations(f: SetFigures, goals: TuneGoals, os_max: float | None) -> dict[st
     return {k: max(0.0, x) for k, x in v.items()}
 
 
+#: Largest summed normalised violation still counted as every goal met: Nelder–Mead ends on
+#: a constraint's edge, a hair (~1e-10) to either side of it.
+FEASIBLE_TOL = 1e-9
+
+
 @dataclass(frozen=True)
 class LoopScore:
     """The tuner's measure of one loop of one gain set.
@@ -211,8 +216,9 @@ class LoopScore:
 
     @property
     def feasible(self) -> bool:
-        """Every goal met at every set."""
-        return self.penalty == 0.0
+        """Every goal met at every set (a summed violation below :data:`FEASIBLE_TOL` is the
+        polish's round-off at a goal's edge, not a miss)."""
+        return self.penalty <= FEASIBLE_TOL
 
     @property
     def min_zeta_slow(self) -> float:
