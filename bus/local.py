@@ -4,8 +4,11 @@ The in-process runner (``auv launch --inproc``, ``auv batch``) runs the same app
 the same lockstep semantics as processes on Zenoh (:mod:`bus.clock`, :mod:`bus.clock_master`,
 :func:`bus.process.run_app`), in one thread:
 
-- :class:`LocalMember` is a member whose posts are :class:`bus.wire.Message` objects collected
-  in its lockstep frame; the frames it receives are lists of them. Everything a member does
+- :class:`LocalMember` is a member whose posts are collected in its lockstep frame unencoded
+  (a finite double of a known double variable as a ``(name, value, time, seq)`` tuple, which
+  the relay makes into a :class:`bus.wire.Message` only if some member registered for it;
+  anything else as a Message); the frames it receives are lists of Messages, routed by the
+  relay to the members registered for each name. Everything a member does
   on receipt is :class:`bus.member.Member`'s (routing by registration, admission, the mail in
   time order, the tick messages), so a post reaches the same apps, is accepted or rejected
   by the same rules and is counted the same way as on Zenoh. What encoding and decoding would
