@@ -106,3 +106,13 @@ def test_a_vehicle_key_flies_a_perturbed_copy(tmp_path):
     got = load_vehicle(copy).coefficients.Nrr
     assert got == dict(f.draws)["vehicle.coefficients.Nrr"] != -1027.0
     assert load_vehicle(copy).coefficients.Mqq == load_vehicle("caribou_extended").coefficients.Mqq
+
+
+@pytest.mark.parametrize("argv", [["batch", "--help"], ["bench", "batch", "--help"],
+                                  ["bench", "mission", "--help"], ["launch", "--help"]])
+def test_help_renders(argv, capsys):
+    from apps import cli
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main(argv)
+    assert exc.value.code == 0 and "usage:" in capsys.readouterr().out

@@ -31,7 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed-start", type=int, default=1, help="seed of run 0 (default 1)")
     p.add_argument("--vary", action="append", default=[], metavar="KEY=DIST",
                    help="a value drawn per run: vehicle.<file key> or a mission key, "
-                        "normal:MEAN:SD, uniform:LO:HI (numbers or % of the nominal), "
+                        "normal:MEAN:SD, uniform:LO:HI (numbers or %% of the nominal), "
                         "choice:A,B, or a list A,B flown for every run")
     p.add_argument("-D", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a mission value for every run, as auv launch -D")
