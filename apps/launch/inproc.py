@@ -10,7 +10,8 @@ header and the run folder's path aside). Zenoh is never imported.
 
 An app whose start-up fails is reported and nothing runs; one whose tick raises is a process
 that died: the helm sees it go (``required_apps``), the failure and its traceback are in the
-result, and the run ends :data:`~apps.launch.launcher.GRACE_S` mission seconds later. What the
+result, and the run ends :data:`~apps.launch.launcher.GRACE_S` mission seconds later (a
+``restart: on-failure`` policy does not apply here: the app stays dead). What the
 apps print (their warnings) goes to ``apps.log`` in the run folder, as a process's output goes
 to its ``<app>.log``.
 """
