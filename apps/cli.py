@@ -29,6 +29,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("interface", "apps.commands.interface", "the apps' bus variables (type, units, example)"),
     ("bridge", "apps.commands.bridge", "bridges to other buses: `auv bridge moos` (a MOOSDB)"),
     ("forward-design", "apps.commands.forward_design", "the whole design loop: steps, fit, tune, compare"),  # noqa: E501
+    ("batch", "apps.commands.batch", "Monte Carlo batches of in-process missions on Dask"),
 ]
 
 

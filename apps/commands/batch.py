@@ -1,0 +1,76 @@
+"""``auv batch MISSION --runs N``: a Monte Carlo batch of in-process missions on Dask.
+
+``auv batch MISSION --runs N [--seed-start S] [--vary KEY=DIST …] [-D KEY=VALUE …]
+[--workers W | --scheduler tcp://HOST:8786] [--out DIR] [--format parquet|csv] [--rrd]
+[--keep-logs] [--retry-errors]``
+
+Each run flies the mission with the apps in one process (``auv launch --inproc``), with seed
+``S + run`` and its draws of every ``--vary`` (grammar: :mod:`apps.batch.vary`). The table of
+every flight's figures (:mod:`apps.batch.figures`) is ``DIR/flights.parquet`` (or ``.csv``);
+the percentiles are printed and written to ``DIR/summary.json``, the distributions drawn in
+``DIR/distributions.png``. The same command again continues the batch: the flights in the
+table are not flown again (``--runs`` may grow). The default ``DIR`` is
+``runs/batch-<mission>-<hash of the spec>``, so the same batch finds its table.
+
+Batch flights do not write logs (``--keep-logs``: the ``.alog``; ``--rrd``: the ``.rrd`` as
+well, which costs more than the rest of the logger); every flight is reproducible from its
+seed and draws (its folder keeps ``mission.json`` and its vehicle copy).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+NAME = "batch"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``auv batch``."""
+    p.add_argument("mission", help="mission file, or a name in missions/ (straight_run)")
+    p.add_argument("--runs", type=int, required=True, help="number of runs (seeds)")
+    p.add_argument("--seed-start", type=int, default=1, help="seed of run 0 (default 1)")
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=DIST",
+                   help="a value drawn per run: vehicle.<file key> or a mission key, "
+                        "normal:MEAN:SD, uniform:LO:HI (numbers or %% of the nominal), "
+                        "choice:A,B, or a list A,B flown for every run")
+    p.add_argument("-D", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a mission value for every run, as auv launch -D")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the local Dask cluster (default: the CPU count)")
+    g.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786",
+                   help="a running Dask scheduler (dask scheduler / dask worker)")
+    p.add_argument("--out", default=None, help="batch folder (default runs/batch-<mission>-"
+                                               "<spec hash>)")
+    p.add_argument("--format", choices=("parquet", "csv"), default="parquet",
+                   help="table format (default parquet)")
+    p.add_argument("--rrd", action="store_true", help="also write each flight's .rrd")
+    p.add_argument("--keep-logs", action="store_true", help="keep each flight's .alog")
+    p.add_argument("--retry-errors", action="store_true",
+                   help="fly again the flights the table holds as errors (could not fly)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``auv batch``."""
+    import json
+
+    from apps.batch.report import format_summary
+    from apps.batch.runner import run_batch
+    from apps.errors import UsageError
+
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers {args.workers}: expected at least 1")
+    doc = run_batch(args.mission, args.runs, seed_start=args.seed_start, varies=args.vary,
+                    overrides=args.overrides, workers=args.workers, scheduler=args.scheduler,
+                    out=args.out, fmt=args.format, rrd=args.rrd, keep_logs=args.keep_logs,
+                    retry_errors=args.retry_errors, quiet=args.quiet)
+    if args.json:
+        print(json.dumps(doc))
+    else:
+        print(format_summary(doc))
+        print(f"table: {doc['table']} ({doc['reused']} flights reused, {doc['flown']} flown "
+              f"in {doc['wall_time_s']:.1f} s)" + (f"; figure: {doc['png']}" if doc["png"]
+                                                   else ""))
+    return 0 if doc["complete"] else 1
