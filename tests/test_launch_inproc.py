@@ -22,7 +22,12 @@ from apps.launch.inproc import launch_inproc
 from apps.launch.mission import MISSIONS_DIR, load_mission
 
 ROOT = Path(__file__).resolve().parents[1]
-MISSIONS = sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml") if not p.stem.startswith("_"))
+ALL_MISSIONS = sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml") if not p.stem.startswith("_"))
+# a MOOSDB has no lockstep clock: missions with the MOOS bridge fly in real time only, and both
+# lockstep runners refuse them (test_moos_missions_are_refused_by_inproc)
+REAL_TIME_ONLY = sorted(n for n in ALL_MISSIONS
+                        if any(a.kind == "moosbridge" for a in load_mission(n).apps))
+MISSIONS = [n for n in ALL_MISSIONS if n not in REAL_TIME_ONLY]
 WHOLE = {"rudder_steps"}
 CAP_S = {"tailcone_bench": 20.0}
 
@@ -45,8 +50,19 @@ def alog_lines(run_dir: Path, stem: str) -> list[str]:
 
 def test_every_mission_is_in_the_identity_test():
     assert len(MISSIONS) >= 10 and "tailcone_bench" in MISSIONS
+    assert REAL_TIME_ONLY == ["moos_heading_change"]
     assert shortened("rudder_steps") == []
     assert "apps.helm.plan.0.duration_s=15" in shortened("straight_run")
+
+
+@pytest.mark.parametrize("name", REAL_TIME_ONLY)
+def test_moos_missions_are_refused_by_inproc(name, tmp_path):
+    p = subprocess.run([sys.executable, "-m", "apps.cli", "launch", name, "--inproc", "--quiet",
+                        "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    assert "moosbridge runs with the real clock" in p.stderr
+    assert "--warp N" in p.stderr
 
 
 @pytest.mark.process
