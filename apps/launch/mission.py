@@ -136,8 +136,13 @@ def _read(path: Path) -> tuple[dict, dict]:
     except OSError as exc:
         raise MissionError(f"{path}: cannot read: {exc.strerror}") from None
     try:
-        node = yaml.compose(text)
-        data = yaml.safe_load(text)
+        try:  # libyaml's parser when there is one; errors in pure PyYAML's words
+            fast = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+            node = yaml.compose(text, Loader=fast)
+            data = yaml.load(text, Loader=fast)  # noqa: S506 - a safe loader
+        except yaml.YAMLError:
+            node = yaml.compose(text)
+            data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         line = f"{mark.line + 1}" if mark else "?"
@@ -196,6 +201,16 @@ def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
     except yaml.YAMLError:
         v = value
     return keys, v
+
+
+def override(key: str, value: Any) -> str:
+    """The ``-D`` text ``key=value`` that :func:`parse_override` reads back as ``value``
+    exactly (floats bit for bit, strings that look like numbers quoted)."""
+    text = yaml.dump(value, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
+                     default_flow_style=True, width=10**9)
+    if text.endswith("\n...\n"):
+        text = text[:-5]
+    return f"{key}={text.rstrip()}"
 
 
 def _apply(data: dict, keys: tuple[str, ...], value: Any) -> tuple:

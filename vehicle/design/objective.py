@@ -24,8 +24,9 @@ Loop model: the thesis's continuous loops with the apps' tick delays as first-or
 factors (``TuneGoals.model_delay``, :mod:`vehicle.design.sampled`); the figures quoted below
 were computed without them (the delays move them by well under 1 %).
 :func:`vehicle.design.search.tune` can further check the overshoot goals on the
-emulated sampled loop (``sampled=vehicle``), which adds the ±15° clip and 15°/s rate limit
-of the §9 steps and the pitch app's finite-difference desired-pitch rate.
+sampled loop the apps fly (``sampled=check``, the steps flown by the apps in one process),
+which adds the ±15° clip and 15°/s rate limit of the §9 steps and the pitch app's
+finite-difference desired-pitch rate.
 
 Why not σ alone (the literal "fast slow poles")? With the PI zero ``−Ki/Kp`` in the flown
 reference path, σ can be raised by *lowering* Kp at fixed Ki (σ ≈ Ki/Kp). On model A with
@@ -178,6 +179,11 @@ def violations(f: SetFigures, goals: TuneGoals, os_max: float | None) -> dict[st
     return {k: max(0.0, x) for k, x in v.items()}
 
 
+#: Largest summed normalised violation still counted as every goal met: Nelder–Mead ends on
+#: a constraint's edge, a hair (~1e-10) to either side of it.
+FEASIBLE_TOL = 1e-9
+
+
 @dataclass(frozen=True)
 class LoopScore:
     """The tuner's measure of one loop of one gain set.
@@ -210,8 +216,9 @@ class LoopScore:
 
     @property
     def feasible(self) -> bool:
-        """Every goal met at every set."""
-        return self.penalty == 0.0
+        """Every goal met at every set (a summed violation below :data:`FEASIBLE_TOL` is the
+        polish's round-off at a goal's edge, not a miss)."""
+        return self.penalty <= FEASIBLE_TOL
 
     @property
     def min_zeta_slow(self) -> float:

@@ -170,6 +170,29 @@ class Problem:
         lo = [bound(f, -1) for f in free] + [-v for v in lim]
         hi = [bound(f, 1) for f in free] + lim
         self.bounds = (np.array(lo, dtype=float), np.array(hi, dtype=float))
+        self._tie_bounds()
+
+    def _tie_bounds(self) -> None:
+        """A tied inertia obeys the bounds of every parameter (5 % to 10× its initial value):
+        through ``I − I_added = N_δ/α`` they bound the free control derivative. Without this
+        a record one linear model does not describe pulled the moment equation down to
+        I = −293 kg·m² (I − I_added > 0 but the rigid body's inertia negative)."""
+        control = pm.CONTROL[self.plane]
+        if self.tie_alpha is None or control not in self.physical:
+            return
+        inertia, added = pm.INERTIA[self.plane], pm.ADDED_INERTIA[self.plane]
+        i0, ia, c0 = self.base[inertia], self.base[added], self.base[control]
+        if not (i0 > 0 and self.tie_alpha != 0.0 and c0 != 0.0):
+            return
+        lo_i, hi_i = (1.0 + _REL_BOUNDS[0]) * i0, (1.0 + _REL_BOUNDS[1]) * i0
+        # N_δ = α (I − I_added) (the thesis's form; the cross added masses move it by ~1e-4)
+        ends = sorted((self.tie_alpha * (lo_i - ia) / c0 - 1.0,
+                       self.tie_alpha * (hi_i - ia) / c0 - 1.0))
+        j = self.physical.index(control)
+        lo, hi = self.bounds
+        lo[j], hi[j] = max(lo[j], ends[0] + 1e-6), min(hi[j], ends[1] - 1e-6)
+        if lo[j] >= hi[j]:  # α disagrees in sign with N_δ: leave it to the verdict
+            lo[j], hi[j] = _REL_BOUNDS
 
     # ------------------------------------------------------------------ parameters
     def values(self, X: np.ndarray) -> tuple[dict, np.ndarray]:
@@ -229,7 +252,8 @@ class Problem:
 
     # ------------------------------------------------------------------ simulation
     def simulate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Simulated bus rate (deg/s) and body velocity (m/s), each (P, W, N)."""
+        """Simulated bus rate (deg/s) and body velocity (m/s), each (P, W, N); the rate
+        smoothed like the data's where those were differentiated from an angle."""
         vals, off = self.values(X)
         A, B = pm.continuous(self.plane, vals, self.U, self.mass)
         Phi, G0, G1 = pm.discretize(A, B, self.data.h)
@@ -239,7 +263,24 @@ class Problem:
             u = u - tau * self.data.deflection_rate[None] \
                 + 0.5 * tau ** 2 * self.data.deflection_accel[None]
         S = pm.simulate(Phi, G0, G1, self.initial_states(X), u)
-        return (rate_to_bus(S[..., pm.RATE_INDEX]), velocity_to_bus(S[..., pm.VELOCITY_INDEX]))
+        rate = self._smooth(rate_to_bus(S[..., pm.RATE_INDEX]))
+        return rate, velocity_to_bus(S[..., pm.VELOCITY_INDEX])
+
+    def _smooth(self, rate: np.ndarray) -> np.ndarray:
+        """The model's rate (P, W, N) through each window's ``rate_kernel`` (a rate
+        differentiated from an angle is that smoothing of the true rate; see
+        :mod:`vehicle.sysid.derive`); unchanged without kernels."""
+        c = self.data.rate_kernel
+        if c is None:
+            return rate
+        K = c.shape[1]
+        m, N = K // 2, rate.shape[-1]
+        padded = np.concatenate([np.repeat(rate[..., :1], m, axis=-1), rate,
+                                 np.repeat(rate[..., -1:], m, axis=-1)], axis=-1)
+        out = np.zeros_like(rate)
+        for i in range(K):
+            out += c[None, :, i, None] * padded[..., i:i + N]
+        return out
 
     def errors(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Rate error (deg/s) and velocity error (m/s), (P, W, N), zero on padding."""

@@ -1,0 +1,391 @@
+"""A community in one process: the members of :mod:`bus.member` without a network.
+
+The in-process runner (``auv launch --inproc``, ``auv batch``) runs the same app classes with
+the same lockstep semantics as processes on Zenoh (:mod:`bus.clock`, :mod:`bus.clock_master`,
+:func:`bus.process.run_app`), in one thread:
+
+- :class:`LocalMember` is a member whose posts are collected in its lockstep frame unencoded
+  (a finite double of a known double variable as a ``(name, value, time, seq)`` tuple, which
+  the relay makes into a :class:`bus.wire.Message` only if some member registered for it;
+  anything else as a Message); the frames it receives are lists of Messages, routed by the
+  relay to the members registered for each name. Everything a member does
+  on receipt is :class:`bus.member.Member`'s (routing by registration, admission, the mail in
+  time order, the tick messages), so a post reaches the same apps, is accepted or rejected
+  by the same rules and is counted the same way as on Zenoh. What encoding and decoding would
+  reject on the way (an oversized value, a non-finite time) is checked with the same errors
+  (:func:`bus.wire.check_carried`).
+- :class:`LocalLockstep` is the clock master and every app's side of the protocol: at tick
+  ``k`` the frames the apps posted at tick ``k − 1`` are sorted by app; each period group
+  scheduled at ``k`` gets the frames since its previous tick, files them into its mail and
+  steps (:meth:`bus.app.App.lockstep_tick`, then :meth:`bus.app.App.lockstep_after`); the
+  observer (the launcher's member) gets every tick's frames first. :meth:`LocalLockstep.finish`
+  is the master's last relay and the stop in the launcher's order (the logger last).
+
+An app whose tick raises is a dead process: it leaves the schedule and the liveliness
+watchers (the helm's ``required_apps``) see it go. Nothing here imports Zenoh.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import operator
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from bus import wire
+from bus.member import Member
+from bus.wire import Message, WireError
+
+_APP = operator.itemgetter(0)
+
+
+class LocalMember(Member):
+    """One app's membership of an in-memory community (lockstep frame mode only).
+
+    Parameters
+    ----------
+    hub:
+        The :class:`LocalLockstep` the member belongs to (liveliness).
+    app, community, time_fn, period, retain_received:
+        As :class:`bus.member.Member`.
+    """
+
+    def __init__(self, hub: LocalLockstep, app: str, community: str, *,
+                 time_fn: Callable[[], float], period: int = 1,
+                 retain_received: bool = False) -> None:
+        super().__init__(app, community, time_fn=time_fn, retain_received=retain_received,
+                         frame_mode=True, period=period)
+        self.hub = hub
+        self._mail_event = _NoEvent()
+        #: The frames relayed to this member since its last tick (:class:`LocalLockstep`).
+        self._inbox: list[tuple[str, list[Message]]] = []
+
+    def _take_inbox(self) -> list[tuple[str, list[Message]]]:
+        inbox, self._inbox = self._inbox, []
+        return inbox
+
+    # -- posting -------------------------------------------------------------------------
+    def _post_double(self, name: str, value: float, t: float) -> bool:
+        # (name, value, time, seq): the relay makes the Message, if anyone registered for it
+        self._seq += 1
+        self._frame.append((name, value, t, self._seq))
+        return True
+
+    def _post(self, msg: Message) -> None:
+        # the value as a receiver decodes it: doubles as float, binary as bytes
+        if msg.kind == "D":
+            msg.value = float(msg.value)
+        elif msg.kind == "B":
+            msg.value = bytes(msg.value)
+        self._frame.append(msg)
+
+    # -- registering ---------------------------------------------------------------------
+    def register(self, pattern: str, *, allow_nonfinite: bool = False,
+                 callback: Callable[[Message], None] | None = None,
+                 history: bool = True) -> None:
+        """As :meth:`bus.community.Community.register` (no history: every post of the
+        lockstep reaches a member in its frames)."""
+        wire.pattern_key(self.community, pattern)  # the same check of the pattern
+        self._add_pattern(pattern, allow_nonfinite, callback)
+        self.hub._index.clear()
+
+    def watch_alive(self, on_change: Callable[[str, bool, float], None]) -> None:
+        """Call ``on_change(app, alive, monotonic_time)`` on every join and death, with history."""
+        self.hub.watch_alive(on_change)
+
+    def alive(self, timeout: float = 1.0) -> list[str]:
+        """Names of the apps alive now."""
+        return self.hub.alive()
+
+    # -- receiving -----------------------------------------------------------------------
+    def _frame_messages(self, frames: list[tuple[str, list[Message]]],
+                        callbacks: bool = False) -> list:
+        """:meth:`bus.frames.FrameReceiver._frame_messages` for frames of messages (only
+        this member's: the relay routed them, and dropped those that encoding and decoding
+        would have, :func:`_carried`): the same routes, write rules and admission, for the
+        mail or the callbacks. Admission is the value rules
+        (:meth:`bus.mailbox.Mailbox._admit_values`): an in-memory member is never handed a
+        message twice, nor a history reply."""
+        out: list = []
+        plain = not self._callbacks and not self.writers  # every post goes to the mail
+        if plain and callbacks:
+            return out
+        for app, msgs in frames:
+            if not plain:
+                msgs = self._routed(app, msgs, callbacks)
+            ok = self._admit_values(msgs)
+            if callbacks:
+                routes = self._routes
+                out += [(m, routes[m.name][2], routes[m.name][1]) for m in ok]
+            else:
+                out += ok
+        if out:
+            self.stats["received"] += len(out)
+        return out
+
+    def _routed(self, app: str, msgs: list[Message], callbacks: bool) -> list[Message]:
+        """The posts of ``app``'s frame for the callbacks, or for the mail, that ``app`` may
+        write (:attr:`writers`)."""
+        routes, writers, out = self._routes, self.writers, []
+        for m in msgs:
+            route = routes.get(m.name, False)
+            if route is False:
+                route = routes[m.name] = self._route_name(m.name)
+            if route is None or (not route[2] if callbacks else (route[2] or not route[1])):
+                continue
+            if writers and m.name in writers and app not in writers[m.name]:
+                self._reject("acl", f"{m.name} in the frame of {app}: not a writer of it")
+                continue
+            out.append(m)
+        return out
+
+def _carried(m: Message, targets: list[LocalMember]) -> bool:
+    """Whether ``m`` would survive encoding and decoding; if not, each member it was for
+    counts and warns the rejection, as each Zenoh member would on decoding it."""
+    try:
+        wire.check_carried(m)
+    except WireError as exc:
+        for mem in targets:
+            mem._reject(exc.reason, str(exc))
+        return False
+    return True
+
+
+class _NoEvent:
+    """The mail event of a member that nobody waits on (one thread: no lock)."""
+
+    def set(self) -> None:
+        """Nothing to wake."""
+
+    def clear(self) -> None:
+        """Nothing to reset."""
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Never blocks: there is nobody to post meanwhile."""
+        return False
+
+
+_INF = float("inf")
+
+
+@dataclass
+class _Entry:
+    """An app in the schedule."""
+
+    name: str
+    app: object
+    member: LocalMember
+    period: int
+    deferred: bool
+    dead: bool = False
+
+
+class LocalLockstep:
+    """The lockstep clock of one in-memory community (see the module docstring).
+
+    The relay routes each post once, to the members registered for its name (each member's
+    inbox holds the frames since its last tick, with only its posts), instead of every
+    member reading every post: what the regular expression of a Zenoh member's frame scan
+    does at C speed (:func:`bus.wire.frame_scanner`).
+
+    Parameters
+    ----------
+    community:
+        Community name.
+    dt:
+        Tick length (s of community time), as :class:`bus.clock_master.LockstepMaster`.
+    timing:
+        Sum each app's wall time per tick (:meth:`tick_ms`; two clock reads per app tick).
+    """
+
+    def __init__(self, community: str, dt: float, timing: bool = False) -> None:
+        if not 0.0 < dt <= 10.0:
+            raise ValueError(f"lockstep tick must be in (0, 10] s, got {dt}")
+        self.community = wire.check_community(community)
+        self.dt = float(dt)
+        self.k = -1
+        self.observer: LocalMember | None = None
+        self._entries: dict[str, _Entry] = {}
+        #: Period -> its apps (the periods in order in ``_periods``).
+        self._groups: dict[int, list[_Entry]] = {}
+        self._periods: list[int] = []
+        #: The frames of the tick being run, [(app, [Message, ...]), ...].
+        self._frames: list[tuple[str, list[Message]]] = []
+        #: Variable name -> the members registered for it (rebuilt on every registration).
+        self._index: dict[str, list[LocalMember]] = {}
+        self._recorders: list[LocalMember] = []
+        self._watchers: list[Callable[[str, bool, float], None]] = []
+        #: App -> (tick time, exception, traceback text) of an app whose tick raised.
+        self.errors: dict[str, tuple[float, BaseException, str]] = {}
+        self.t = 0.0
+        self._timing: dict[str, list] | None = {} if timing else None
+
+    def _now(self) -> float:
+        return self.t
+
+    # -- members -------------------------------------------------------------------------
+    def member(self, app: str, period: int = 1) -> LocalMember:
+        """A new member (an app's community) ticking every ``period`` ticks."""
+        if app in self._entries or (self.observer is not None and self.observer.app == app):
+            raise ValueError(f"an app named {app!r} is in the community already")
+        return LocalMember(self, app, self.community, time_fn=self._now, period=period)
+
+    def add_observer(self, name: str = "launch") -> LocalMember:
+        """The member that gets every tick's frames first and posts nothing (the launcher)."""
+        self.observer = LocalMember(self, name, self.community, time_fn=self._now)
+        self._index.clear()
+        return self.observer
+
+    def add_recorder(self, patterns: tuple[str, ...], name: str = "recorder") -> LocalMember:
+        """A member that keeps every post matching ``patterns`` (NaN/inf allowed) and never
+        ticks: after :meth:`finish` its ``fetch_mail()`` returns them all, in time order
+        (cheaper than a callback per post)."""
+        rec = LocalMember(self, name, self.community, time_fn=self._now)
+        for p in patterns:
+            rec.register(p, allow_nonfinite=True)
+        self._recorders.append(rec)
+        self._index.clear()
+        return rec
+
+    def add(self, app, period: int) -> None:
+        """Schedule ``app`` (a started :class:`bus.app.App` on a member of :meth:`member`)."""
+        e = _Entry(app.name, app, app.community, max(1, int(period)), app.lockstep_deferred)
+        self._entries[e.name] = e
+        self._groups.setdefault(e.period, []).append(e)
+        self._periods = sorted(self._groups)
+        self._index.clear()
+        for fn in list(self._watchers):
+            fn(e.name, True, time.monotonic())
+
+    def watch_alive(self, on_change: Callable[[str, bool, float], None]) -> None:
+        """Liveliness: joins (those so far at once) and deaths of the scheduled apps."""
+        self._watchers.append(on_change)
+        for e in list(self._entries.values()):
+            if not e.dead:
+                on_change(e.name, True, time.monotonic())
+
+    def alive(self) -> list[str]:
+        """Names of the scheduled apps that have not died."""
+        return sorted(n for n, e in self._entries.items() if not e.dead)
+
+    # -- relaying ------------------------------------------------------------------------
+    def _targets(self, name: str) -> list[LocalMember]:
+        members = [e.member for e in self._entries.values() if not e.dead]
+        if self.observer is not None:
+            members.append(self.observer)
+        members += self._recorders
+        out = self._index[name] = [m for m in members if m._route_name(name) is not None]
+        return out
+
+    def _relay(self) -> None:
+        """File the frames of the tick just run, sorted by app as the master sorts them, into
+        the inboxes of the members registered for each post."""
+        frames, self._frames = sorted(self._frames, key=_APP), []
+        index = self._index
+        for app, msgs in frames:
+            per: dict[LocalMember, list[Message]] = {}
+            for m in msgs:
+                if type(m) is tuple:  # a finite double of the common path: (name, v, t, seq)
+                    targets = index.get(m[0])
+                    if targets is None:
+                        targets = self._targets(m[0])
+                    if not targets:
+                        continue  # nobody registered for it: no message to make
+                    m = Message(m[0], m[1], "D", m[2], app, "", m[3])
+                else:
+                    targets = index.get(m.name)
+                    if targets is None:
+                        targets = self._targets(m.name)
+                    if (m.kind != "D" or not -_INF < m.time < _INF) and \
+                            not _carried(m, targets):
+                        continue
+                for mem in targets:
+                    got = per.get(mem)
+                    if got is None:
+                        per[mem] = [m]
+                    else:
+                        got.append(m)
+            for mem, got in per.items():
+                mem._inbox.append((app, got))
+
+    # -- ticking -------------------------------------------------------------------------
+    def step(self) -> None:
+        """Run tick ``k + 1``: relay the last tick's frames, step every app scheduled at it."""
+        self.k += 1
+        k = self.k
+        t = self.t = round(k * self.dt, 9)
+        self._relay()
+        if self.observer is not None:
+            self.observer.deliver_tick(k, t, self.observer._take_inbox())
+        timing, dt = self._timing, self.dt
+        for p in self._periods:
+            if k % p:
+                continue
+            for e in self._groups[p]:
+                if e.dead:
+                    continue
+                t0 = time.perf_counter() if timing is not None else 0.0
+                e.member.deliver_tick(k, t, e.member._take_inbox())
+                try:
+                    self._frames.append((e.name, e.app.lockstep_tick(t, dt)))
+                    if e.deferred:
+                        e.app.lockstep_after(dt)
+                except Exception as exc:  # the process would exit: it dies
+                    self._die(e, exc)
+                if timing is not None:
+                    acc = timing.setdefault(e.name, [0.0, 0])
+                    acc[0] += time.perf_counter() - t0
+                    acc[1] += 1
+
+    def run(self, keep_going: Callable[[float], bool],
+            on_poll: Callable[[float], None] | None = None, poll_s: float = 0.5) -> None:
+        """Tick while ``keep_going(t)`` is true after each complete tick at ``t`` (as
+        :meth:`bus.clock_master.LockstepMaster.run_inline`); ``on_poll(t)`` every ``poll_s``
+        s of wall time (progress)."""
+        next_poll = time.monotonic() + poll_s
+        step = self.step
+        while True:
+            step()
+            if not keep_going(self.t):
+                return
+            if on_poll is not None and time.monotonic() >= next_poll:
+                next_poll = time.monotonic() + poll_s
+                on_poll(self.t)
+
+    def tick_ms(self) -> dict[str, float]:
+        """With ``timing``: each app's mean wall time (ms) per tick of its own, mail included."""
+        return {n: round(1e3 * s / max(c, 1), 4) for n, (s, c) in sorted(
+            (self._timing or {}).items())}
+
+    def _die(self, e: _Entry, exc: BaseException) -> None:
+        e.dead = True
+        self.errors[e.name] = (self.t, exc, traceback.format_exc())
+        self._index.clear()  # no more posts for it
+        e.member._take_inbox()
+        with contextlib.suppress(Exception):  # a dying app's clean-up may fail too
+            e.app.on_shutdown()
+        for fn in list(self._watchers):
+            fn(e.name, False, time.monotonic())
+
+    def finish(self) -> None:
+        """The end of a run, as the launcher ends one: the master's last relay (the frames of
+        the last tick and every member's frames since its last tick, ``k = -1``), then every
+        app stopped (its ``on_shutdown``), the apps with after-tick work (the logger) last,
+        after their after-tick turn with the relayed mail."""
+        t = round(max(self.k, 0) * self.dt, 9)
+        self._relay()
+        if self.observer is not None:
+            self.observer.deliver_tick(wire.FINAL_RELAY, t, self.observer._take_inbox())
+        live = [e for e in self._entries.values() if not e.dead]
+        for mem in [*(e.member for e in live), *self._recorders]:
+            mem.deliver_tick(wire.FINAL_RELAY, t, mem._take_inbox())
+        for e in [*(e for e in live if not e.deferred), *(e for e in live if e.deferred)]:
+            try:
+                if e.deferred:
+                    e.app.lockstep_after(self.dt)
+                e.app.on_shutdown()
+            except Exception as exc:
+                e.dead = True
+                self.errors[e.name] = (self.t, exc, traceback.format_exc())
