@@ -6,6 +6,12 @@ step it posts DESIRED_RUDDER or DESIRED_ELEVATOR itself, and the step markers SY
 step's start and end. HELM_LEG marks the start of each leg, HELM_STATE the state
 (WAITING, DRIVE, DONE, ALLSTOP) and MISSION_DONE the end.
 
+Live goals: ``HELM_UPDATE`` (e.g. ``heading=320,depth=6,thrust=60``) changes the goals of the
+leg in progress (:mod:`apps.helm.update`). An accepted update is marked with a new HELM_LEG
+(the leg's index, the new goals and ``update=N``), so that summaries cut the leg there; a text
+that fails its checks changes nothing and raises the run warning ``HELM_UPDATE`` in APPCAST
+(until the next accepted one). APPCAST's ``updates`` counts both and shows the last text.
+
 Safety: depth beyond ``max_depth_m`` puts the helm in ALLSTOP for good (MISSION_DONE =
 "aborted: <reason>"). A lost app (``required_apps``, seen through liveliness: a killed process
 at once, a hung one when its lease runs out) or navigation older than ``nav_stale_s`` puts it in
@@ -65,6 +71,8 @@ class HelmApp(App):
     Config = HelmConfig
     INTERFACE = Interface(
         subscribes=(
+            VarSpec("HELM_UPDATE", "string", "", "heading=320,depth=6,thrust=60",
+                    "change the current leg's goals (heading deg, depth m, thrust %)"),
             VarSpec("NAV_DEPTH", "double", "m", 4.0, "for settling, safety and staleness"),
             VarSpec("NAV_HEADING", "double", "deg", 280.0, "for settling"),
             VarSpec("DESIRED_HEADING", "double", "deg", 300.0,
@@ -98,6 +106,9 @@ class HelmApp(App):
 
     def on_start_up(self) -> None:
         self.seq = Sequencer(self.config.plan)
+        self.register("HELM_UPDATE")
+        self.pending_updates: list = []
+        self.update_counts = {"accepted": 0, "rejected": 0, "last": ""}
         self.nav: dict[str, float] = {}
         self.nav_t: dict[str, float] = {}
         self.state = ""
@@ -176,7 +187,9 @@ class HelmApp(App):
 
     def on_new_mail(self, msgs) -> None:
         for m in msgs:
-            if m.kind == "D" and m.time >= self.nav_t.get(m.name, -1e300):
+            if m.name == "HELM_UPDATE":
+                self.pending_updates.append(m)
+            elif m.kind == "D" and m.time >= self.nav_t.get(m.name, -1e300):
                 self.nav[m.name] = float(m.value)
                 self.nav_t[m.name] = m.time
 
@@ -227,8 +240,33 @@ class HelmApp(App):
         if cmd.pitch_deg is not None:
             self.notify("DESIRED_PITCH", cmd.pitch_deg)
 
+    def _take_updates(self) -> None:
+        """Apply the HELM_UPDATE texts received (in order); a bad one changes nothing."""
+        import sys
+
+        from apps.helm.update import apply_update, parse_update
+
+        msgs, self.pending_updates = self.pending_updates, []
+        for m in msgs:
+            text = m.value if m.kind == "S" else repr(m.value)
+            self.update_counts["last"] = text
+            try:
+                marker = apply_update(self.seq, parse_update(text, self.config.max_depth_m))
+            except ValueError as exc:  # ConfigError is a ValueError
+                self.update_counts["rejected"] += 1
+                self.run_warning("HELM_UPDATE", f"{text!r} from {m.source}: {exc}; "
+                                 "nothing changed")
+                continue
+            self.update_counts["accepted"] += 1
+            self.retract_run_warning("HELM_UPDATE")
+            print(f"{self.name}: HELM_UPDATE {text!r} from {m.source} at t={self.t:.2f}: "
+                  f"{marker}", file=sys.stderr, flush=True)
+            self.notify("HELM_LEG", marker)
+
     def iterate(self, t: float) -> None:
         c = self.config
+        if self.pending_updates:
+            self._take_updates()
         if self.allstop is not None:
             self._all_stop(self.allstop, latch=True)
             return
@@ -269,5 +307,9 @@ class HelmApp(App):
 
     def status(self) -> dict:
         leg = self.seq.leg
+        g = self.seq.goals
         return {"state": self.state, "leg": f"{self.seq.index + 1}/{len(self.seq.legs)} "
-                f"{leg.leg if leg else ''}", "allstop": self.allstop or self.holding}
+                f"{leg.leg if leg else ''}", "allstop": self.allstop or self.holding,
+                "goals": {"heading_deg": g.heading_deg, "depth_m": g.depth_m,
+                          "thrust_pct": g.thrust_pct},
+                "updates": dict(self.update_counts)}
