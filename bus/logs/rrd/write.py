@@ -122,6 +122,9 @@ class RrdWriter:
         Longest wait (s, wall time) before buffered messages are sent; 0 sends each at once.
     max_rows : int
         Send as soon as this many messages are buffered.
+    flush_timeout_s : float, optional
+        Longest wait (s) of a flush (and of :meth:`close`) for the sinks; None waits as long as
+        it takes (a file). A flush that times out sets :attr:`flush_error` instead of raising.
     """
 
     def __init__(
@@ -134,12 +137,16 @@ class RrdWriter:
         blueprint: object | None = None,
         buffer_s: float = 0.1,
         max_rows: int = 20_000,
+        flush_timeout_s: float | None = None,
     ) -> None:
         if path is None and grpc_url is None:
             raise ValueError("RrdWriter needs a file path, a viewer URL or both")
         self.path = None if path is None else Path(path)
         self.buffer_s = float(buffer_s)
         self.max_rows = int(max_rows)
+        self.flush_timeout_s = flush_timeout_s
+        #: Why the last flush did not complete (a viewer that does not answer), or None.
+        self.flush_error: str | None = None
         self._rec: rr.RecordingStream | None = rr.RecordingStream(
             application_id, recording_id=recording_id
         )
@@ -284,7 +291,16 @@ class RrdWriter:
         """Send the buffers and hand everything to the sinks (blocks until written)."""
         if self._rec is not None:
             self.send_buffers()
-            self._rec.flush()
+            self._flush(self._rec)
+
+    def _flush(self, rec: rr.RecordingStream) -> None:
+        if self.flush_timeout_s is None:
+            rec.flush()
+            return
+        try:
+            rec.flush(timeout_sec=self.flush_timeout_s)
+        except RuntimeError as exc:  # the gRPC sink gave up (its viewer is gone)
+            self.flush_error = str(exc)
 
     def close(self) -> None:
         """Send the buffers, write the footer, close the sinks. Idempotent (signal handler and
@@ -295,7 +311,7 @@ class RrdWriter:
             self.send_buffers()
         finally:
             rec, self._rec = self._rec, None
-            rec.flush()
+            self._flush(rec)
             rec.disconnect()
 
     @property
