@@ -24,7 +24,9 @@ class LoggerConfig(BaseConfig):
     stem: str = field(default="run", metadata={"help": "file name without extension"})
     rrd: bool = field(default=True, metadata={"help": "also write the Rerun recording"})
     viewer_url: str | None = field(default=None, metadata={
-        "help": "also stream to a running Rerun viewer (rerun+http://127.0.0.1:9876/proxy)"})
+        "help": "also stream to a running Rerun viewer (rerun+http://127.0.0.1:9876/proxy; "
+                "auv launch --view starts one and sets this); a viewer that does not answer "
+                "stops the live view only, reported in APPCAST"})
     patterns: tuple[str, ...] = ("*",)
     rrd_flush_s: float = field(default=1.0, metadata={
         "range": (0.05, 60.0), "units": "s",
@@ -49,18 +51,33 @@ class LoggerApp(App):
         ),
     )
 
+    @classmethod
+    def check_config(cls, config) -> None:
+        """The viewer URL, if any, is one Rerun takes (``viewer_url: ...``)."""
+        if config.viewer_url is not None:
+            from apps.logger.viewer import viewer_address
+
+            try:
+                viewer_address(config.viewer_url)
+            except ValueError as exc:
+                raise ValueError(f"viewer_url: {exc}") from None
+
     def on_start_up(self) -> None:
         from apps.logger import recording  # Rerun: imported here, not by the launcher
+        from apps.logger.viewer import ViewerFeed
 
         c = self.config
         out = Path(c.out_dir)
         out.mkdir(parents=True, exist_ok=True)
         self.alog_path = out / f"{c.stem}.alog"
         self.alog = AlogWriter(self.alog_path, logstart=self.time_origin)
-        self.rec = recording.open(out / f"{c.stem}.rrd" if c.rrd else None,
-                                  run_id=f"{self.community.community}-{c.stem}",
-                                  viewer_url=c.viewer_url, buffer_s=c.rrd_flush_s) \
-            if (c.rrd or c.viewer_url) else None
+        run_id = f"{self.community.community}-{c.stem}"
+        self.rec = recording.open(out / f"{c.stem}.rrd", run_id=run_id,
+                                  buffer_s=c.rrd_flush_s) if c.rrd else None
+        # the live view is a stream of its own: the files are the same with or without it
+        self.view = ViewerFeed(c.viewer_url, run_id, buffer_s=min(c.rrd_flush_s, 0.2)) \
+            if c.viewer_url else None
+        self._viewer_warning()
         self.logged = 0
         self._pending: list = []  # this tick's mail, written by after_tick
         for p in c.patterns:
@@ -75,9 +92,19 @@ class LoggerApp(App):
         """Write the tick's mail to both files (after the tick: off the lockstep's path)."""
         msgs, self._pending = self._pending, []
         self.alog.write_many((m.name, m.time, m.value, m.source, m.aux or None) for m in msgs)
+        if self.rec is None and self.view is None:
+            return
+        items = [(m.name, m.time, m.value, f"{m.source}:{m.aux}" if m.aux else m.source)
+                 for m in msgs]
         if self.rec is not None:
-            self.rec.log_many((m.name, m.time, m.value,
-                               f"{m.source}:{m.aux}" if m.aux else m.source) for m in msgs)
+            self.rec.log_many(items)
+        if self.view is not None:
+            self.view.log_many(items, items[-1][1] if items else 0.0)
+            self._viewer_warning()
+
+    def _viewer_warning(self) -> None:
+        if self.view is not None and self.view.problem:
+            self.run_warning("viewer", self.view.problem)
 
     def on_shutdown(self) -> None:
         self.on_new_mail(self.community.fetch_mail())  # everything that arrived before the stop
@@ -85,6 +112,8 @@ class LoggerApp(App):
         self.alog.close()
         if self.rec is not None:
             self.rec.close()
+        if self.view is not None:
+            self.view.close()
 
     def status(self) -> dict:
         return {"logged": self.logged, "alog": os.fspath(self.alog_path)}

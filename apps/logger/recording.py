@@ -63,6 +63,8 @@ class Recording:
         Rerun application id.
     buffer_s : float
         Longest wait (s) before buffered messages are sent.
+    flush_timeout_s : float, optional
+        Longest wait (s) of the final flush for a viewer (None: as long as it takes).
     """
 
     def __init__(
@@ -73,6 +75,7 @@ class Recording:
         *,
         application_id: str = "auv",
         buffer_s: float = 0.1,
+        flush_timeout_s: float | None = None,
     ) -> None:
         self.writer = RrdWriter(
             path,
@@ -81,6 +84,7 @@ class Recording:
             grpc_url=viewer_url,
             blueprint=blueprint(),
             buffer_s=buffer_s,
+            flush_timeout_s=flush_timeout_s,
         )
         self.derived = Derived()
         self.writer.add_send_hook(
@@ -169,10 +173,11 @@ class Recording:
 
 def open(  # noqa: A001 - the logger calls recording.open(...)
     path: str | Path | None, run_id: str, viewer_url: str | None = None,
-    buffer_s: float = 0.1,
+    buffer_s: float = 0.1, flush_timeout_s: float | None = None,
 ) -> Recording:
     """Start a run's recording (file and/or live viewer); see :class:`Recording`."""
-    return Recording(path, run_id, viewer_url, buffer_s=buffer_s)
+    return Recording(path, run_id, viewer_url, buffer_s=buffer_s,
+                     flush_timeout_s=flush_timeout_s)
 
 
 def convert(log: Log, path: str | Path, run_id: str | None = None) -> None:
