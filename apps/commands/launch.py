@@ -42,6 +42,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", type=float, default=None, help="mission time limit (s)")
     p.add_argument("--secure", action="store_true",
                    help="Zenoh authentication and write access control (mission security:)")
+    v = p.add_mutually_exclusive_group()
+    v.add_argument("--view", nargs="?", const="auto", choices=("auto", "web", "native"),
+                   help="watch the mission live in Rerun: web (a viewer on 127.0.0.1, its URL "
+                        "printed first) or native (a window; needs a display); bare --view: "
+                        "native where there is a display, else web. The viewer stays open "
+                        "after the mission until Ctrl-C (web) or its window closes (native)")
+    v.add_argument("--view-url", metavar="URL", default=None,
+                   help="stream live to a Rerun viewer already running, e.g. "
+                        "rerun+http://127.0.0.1:9876/proxy")
     p.add_argument("--quiet", action="store_true", help="only the summary")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
@@ -101,34 +110,62 @@ def run(args: argparse.Namespace) -> int:
     if args.port is not None:
         check_port(args.port)
 
-    from pathlib import Path
-
-    from apps.launch.launcher import launch
-    from apps.launch.summary import format_summary, leg_summary
-    from bus.logs import load_log
-
     def say(text: str) -> None:
         if not args.quiet:
             print(text, file=sys.stderr, flush=True)
 
     if args.no_rrd:
-        import dataclasses
-
-        mission = dataclasses.replace(mission, apps=tuple(
-            dataclasses.replace(a, config=dataclasses.replace(a.config, rrd=False))
-            if a.kind == "logger" else a for a in mission.apps))
+        mission = with_logger(mission, rrd=False)
     if args.inproc:
         if args.port is not None:
             raise UsageError("--port: an --inproc run has no Zenoh community to reach")
         if mission.security_enabled:
             raise UsageError(f"{mission.path}: security: enabled protects the Zenoh links "
                              "between processes; an --inproc run has none")
+    from apps.commands.viewer import keep_open, open_view
+
+    viewer, url = open_view(args.view, args.view_url, say, url_out=sys.stderr if args.json
+                            else sys.stdout)
+    if url is not None:
+        mission = with_logger(mission, viewer_url=url)
+    try:
+        res = _fly(args, mission, say)
+        rc = _report(args, mission, res)
+    except BaseException:
+        if viewer is not None:
+            viewer.stop()
+        raise
+    return keep_open(viewer, rc, say)
+
+
+def with_logger(mission, **changes):
+    """The mission with its logger's configuration changed (``rrd=False``, ``viewer_url=…``)."""
+    import dataclasses
+
+    if not any(a.kind == "logger" for a in mission.apps):
+        raise UsageError(f"{mission.path}: the mission has no logger app")
+    return dataclasses.replace(mission, apps=tuple(
+        dataclasses.replace(a, config=dataclasses.replace(a.config, **changes))
+        if a.kind == "logger" else a for a in mission.apps))
+
+
+def _fly(args: argparse.Namespace, mission, say):
+    from pathlib import Path
+
+    from apps.launch.launcher import launch
+
+    if args.inproc:
         from apps.launch.inproc import launch_inproc
 
-        res = launch_inproc(mission, Path(args.out) if args.out else None, progress=say)
-    else:
-        res = launch(mission, Path(args.out) if args.out else None, progress=say,
-                     port=args.port)
+        return launch_inproc(mission, Path(args.out) if args.out else None, progress=say)
+    return launch(mission, Path(args.out) if args.out else None, progress=say, port=args.port)
+
+
+def _report(args: argparse.Namespace, mission, res) -> int:
+    """summary.json, the result line and the per-leg table; the exit status."""
+    from apps.launch.summary import format_summary, leg_summary
+    from bus.logs import load_log
+
     alog = res.run_dir / f"{mission.name}.alog"
     rows = []
     if alog.exists():

@@ -23,22 +23,26 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
-import time
 import urllib.parse
 from collections.abc import Iterator
 from pathlib import Path
 
+from apps.commands.viewer import (
+    HOST,
+    free_port,
+    page_url,
+    rerun_cmd,
+    stop_process,
+    wait_listening,
+)
 from apps.errors import UsageError
 
 NAME = "replay"
-HOST = "127.0.0.1"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -53,27 +57,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="seconds to wait for the web viewer to listen")
 
 
-def free_port() -> int:
-    """A TCP port that is free on 127.0.0.1 right now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind((HOST, 0))
-        return int(s.getsockname()[1])
-
-
-def web_url(web_port: int, data_url: str) -> str:
-    """URL of the web viewer, pointing it at the recording (``http://…/run.rrd``)."""
-    return f"http://{HOST}:{web_port}/?url={urllib.parse.quote(data_url, safe='')}"
-
-
 def viewer_command(rrd: str | Path, *, web: bool = False, web_port: int = 0) -> list[str]:
     """The ``rerun`` command line that shows ``rrd`` (a path; with ``web``, the recording's
     HTTP URL: the viewer then only hosts its page, on 127.0.0.1)."""
-    from bus.logs.rrd.layout import rerun_binary
-
-    cmd = [rerun_binary()]
-    if web:
-        cmd += ["--serve-web", "--bind", HOST, "--web-viewer-port", str(web_port)]
-    return [*cmd, str(rrd)]
+    web_args = ("--serve-web", "--bind", HOST, "--web-viewer-port", str(web_port)) if web else ()
+    return rerun_cmd(*web_args, str(rrd))
 
 
 class FileServer:
@@ -195,33 +183,6 @@ def _save(src: Path, out: Path) -> int:
     return 0
 
 
-def _wait_listening(port: int, proc: subprocess.Popen, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            return False
-        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-            s.settimeout(0.2)
-            if s.connect_ex((HOST, port)) == 0:
-                return True
-        time.sleep(0.05)
-    return False
-
-
-def _stop(proc: subprocess.Popen) -> None:
-    """Stop the viewer's process group (SIGTERM, then SIGKILL after 5 s)."""
-    if proc.poll() is not None:
-        return
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(proc.pid, signal.SIGTERM)
-    try:
-        proc.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
-
-
 class _Stopped(Exception):
     pass
 
@@ -239,11 +200,11 @@ def _show(rrd: Path, args: argparse.Namespace) -> int:
         # The viewer's own chatter goes to our stderr: stdout carries only the URL.
         proc = subprocess.Popen(cmd, stdout=2, start_new_session=True)
         if args.web:
-            if not _wait_listening(web_port, proc, args.startup_timeout):
+            if not wait_listening(web_port, proc, args.startup_timeout):
                 print(f"auv replay: the web viewer did not start (status {proc.poll()})",
                       file=sys.stderr)
                 return 1
-            print(web_url(web_port, files.url), flush=True)
+            print(page_url(web_port, files.url), flush=True)
         rc = proc.wait()
         if rc != 0:
             hint = "" if args.web else " (no display? try --web or --save)"
@@ -252,7 +213,7 @@ def _show(rrd: Path, args: argparse.Namespace) -> int:
         return 0
     finally:
         if proc is not None:
-            _stop(proc)
+            stop_process(proc)
         if files is not None:
             files.close()
 
