@@ -87,6 +87,12 @@ class Launch:
         raise AssertionError("no viewer process under the launcher")
 
 
+def viewed_run(run: Path) -> Launch:
+    """rudder_steps in lockstep with ``--view web`` (the seed of :func:`plain_run`)."""
+    return Launch("rudder_steps", "--lockstep", "--seed", SEED, "--view", "web",
+                  "--out", str(run))
+
+
 def grpc_of(page: str) -> str:
     """The gRPC proxy URL a web-viewer page URL points at."""
     return urllib.parse.parse_qs(urllib.parse.urlsplit(page).query)["url"][0]
@@ -165,8 +171,7 @@ def saved_by_a_client(grpc_url: str, out: Path, settle_s: float = 4.0) -> Path:
 @pytest.mark.slow
 def test_view_web_streams_everything_and_changes_no_file(plain_run, tmp_path):
     run = tmp_path / "viewed"
-    launch = Launch("rudder_steps", "--lockstep", "--seed", SEED, "--view", "web",
-                    "--out", str(run))
+    launch = viewed_run(run)
     try:
         page = launch.wait_line(launch.out, "view: http://127.0.0.1:", timeout=120)[6:]
         grpc = grpc_of(page)
@@ -193,8 +198,7 @@ def test_view_web_streams_everything_and_changes_no_file(plain_run, tmp_path):
 @pytest.mark.slow
 def test_a_viewer_killed_mid_mission_stops_nothing(plain_run, tmp_path):
     run = tmp_path / "killed"
-    launch = Launch("rudder_steps", "--lockstep", "--seed", SEED, "--view", "web",
-                    "--out", str(run))
+    launch = viewed_run(run)
     try:
         launch.wait_line(launch.err, "launch: t =", timeout=300)
         os.kill(launch.viewer_pid(), signal.SIGKILL)

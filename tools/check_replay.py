@@ -1,6 +1,7 @@
 """Look at a run's replay in a real browser: ``auv replay RUN --web`` in headless Chromium.
 
     .venv/bin/python tools/check_replay.py runs/rudder_steps-<time> [--out docs]
+    .venv/bin/python tools/check_replay.py --live rudder_steps [--warp 1]   (docs/live_view.png)
 
 It starts ``auv replay RUN --web`` (the web viewer on 127.0.0.1), opens the printed URL in
 Debian's ``chromium`` running headless with software rendering, and drives it through the
@@ -243,13 +244,13 @@ def _log_of(run: Path) -> Path:
     raise SystemExit(f"check_replay: no .rrd or .alog in {run}")
 
 
-def _replay_url(proc: subprocess.Popen, timeout: float) -> str:
+def _replay_url(proc: subprocess.Popen, timeout: float, prefix: str = "") -> str:
     deadline = time.monotonic() + timeout
     line = ""
     while time.monotonic() < deadline and proc.poll() is None:
         line = proc.stdout.readline().strip()
-        if line.startswith("http"):
-            return line
+        if line.startswith(prefix + "http"):
+            return line[len(prefix):]
     raise SystemExit(f"check_replay: auv replay --web printed no URL ({line!r})")
 
 
@@ -264,6 +265,20 @@ def _devtools_url(profile: Path, proc: subprocess.Popen, timeout: float = 60.0) 
     with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=30) as r:
         pages = [t for t in json.load(r) if t.get("type") == "page"]
     return pages[0]["webSocketDebuggerUrl"]
+
+
+def _browser(chromium: str, tmp: Path, width: int, height: int, timeout: float
+             ) -> tuple[subprocess.Popen, DevTools]:
+    """Headless Chromium on about:blank at ``width`` × ``height``, and its DevTools page."""
+    profile = tmp / "profile"
+    browser = _start([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
+                      "--remote-debugging-port=0", f"--window-size={width},{height}",
+                      "about:blank"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    dt = DevTools(_devtools_url(profile, browser), timeout=timeout)
+    dt.call("Page.enable")
+    dt.call("Emulation.setDeviceMetricsOverride", width=width, height=height,
+            deviceScaleFactor=1, mobile=False)
+    return browser, dt
 
 
 # ---------------------------------------------------------------------------- the check
@@ -306,15 +321,7 @@ def check(run: Path, out: Path, width: int, height: int, timeout: float, every: 
             result["url"] = url
             result["replay_start_s"] = round(time.monotonic() - t0, 1)
             say(f"replay serving at {url} after {result['replay_start_s']} s")
-            profile = Path(tmp) / "profile"
-            browser = _start([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
-                              "--remote-debugging-port=0", f"--window-size={width},{height}",
-                              "about:blank"], stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL)
-            dt = DevTools(_devtools_url(profile, browser), timeout=timeout)
-            dt.call("Page.enable")
-            dt.call("Emulation.setDeviceMetricsOverride", width=width, height=height,
-                    deviceScaleFactor=1, mobile=False)
+            browser, dt = _browser(chromium, Path(tmp), width, height, timeout)
             t1 = time.monotonic()
             dt.call("Page.navigate", url=url)
             shot, took = wait_drawn(dt, timeout, every, say, need=lambda png: min(
@@ -346,9 +353,58 @@ def check(run: Path, out: Path, width: int, height: int, timeout: float, every: 
             _stop(replay)
 
 
+def check_live(mission: str, out: Path, width: int, height: int, timeout: float, every: float,
+               warp: float, after_s: float = 90.0, say=print) -> dict:
+    """Fly ``mission`` with ``auv launch --warp W --view web``, open the printed URL while it
+    flies and save ``live_view.png`` once the plots are drawn and ``after_s`` (s, wall) have
+    passed since the page opened (the mission still flying)."""
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        raise SystemExit("check_replay: chromium not found (apt-get install -y chromium)")
+    out.mkdir(parents=True, exist_ok=True)
+    launch = browser = None
+    result: dict = {"mission": mission, "warp": warp}
+    with tempfile.TemporaryDirectory(prefix="check-live-") as tmp:
+        try:
+            launch = _start([sys.executable, "-m", "apps.cli", "launch", mission, "--warp",
+                             str(warp), "--view", "web", "--out", str(Path(tmp) / "run")],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            cwd=ROOT)
+            url = _replay_url(launch, timeout, prefix="view: ")
+            result["url"] = url
+            browser, dt = _browser(chromium, Path(tmp), width, height, timeout)
+            t0 = time.monotonic()
+            dt.call("Page.navigate", url=url)
+            # a live page keeps changing: shoot once the plots are there and `after_s` passed
+            while True:
+                shot = dt.screenshot()
+                d = drawn(shot)
+                if min(d["plot_blue"], d["plot_orange"], 4 * d["track"]) > 200 \
+                        and time.monotonic() - t0 >= after_s:
+                    break
+                if time.monotonic() - t0 > timeout or launch.poll() is not None:
+                    raise SystemExit(f"check_replay: nothing drawn while the mission flew ({d})")
+                say(f"  drawing ({time.monotonic() - t0:.0f} s): {d}")
+                time.sleep(every)
+            result["drawn_s"] = round(time.monotonic() - t0, 1)
+            result["mission_running"] = launch.poll() is None
+            (out / "live_view.png").write_bytes(shot)
+            result["saved"] = ["live_view.png"]
+            say(f"live view drawn {result['drawn_s']} s after opening: {out / 'live_view.png'}")
+            return result
+        finally:
+            _stop(browser)
+            _stop(launch)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("run", type=Path, help="run folder, .rrd or .alog")
+    p.add_argument("run", type=Path, nargs="?", help="run folder, .rrd or .alog")
+    p.add_argument("--live", metavar="MISSION", default=None,
+                   help="instead: fly MISSION with auv launch --view web and shoot it live")
+    p.add_argument("--warp", type=float, default=1.0, help="--live: the mission's warp")
+    p.add_argument("--after", type=float, default=90.0,
+                   help="--live: seconds after opening the page to take the screenshot")
     p.add_argument("--out", type=Path, default=ROOT / "docs", help="folder of the screenshots")
     p.add_argument("--width", type=int, default=1600)
     p.add_argument("--height", type=int, default=1000)
@@ -360,7 +416,13 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     global PROGRESS
     PROGRESS = args.progress
-    res = check(args.run, args.out, args.width, args.height, args.timeout, args.every)
+    if args.live:
+        res = check_live(args.live, args.out, args.width, args.height, args.timeout,
+                         args.every, args.warp, args.after)
+    elif args.run is None:
+        p.error("give a run folder, or --live MISSION")
+    else:
+        res = check(args.run, args.out, args.width, args.height, args.timeout, args.every)
     print(json.dumps(res))
     return 0 if res.get("saved") else 1
 

@@ -14,6 +14,8 @@
 - ``auv bench logs [--mb 100] [--json]``: MB/s of reading an ``.alog``, converting it to
   ``.rrd`` and reading the ``.rrd``, beside the floors (bytes and lines; Rerun's own reader);
   see :mod:`apps.commands.logspeed`.
+- ``auv bench view [NAME] [--json]``: a mission's wall time without a viewer, streaming to a
+  live one, to one never there and to one killed mid-mission (:mod:`apps.commands.viewbench`).
 - ``auv bench batch [--json]``: 200 runs of ``straight_run`` with two varied coefficients on 2
   workers (:mod:`apps.batch.bench`); run again, it reuses the table.
 """
@@ -65,6 +67,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     lg = sub.add_parser("logs", help="MB/s of .alog read, .alog -> .rrd, .rrd read")
     lg.add_argument("--mb", type=float, default=100.0, help="size of the .alog made (MB)")
     lg.add_argument("--json", action="store_true", help="print one JSON object")
+    w = sub.add_parser("view", help="a lockstep mission's wall time with no viewer, a live "
+                                    "viewer, a viewer never there and one killed mid-mission")
+    w.add_argument("name", nargs="?", default="rudder_steps")
+    w.add_argument("--reps", type=int, default=3, help="runs of each variant")
+    w.add_argument("--kill-after", type=float, default=3.0,
+                   help="wall seconds into the mission the viewer is killed")
+    w.add_argument("--json", action="store_true", help="print one JSON object")
     s = sub.add_parser("sim", help="real-time factor of the nonlinear simulator")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per run")
@@ -131,6 +140,10 @@ def run(args: argparse.Namespace) -> int:
 
         print_result(run_bench(args.mb, progress=not args.json), args.json)
         return 0
+    elif args.what == "view":
+        from apps.commands.viewbench import run_bench as run_view
+
+        res = run_view(args.name, max(1, args.reps), args.kill_after, progress=not args.json)
     elif args.what == "batch":
         from apps.batch.bench import bench_batch
 

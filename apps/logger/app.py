@@ -75,7 +75,7 @@ class LoggerApp(App):
         self.rec = recording.open(out / f"{c.stem}.rrd", run_id=run_id,
                                   buffer_s=c.rrd_flush_s) if c.rrd else None
         # the live view is a stream of its own: the files are the same with or without it
-        self.view = ViewerFeed(c.viewer_url, run_id, buffer_s=min(c.rrd_flush_s, 0.2)) \
+        self.view = ViewerFeed(c.viewer_url, run_id, buffer_s=min(c.rrd_flush_s, 0.5)) \
             if c.viewer_url else None
         self._viewer_warning()
         self.logged = 0
