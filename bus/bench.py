@@ -26,6 +26,7 @@ import threading
 import time
 import uuid
 
+from bus.children import terminate
 from bus.community import Community
 
 
@@ -198,11 +199,7 @@ def measure(round_trips: int = 5000, burst: int = 100_000, throughput_msgs: int 
                 time.sleep(0.2)
             r = result[-1]
     finally:
-        echo.send_signal(signal.SIGTERM)
-        try:
-            echo.wait(5)
-        except subprocess.TimeoutExpired:
-            echo.kill()
+        terminate(echo)
     one_way = r["lat_us"][-round_trips:] + back
     fl = r["first_last_ns"]["THRU"]
     thru_s = max((fl[1] - fl[0]) / 1e9, 1e-9)

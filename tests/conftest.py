@@ -14,6 +14,8 @@ from pathlib import Path
 import pytest
 from moosdb import moos_bin, moosdb  # noqa: F401  (fixtures of the tests marked moos)
 
+from bus.children import terminate
+
 ROOT = Path(__file__).resolve().parents[1]
 BUSAPPS = str(ROOT / "tests" / "busapps.py")
 
@@ -59,13 +61,8 @@ class Procs:
     def close(self) -> None:
         for p in self.procs:
             if p.poll() is None:
-                p.send_signal(signal.SIGCONT)
-                p.send_signal(signal.SIGTERM)
-                try:
-                    p.wait(5)
-                except subprocess.TimeoutExpired:
-                    p.kill()
-                    p.wait()
+                p.send_signal(signal.SIGCONT)  # a test may have stopped it
+                terminate(p)
 
 
 @pytest.fixture

@@ -9,7 +9,6 @@ the MOOS tests skip with that reason; where it exists, a failed build fails them
 from __future__ import annotations
 
 import re
-import signal
 import socket
 import subprocess
 import time
@@ -17,6 +16,8 @@ import uuid
 from pathlib import Path
 
 import pytest
+
+from bus.children import terminate
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"
 BUILD = SHARED / "tools" / "build-moosdb"
@@ -96,13 +97,7 @@ class MoosDB:
     def stop(self) -> None:
         """Stop the clients and the MOOSDB started here."""
         for p in [*self.clients, self.proc]:
-            if p is not None and p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-                try:
-                    p.wait(5)
-                except subprocess.TimeoutExpired:
-                    p.kill()
-                    p.wait()
+            terminate(p)
 
 
 def mail_of(client: subprocess.Popen) -> list[tuple[str, str, float, str, str]]:

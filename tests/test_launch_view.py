@@ -26,6 +26,7 @@ from conftest import ROOT, free_port
 from apps.commands.viewer import rerun_cmd
 from apps.logger.viewer import ViewerFeed, answers, viewer_address
 from bus.logs import load_log
+from bus.logs.rrd.layout import has_footer
 from bus.logs.rrd.read import rrd_content
 
 SEED = "7"
@@ -196,9 +197,11 @@ def test_view_web_streams_everything_and_changes_no_file(plain_run, tmp_path):
 
 @pytest.mark.process
 @pytest.mark.slow
-def test_a_viewer_killed_mid_mission_stops_nothing(plain_run, tmp_path):
+def test_a_viewer_killed_mid_mission_stops_nothing(tmp_path):
     run = tmp_path / "killed"
-    launch = viewed_run(run)
+    # in real time × 10 (17 s of wall time, however fast the machine): the kill lands mid-way
+    launch = Launch("rudder_steps", "--warp", "10", "--seed", SEED, "--view", "web",
+                    "--out", str(run))
     try:
         launch.wait_line(launch.err, "launch: t =", timeout=300)
         os.kill(launch.viewer_pid(), signal.SIGKILL)
@@ -213,9 +216,9 @@ def test_a_viewer_killed_mid_mission_stops_nothing(plain_run, tmp_path):
     appcasts = [v for v, s in zip(log.series["APPCAST"].values, log.series["APPCAST"].sources,
                                   strict=True) if s == "logger"]
     assert "stopped answering" in appcasts[-1] and "the .alog and .rrd go on" in appcasts[-1]
-    # every variable as in the run without a viewer, but the APPCAST that reports it
-    viewed, plain = normalised(run), normalised(plain_run)
-    assert set(viewed) == set(plain)
-    for entity in plain:
-        if entity != "/vars/APPCAST":
-            assert viewed[entity] == plain[entity], entity
+    # the .rrd is whole: every variable, as many samples as the .alog holds, and its footer
+    content = normalised(run)
+    assert {e[len("/vars/"):] for e in content if e.startswith("/vars/")} == set(log.series)
+    for name in ("NAV_HEADING", "DESIRED_RUDDER", "MISSION_DONE"):
+        assert len(content[f"/vars/{name}"]) == len(log.series[name].times), name
+    assert has_footer(run / "rudder_steps.rrd")

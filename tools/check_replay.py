@@ -20,12 +20,10 @@ from __future__ import annotations
 
 import argparse
 import base64
-import contextlib
 import io
 import json
 import os
 import shutil
-import signal
 import socket
 import subprocess
 import sys
@@ -35,6 +33,8 @@ import urllib.request
 from pathlib import Path
 
 import numpy as np
+
+from bus.children import terminate
 
 ROOT = Path(__file__).resolve().parents[1]
 TABS = ("mission", "attitude", "rates", "tracking")
@@ -222,16 +222,7 @@ def _start(argv: list[str], **kw) -> subprocess.Popen:
 
 
 def _stop(p: subprocess.Popen | None) -> None:
-    if p is None or p.poll() is not None:
-        return
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(p.pid, signal.SIGTERM)
-    try:
-        p.wait(10)
-    except subprocess.TimeoutExpired:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(p.pid, signal.SIGKILL)
-        p.wait()
+    terminate(p, 10.0, group=True)
 
 
 def _log_of(run: Path) -> Path:

@@ -14,7 +14,6 @@ left for the URL.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import socket
@@ -25,6 +24,7 @@ import urllib.parse
 from dataclasses import dataclass
 
 from apps.errors import UsageError
+from bus.children import terminate
 
 HOST = "127.0.0.1"
 #: What the web viewer's gRPC proxy may hold for late browsers before it drops the oldest data.
@@ -55,16 +55,7 @@ def wait_listening(port: int, proc: subprocess.Popen, timeout: float) -> bool:
 
 def stop_process(proc: subprocess.Popen) -> None:
     """Stop a process group started with ``start_new_session`` (SIGTERM, SIGKILL after 5 s)."""
-    if proc.poll() is not None:
-        return
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(proc.pid, signal.SIGTERM)
-    try:
-        proc.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
+    terminate(proc, 5.0, group=True)
 
 
 def page_url(web_port: int, data_url: str) -> str:

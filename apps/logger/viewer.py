@@ -4,7 +4,8 @@ The feed is a recording stream of its own (:class:`apps.logger.recording.Recordi
 file, same recording id and layout as the ``.rrd``), so the files are written exactly as without
 a viewer. A viewer that is not there at the start is never connected to (Rerun's gRPC client
 would block the logger for seconds trying); one that stops answering mid-mission is noticed by a
-probe thread (a TCP connect to its port every ``probe_s``, wall time), and the feed then stops:
+probe thread (a TCP connect to its port every ``probe_s``, wall time: a refused connection
+ends the feed at once, silence after ``dead_after_s``), and the feed then stops:
 nothing more is sent to it, its stream is closed in a thread of its own (Rerun waits up to 5 s
 for a last connection), and :attr:`ViewerFeed.problem` says what happened for the logger's
 APPCAST. The mission and the files never wait for a viewer, except for a bounded final flush
@@ -43,11 +44,19 @@ def viewer_address(url: str) -> tuple[str, int]:
 
 def answers(host: str, port: int, timeout_s: float = 1.0) -> bool:
     """True when something accepts a TCP connection on ``host:port`` within ``timeout_s``."""
+    return probe(host, port, timeout_s) == "open"
+
+
+def probe(host: str, port: int, timeout_s: float = 1.0) -> str:
+    """``"open"`` (a connection was accepted), ``"refused"`` (nobody listens: the viewer is
+    gone) or ``"silent"`` (no answer within ``timeout_s``: busy, or a network in between)."""
     try:
         with socket.create_connection((host, port), timeout=timeout_s):
-            return True
+            return "open"
+    except ConnectionRefusedError:
+        return "refused"
     except OSError:
-        return False
+        return "silent"
 
 
 class ViewerFeed:
@@ -64,7 +73,8 @@ class ViewerFeed:
     probe_s : float
         Wall time (s) between two probes of the viewer's port.
     dead_after_s : float
-        Wall time (s) without an answer after which the viewer counts as gone.
+        Wall time (s) without an answer after which a silent viewer counts as gone (one that
+        refuses the connection counts as gone at once).
     flush_timeout_s : float
         Longest wait (s) of the final flush to a viewer that still answers.
     """
@@ -81,6 +91,7 @@ class ViewerFeed:
         self._closer: threading.Thread | None = None
         self._stop = threading.Event()
         self._last_answer = time.monotonic()
+        self._refused = False
         self.dead_after_s = float(dead_after_s)
         if not answers(self.host, self.port, timeout_s=2.0):
             self.problem = (f"viewer {url} does not answer: no live view "
@@ -99,11 +110,15 @@ class ViewerFeed:
 
     def _probe_loop(self, every_s: float) -> None:
         while not self._stop.wait(every_s):
-            if answers(self.host, self.port, timeout_s=min(1.0, every_s)):
+            state = probe(self.host, self.port, timeout_s=min(1.0, every_s))
+            if state == "open":
                 self._last_answer = time.monotonic()
+            elif state == "refused":  # nobody listens any more: no need to wait and see
+                self._refused = True
 
     def _check(self, t: float) -> None:
-        if self._rec is None or time.monotonic() - self._last_answer <= self.dead_after_s:
+        if self._rec is None or not (
+                self._refused or time.monotonic() - self._last_answer > self.dead_after_s):
             return
         rec, self._rec = self._rec, None
         self.problem = (f"viewer {self.url} stopped answering at t = {t:.1f} s: the live view "

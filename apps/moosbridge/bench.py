@@ -39,6 +39,8 @@ import time
 import uuid
 from pathlib import Path
 
+from bus.children import terminate
+
 ROOT = Path(__file__).resolve().parents[2]
 BUILD_SCRIPT = ROOT / ".." / "shared" / "tools" / "build-moosdb"
 
@@ -205,13 +207,7 @@ def run_bench(rate_hz: float = 1000.0, count: int = 5000, burst: int = 10_000,
         got_z = collect(zen, "zenoh")
     finally:
         for p in reversed(procs):
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-                try:
-                    p.wait(5)
-                except subprocess.TimeoutExpired:
-                    p.kill()
-                    p.wait()
+            terminate(p)
     res: dict = {"rate_hz_asked": rate_hz,
                  "rate_hz_sent": round(2 * count / sum(rate_s), 1)}
     adds = {}

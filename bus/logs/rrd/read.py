@@ -217,7 +217,10 @@ def rrd_content(path: str | Path, *, ignore: tuple[str, ...] = ()) -> dict[str, 
             continue
         b = ch.to_record_batch()
         cols = sorted(n for n in b.schema.names if "RowId" not in n)
-        data = [b.column(n).to_pylist() for n in cols]
+        # times as integer ns: Python's timedelta would refuse a time that is not whole µs
+        data = [(c.cast(pa.int64()) if pa.types.is_duration(c.type)
+                 or pa.types.is_timestamp(c.type) else c).to_pylist()
+                for c in (b.column(n) for n in cols)]
         out.setdefault(entity, []).extend(
             repr(tuple(zip(cols, row, strict=True))) for row in zip(*data, strict=True))
     return {k: sorted(v) for k, v in out.items()}
