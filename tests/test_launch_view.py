@@ -10,6 +10,7 @@ its ``.alog`` and ``.rrd`` complete, and the logger's APPCAST saying so.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -222,3 +223,50 @@ def test_a_viewer_killed_mid_mission_stops_nothing(tmp_path):
     for name in ("NAV_HEADING", "DESIRED_RUDDER", "MISSION_DONE"):
         assert len(content[f"/vars/{name}"]) == len(log.series[name].times), name
     assert has_footer(run / "rudder_steps.rrd")
+
+
+def gone(pid: int, timeout: float = 15.0) -> bool:
+    """True once ``pid`` has exited (or is a zombie waiting for init)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            if (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0] == "Z":
+                return True
+        except FileNotFoundError:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+@pytest.mark.process
+@pytest.mark.slow
+def test_ctrl_c_mid_mission_ends_the_launch_and_its_viewer(tmp_path):
+    launch = Launch("rudder_steps", "--warp", "10", "--view", "web", "--out", str(tmp_path))
+    try:
+        launch.wait_line(launch.err, "launch: t =", timeout=300)
+        viewer = launch.viewer_pid()
+        launch.proc.send_signal(signal.SIGINT)
+        rc = launch.proc.wait(timeout=60)  # no second Ctrl-C needed
+    finally:
+        launch.stop()
+    assert rc == 1, (launch.out, launch.err[-20:])  # an unfinished mission
+    assert any("interrupted" in ln for ln in launch.out), launch.out
+    assert gone(viewer)
+
+
+@pytest.mark.process
+@pytest.mark.slow
+def test_a_launcher_killed_leaves_no_viewer(tmp_path):
+    launch = Launch("rudder_steps", "--warp", "10", "--view", "web", "--out", str(tmp_path))
+    try:
+        launch.wait_line(launch.err, "launch: t =", timeout=300)
+        viewer = launch.viewer_pid()
+        launch.proc.kill()
+        launch.proc.wait(timeout=30)
+        assert gone(viewer)  # it had asked for SIGTERM when its parent dies
+    finally:
+        for pid in [int(p.name) for p in Path("/proc").iterdir() if p.name.isdigit()]:
+            with contextlib.suppress(OSError):  # the apps the killed launcher left behind
+                if f"--config {tmp_path}".encode() in b" ".join(
+                        (Path("/proc") / str(pid) / "cmdline").read_bytes().split(b"\0")):
+                    os.kill(pid, signal.SIGTERM)

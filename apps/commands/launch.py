@@ -135,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
         if viewer is not None:
             viewer.stop()
         raise
-    return keep_open(viewer, rc, say)
+    return keep_open(viewer, rc, say, interrupted=res.ended == "interrupted")
 
 
 def with_logger(mission, **changes):

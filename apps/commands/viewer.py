@@ -14,6 +14,7 @@ left for the URL.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
@@ -96,8 +97,18 @@ class Viewer:
         stop_process(self.proc)
 
 
+def _die_with_parent() -> None:
+    """In the child before exec (Linux): SIGTERM when the process that started it dies, so that
+    a launcher killed with SIGKILL leaves no viewer behind."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
 def _started(kind: str, cmd: list[str], port: int, timeout: float) -> subprocess.Popen:
-    proc = subprocess.Popen(cmd, stdout=2, stdin=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(cmd, stdout=2, stdin=subprocess.DEVNULL, start_new_session=True,
+                            preexec_fn=_die_with_parent if sys.platform == "linux" else None)
     if not wait_listening(port, proc, timeout):
         stop_process(proc)
         raise UsageError(f"--view {kind}: the Rerun viewer did not start within {timeout:g} s "
@@ -180,10 +191,14 @@ def open_view(view: str | None, view_url: str | None, say,
     return viewer, viewer.grpc_url
 
 
-def keep_open(viewer: Viewer | None, rc: int, say) -> int:
+def keep_open(viewer: Viewer | None, rc: int, say, interrupted: bool = False) -> int:
     """After the mission: keep the viewer open until Ctrl-C/SIGTERM (web) or until its window
-    closes (native), then stop it; returns the mission's exit status ``rc``."""
+    closes (native), then stop it; returns the mission's exit status ``rc``. A mission that was
+    itself interrupted (Ctrl-C, SIGTERM) stops the viewer at once."""
     if viewer is None:
+        return rc
+    if interrupted:
+        viewer.stop()
         return rc
     if not viewer.alive():
         say(f"view: the viewer exited during the mission (status {viewer.proc.returncode}); "
