@@ -270,3 +270,18 @@ def test_a_launcher_killed_leaves_no_viewer(tmp_path):
                 if f"--config {tmp_path}".encode() in b" ".join(
                         (Path("/proc") / str(pid) / "cmdline").read_bytes().split(b"\0")):
                     os.kill(pid, signal.SIGTERM)
+
+
+@pytest.mark.process
+def test_a_viewer_never_there_is_reported_and_the_run_is_whole(tmp_path):
+    url = f"rerun+http://127.0.0.1:{free_port()}/proxy"
+    r = auv("launch", "rudder_steps", "--inproc", "--seed", SEED, "--view-url", url,
+            "--out", str(tmp_path), timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "--view-url: nothing answers at 127.0.0.1:" in r.stderr
+    log = load_log(tmp_path / "rudder_steps.alog")
+    assert log.series["MISSION_DONE"].values[-1] == "true"
+    first = next(v for v, s in zip(log.series["APPCAST"].values, log.series["APPCAST"].sources,
+                                   strict=True) if s == "logger")
+    assert f"viewer {url} does not answer" in first  # from the logger's first report on
+    assert has_footer(tmp_path / "rudder_steps.rrd")
