@@ -231,7 +231,7 @@ def test_defines_per_mission_and_all():
                      "apps.sim.noise={rate_deg_s: 0.2}"])
     assert d["straight_run"] == ["seed=3", "apps.helm.plan.0.duration_s=60",
                                  "apps.sim.noise={rate_deg_s: 0.2}"]
-    assert d["rudder_steps"] == ["seed=3", "apps.sim.noise={rate_deg_s: 0.2}"]
+    assert d["rudder_steps_long"] == ["seed=3", "apps.sim.noise={rate_deg_s: 0.2}"]
     with pytest.raises(UsageError, match="not one of"):
         fm.defines(["nosuch:seed=1"])
 

@@ -12,7 +12,7 @@ from vehicle.model.files import load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 
-RUDDER = ("rudder_steps:apps.helm.plan=[{leg: hold, heading_deg: 280, depth_m: 4.0, "
+RUDDER = ("rudder_steps_long:apps.helm.plan=[{leg: hold, heading_deg: 280, depth_m: 4.0, "
           "thrust_pct: 58, duration_s: 10}, {leg: rudder_step, rudder_deg: -10, duration_s: 5},"
           " {leg: hold, duration_s: 15}, {leg: rudder_step, rudder_deg: 10, duration_s: 5}, "
           "{leg: hold, duration_s: 3}]")
@@ -72,7 +72,7 @@ def test_short_pipeline_on_linear_truth(tmp_path):
     for name in ("summary.md", "forward_design.json", "fit_yaw.json", "fit_pitch.json",
                  "caribou_extended_forward.yaml"):
         assert (out / name).is_file(), name
-    for run in ("steps/rudder_steps/rudder_steps", "steps/elevator_steps/elevator_steps",
+    for run in ("steps/rudder_steps_long/rudder_steps_long", "steps/elevator_steps/elevator_steps",
                 *(f"{k}/{m}/{m}" for k in ("A1", "new") for m in METRICS)):
         assert (out / f"{run}.alog").stat().st_size > 0, run
         assert (out / f"{run}.rrd").is_file(), run

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from apps.commands.forward_design.missions import PipelineError
+from apps.commands.forward_design.missions import STEP_MISSIONS, PipelineError
 from apps.commands.forward_design.pipeline import identify_planes
 from bus.logs import load_log
 from bus.logs.alog.write import AlogWriter
@@ -23,8 +23,8 @@ VEH = load_vehicle("caribou_extended")
 def logs(tmp_path_factory):
     d = tmp_path_factory.mktemp("fd_stop")
     out = {}
-    for mission, steps in (("rudder_steps", RUDDER_STEPS[:2]), ("elevator_steps",
-                                                            ELEVATOR_STEPS[:2])):
+    for mission, steps in zip(STEP_MISSIONS, (RUDDER_STEPS[:2], ELEVATOR_STEPS[:2]),
+                              strict=True):
         sig = simulate_mission(VEH, VEH.linear_sets["C1_3"], steps, depth_m=8.0,
                                rng=np.random.default_rng(7))
         path = d / f"{mission}.alog"

@@ -6,14 +6,17 @@ Starting from model A and gains A1 (``--start``, ``--gains``), on the simulator 
 truth (default: the nonlinear Caribou; the missions' base adds the field faults — the −6°
 rudder zero offset — and sensor noise):
 
-1. fly ``rudder_steps`` and ``elevator_steps`` with A1;
-2. identify the yaw plane (windows of ``--yaw-window-s``, default 5 s: the nonlinear Caribou
-   loses a third of its speed within 10 s of a −10° rudder step, and one linear model describes
-   the first 5 s far better — RMS rate error 0.46 against 1.31 deg/s on the default truth),
-   then the pitch plane seeded with the mirrored yaw fit (§9.3; ``--pitch-window-s``, default
-   10 s: elevator steps barely slow the vehicle, and the slow pitch pole, ≈ −0.13 rad/s, needs
-   the longer window). A fit that ends at a non-physical inertia is moved along the moment
-   scale it cannot see (:func:`vehicle.design.forward.rescale_moment`; responses unchanged);
+1. fly ``rudder_steps_long`` (+5° and +7° rudder steps of 30 s) and ``elevator_steps`` with A1;
+2. identify the yaw plane, then the pitch plane seeded with the mirrored yaw fit (§9.3), both
+   on ``auv sysid``'s windows (each step and its recovery while the record stays linear;
+   ``--yaw-window-s`` / ``--pitch-window-s`` fit a fixed length of each step instead). The
+   thesis's −10/+10/−15/+15° steps of 10 s (``rudder_steps``) pin the nonlinear Caribou's yaw
+   poles to ±50–70 % only, which ``auv sysid`` does not trust; the smaller, longer steps pin
+   them to ±7 %. The pitch fit holds Z_ẇ at the start model's value: rate data do not see the
+   heave equation's scale, and left free it drifts to the fit's floor. A fit the
+   identification does not trust stops the design there (exit 1, the fit's report written).
+   A fit that ends at a non-physical inertia is moved along the moment scale it cannot see
+   (:func:`vehicle.design.forward.rescale_moment`; responses unchanged);
 3. carry the fit to the mission speed (the mean forward speed of the step missions' approach
    legs) and to the robustness speeds (``--tune-speeds``) with T9.3's speed law; a plane whose
    fit fails H5's adequacy test (RMS rate error above twice the noise — on the default truth
@@ -91,10 +94,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                      help="rudder zero offset held in the yaw fit (default −6, §9.2)")
     off.add_argument("--estimate-offset", action="store_true",
                      help="fit the rudder zero offset too")
-    p.add_argument("--yaw-window-s", type=float, default=5.0, metavar="S",
-                   help="seconds of each rudder step fitted (default 5)")
-    p.add_argument("--pitch-window-s", type=float, default=10.0, metavar="S",
-                   help="seconds of each elevator step fitted (default 10)")
+    p.add_argument("--yaw-window-s", type=float, default=None, metavar="S",
+                   help="seconds of each rudder step fitted (default: auv sysid's windows, "
+                        "each step and its recovery while the record stays linear)")
+    p.add_argument("--pitch-window-s", type=float, default=None, metavar="S",
+                   help="seconds of each elevator step fitted (default: auv sysid's windows)")
     p.add_argument("--tune-speeds", type=float, nargs="*", default=[1.0, 2.0], metavar="U",
                    help="speeds (m/s) the design must also hold at, besides the mission and "
                         "fit speeds (default 1.0 2.0)")
@@ -152,7 +156,7 @@ def _goals(items: list[str]) -> dict:
 def _check_args(args) -> None:
     args.goal = _goals(args.goal)
     for name in ("yaw_window_s", "pitch_window_s", "straight_s"):
-        if not getattr(args, name) > 0:
+        if getattr(args, name) is not None and not getattr(args, name) > 0:
             raise UsageError(f"--{name.replace('_', '-')} must be positive")
     if args.leg_s is not None and not args.leg_s > 0:
         raise UsageError("--leg-s must be positive")

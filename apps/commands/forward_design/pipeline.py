@@ -59,7 +59,8 @@ def _write_json(path: Path, doc: dict) -> Path:
 
 
 def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
-    """Yaw from ``rudder_steps``, then pitch from ``elevator_steps`` seeded with the yaw fit.
+    """Yaw from the rudder steps (``STEP_MISSIONS[0]``), then pitch from ``elevator_steps``
+    seeded with the yaw fit.
 
     Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
     """
@@ -70,14 +71,19 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
     mass = veh.linear_mass
     seed = start
     summaries, files = {}, []
-    for plane, mission, window in (("yaw", "rudder_steps", args.yaw_window_s),
-                                   ("pitch", "elevator_steps", args.pitch_window_s)):
+    for plane, mission, window in (("yaw", STEP_MISSIONS[0], args.yaw_window_s),
+                                   ("pitch", STEP_MISSIONS[1], args.pitch_window_s)):
         if plane == "yaw":
             opts = Options(plane="yaw", window_s=window, estimate_offset=args.estimate_offset,
                            offset_deg=None if args.estimate_offset else args.offset_deg)
         else:
-            opts = Options(plane="pitch", window_s=window, pitch_from_yaw=True)
-        say(f"fit: {plane} plane from {mission} ({window:g} s windows)")
+            # Z_ẇ held at the start model's: rate data do not see the heave equation's scale
+            # (m − Z_ẇ with Z_w, Z_q, Z_δe), which the depth loop's design does
+            opts = Options(plane="pitch", window_s=window, pitch_from_yaw=True,
+                           fix={"Zwdot": None})
+        say(f"fit: {plane} plane from {mission} ("
+            + (f"{window:g} s windows)" if window else "sysid's windows: each step and its "
+               "recovery while the record stays linear)"))
         try:
             ident = identify([(mission, signals(logs[mission]))], veh, seed, opts)
         except SysidError as exc:
@@ -88,8 +94,10 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
                                 f"tuning (the fit's report: {out / f'fit_{plane}.json'})")
         fitted = ident.fitted_set
         notes = list(ident.warnings)
-        other = 10.0 if window < 7.5 else 5.0
+        other = None if window is None else 10.0 if window < 7.5 else 5.0
         try:  # the window length, checked against the data: the same fit with the other one
+            if other is None:
+                raise SysidError("not asked (sysid's own windows)")
             alt = identify([(mission, signals(logs[mission]))], veh, seed,
                            dataclasses.replace(opts, window_s=other))
             notes.append(f"window check: {window:g} s windows leave an RMS rate error of "
@@ -99,7 +107,8 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
                          f"({alt.result.rms_after / alt.rate_noise:.1f}×) at U "
                          f"{alt.U:.2f} m/s")
         except SysidError as exc:
-            notes.append(f"window check: {other:g} s windows do not fit ({exc})")
+            if other is not None:
+                notes.append(f"window check: {other:g} s windows do not fit ({exc})")
         inert = "Izz" if plane == "yaw" else "Iyy"
         if needs_rescale(fitted, plane):
             bad = getattr(getattr(fitted, plane), inert)

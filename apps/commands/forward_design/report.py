@@ -276,7 +276,8 @@ def markdown(doc: dict) -> str:
     L += ["## Identified models", ""]
     for plane in ("yaw", "pitch"):
         f = doc["fits"][plane]
-        L.append(f"- {plane}: {f['windows']} windows of {f['window_s']:g} s, U = {f['U']:.2f} "
+        size = f"{f['window_s']:g} s" if f["window_s"] else "sysid's length"
+        L.append(f"- {plane}: {f['windows']} windows of {size}, U = {f['U']:.2f} "
                  f"m/s, RMS rate error {f['rms_before']:.3f} → {f['rms_after']:.3f} deg/s "
                  f"(noise {f['rate_noise']:.3f}); α = {f['alpha']:.3f} s⁻²; "
                  f"poles {roots_text(f['key']['poles'])}; zeros {roots_text(f['key']['zeros'])}; "
