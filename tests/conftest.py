@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -83,6 +84,14 @@ def procs(community, port, tmp_path):
     pr = Procs(community, port, tmp_path)
     yield pr
     pr.close()
+
+
+def recorder_lines(path: Path) -> list[dict]:
+    """The whole lines a ``busapps.py`` recorder wrote so far, as JSON (its messages and its
+    stats lines): a line it is still writing (no newline yet) is left for the next look."""
+    if not path.exists():
+        return []
+    return [json.loads(ln) for ln in path.read_text().split("\n")[:-1] if ln]
 
 
 def wait_for(pred, timeout: float = 10.0, every: float = 0.02):

@@ -8,7 +8,7 @@ import threading
 import time
 
 import pytest
-from conftest import wait_for
+from conftest import recorder_lines, wait_for
 
 from bus.community import Community
 from bus.netconf import NetConfig
@@ -18,13 +18,11 @@ pytestmark = pytest.mark.process
 
 def records(path):
     """Messages (not stats lines) a recorder wrote."""
-    if not path.exists():
-        return []
-    return [r for r in map(json.loads, path.read_text().splitlines()) if "name" in r]
+    return [r for r in recorder_lines(path) if "name" in r]
 
 
 def last_stats(path):
-    rows = [r for r in map(json.loads, path.read_text().splitlines()) if "stats" in r]
+    rows = [r for r in recorder_lines(path) if "stats" in r]
     return rows[-1]["stats"] if rows else {}
 
 

@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import ROOT, wait_for
+from conftest import ROOT, recorder_lines, wait_for
 
 from apps.commands.poke import parse_assignment
 from apps.commands.scope import format_table
@@ -56,8 +56,7 @@ def test_poke_reaches_a_registered_app_and_scope_shows_it(procs, tmp_path, commu
     assert r.returncode == 0, r.stderr
 
     def got():
-        rows = [json.loads(x) for x in out.read_text().splitlines()] if out.exists() else []
-        return {x["name"]: x for x in rows if "name" in x}
+        return {x["name"]: x for x in recorder_lines(out) if "name" in x}
 
     recs = wait_for(lambda: len(got()) == 2 and got())
     assert recs["DESIRED_HEADING"]["v"] == 90.0 and recs["DESIRED_HEADING"]["k"] == "D"

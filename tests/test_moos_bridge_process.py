@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, wait_for
+from conftest import ROOT, recorder_lines, wait_for
 from moosdb import connected, mail_of
 
 from bus.moos import protocol as P
@@ -27,17 +27,7 @@ WARP = 2.0
 
 
 def records(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    out = []
-    for line in path.read_text().splitlines():
-        try:
-            r = json.loads(line)
-        except ValueError:
-            continue  # a line being written
-        if "name" in r:
-            out.append(r)
-    return out
+    return [r for r in recorder_lines(path) if "name" in r]
 
 
 def appcast(rows: list[dict], app: str = "moosbridge") -> dict:
