@@ -201,8 +201,11 @@ def keep_open(viewer: Viewer | None, rc: int, say, interrupted: bool = False) ->
         viewer.stop()
         return rc
     if not viewer.alive():
-        say(f"view: the viewer exited during the mission (status {viewer.proc.returncode}); "
-            "the logs are complete")
+        hint = (" (its window could not open: no usable graphics driver? its own message is "
+                "above; --view web needs none)" if viewer.kind == "native"
+                and viewer.proc.returncode else "")
+        say(f"view: the viewer exited during the mission (status {viewer.proc.returncode})"
+            f"{hint}; the logs are complete")
         return rc
 
     class _Stop(Exception):
