@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bus.logs.types import Log, LogError
+from bus.logs.types import Log, LogError, reading
 
 __all__ = ["Log", "LogError", "load_log", "sniff_format"]
 
@@ -34,15 +34,8 @@ def sniff_format(path: Path) -> str:
     LogError
         When the file cannot be opened.
     """
-    try:
-        with open(path, "rb") as f:
-            head = f.read(4)
-    except FileNotFoundError:
-        raise LogError(path, "no such file") from None
-    except IsADirectoryError:
-        raise LogError(path, "is a directory, not a log file") from None
-    except OSError as exc:
-        raise LogError(path, f"cannot read: {exc.strerror or exc}") from None
+    with reading(path), open(path, "rb") as f:
+        head = f.read(4)
     return "rrd" if head == RRD_MAGIC else "alog"
 
 

@@ -6,6 +6,7 @@ of them.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,6 +35,20 @@ class LogError(ValueError):
         self.reason = message
         where = f"{self.path}:{line}" if line is not None else self.path
         super().__init__(f"{where}: {message}")
+
+
+@contextmanager
+def reading(path: str | Path) -> Iterator[None]:
+    """Turn the OS's errors of opening or reading ``path`` into a :class:`LogError` saying
+    which file and why (no such file, a directory, no permission, ...)."""
+    try:
+        yield
+    except FileNotFoundError:
+        raise LogError(path, "no such file") from None
+    except IsADirectoryError:
+        raise LogError(path, "is a directory, not a log file") from None
+    except OSError as exc:
+        raise LogError(path, f"cannot read: {exc.strerror or exc}") from None
 
 
 class LogWarning(str):

@@ -13,7 +13,7 @@ import numpy as np
 from bus.logs.alog.kinds import classify, pads_doubles
 from bus.logs.alog.records import split_records
 from bus.logs.alog.times import bad_times, check_times
-from bus.logs.types import Log, LogError, Series, WarningSet, positions_by_name
+from bus.logs.types import Log, LogError, Series, WarningSet, positions_by_name, reading
 
 #: How each kind of warning reads (fields: n, var, detail; s and ies for plurals).
 TEXTS = {
@@ -41,14 +41,8 @@ BINARY_SHARE = 0.1
 
 
 def _read(p: Path) -> bytes:
-    try:
+    with reading(p):
         raw = p.read_bytes()
-    except FileNotFoundError:
-        raise LogError(p, "no such file") from None
-    except IsADirectoryError:
-        raise LogError(p, "is a directory, not a log file") from None
-    except OSError as exc:
-        raise LogError(p, f"cannot read: {exc.strerror or exc}") from None
     if raw[:2] == b"\x1f\x8b":  # pLogger's CompressAlogs writes .alog.gz
         try:
             raw = gzip.decompress(raw)
