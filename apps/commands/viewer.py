@@ -25,6 +25,7 @@ import urllib.parse
 from dataclasses import dataclass
 
 from apps.errors import UsageError
+from apps.logger.viewer import answers, viewer_address
 from bus.children import terminate
 
 HOST = "127.0.0.1"
@@ -46,10 +47,8 @@ def wait_listening(port: int, proc: subprocess.Popen, timeout: float) -> bool:
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             return False
-        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-            s.settimeout(0.2)
-            if s.connect_ex((HOST, port)) == 0:
-                return True
+        if answers(HOST, port, timeout_s=0.2):
+            return True
         time.sleep(0.05)
     return False
 
@@ -167,8 +166,6 @@ def open_view(view: str | None, view_url: str | None, say,
     UsageError
         A URL Rerun would not take; no display for ``native``; a viewer that does not start.
     """
-    from apps.logger.viewer import answers, viewer_address
-
     if view_url is not None:
         try:
             host, port = viewer_address(view_url)

@@ -58,6 +58,23 @@ def _write_json(path: Path, doc: dict) -> Path:
     return path
 
 
+def _window_check(mission, logs, veh, seed, opts, ident, window: float) -> list[str]:
+    """The same fit with the other window length (5 or 10 s), as a note."""
+    from vehicle.sysid.identify import SysidError, identify
+
+    other = 10.0 if window < 7.5 else 5.0
+    try:
+        alt = identify([(mission, signals(logs[mission]))], veh, seed,
+                       dataclasses.replace(opts, window_s=other))
+    except SysidError as exc:
+        return [f"window check: {other:g} s windows do not fit ({exc})"]
+    return [f"window check: {window:g} s windows leave an RMS rate error of "
+            f"{ident.result.rms_after:.3f} deg/s "
+            f"({ident.result.rms_after / ident.rate_noise:.1f}× the noise), "
+            f"{other:g} s windows {alt.result.rms_after:.3f} deg/s "
+            f"({alt.result.rms_after / alt.rate_noise:.1f}×) at U {alt.U:.2f} m/s"]
+
+
 def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
     """Yaw from the rudder steps (``STEP_MISSIONS[0]``), then pitch from ``elevator_steps``
     seeded with the yaw fit.
@@ -94,21 +111,8 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
                                 f"tuning (the fit's report: {out / f'fit_{plane}.json'})")
         fitted = ident.fitted_set
         notes = list(ident.warnings)
-        other = None if window is None else 10.0 if window < 7.5 else 5.0
-        try:  # the window length, checked against the data: the same fit with the other one
-            if other is None:
-                raise SysidError("not asked (sysid's own windows)")
-            alt = identify([(mission, signals(logs[mission]))], veh, seed,
-                           dataclasses.replace(opts, window_s=other))
-            notes.append(f"window check: {window:g} s windows leave an RMS rate error of "
-                         f"{ident.result.rms_after:.3f} deg/s "
-                         f"({ident.result.rms_after / ident.rate_noise:.1f}× the noise), "
-                         f"{other:g} s windows {alt.result.rms_after:.3f} deg/s "
-                         f"({alt.result.rms_after / alt.rate_noise:.1f}×) at U "
-                         f"{alt.U:.2f} m/s")
-        except SysidError as exc:
-            if other is not None:
-                notes.append(f"window check: {other:g} s windows do not fit ({exc})")
+        if window is not None:  # a fixed length, checked against the data: the other one
+            notes += _window_check(mission, logs, veh, seed, opts, ident, window)
         inert = "Izz" if plane == "yaw" else "Iyy"
         if needs_rescale(fitted, plane):
             bad = getattr(getattr(fitted, plane), inert)
