@@ -1,4 +1,5 @@
-"""The ``auv`` command line: one subcommand per module in :mod:`apps.commands`.
+"""The ``auv`` command line: one subcommand per module in :mod:`apps.commands` (``auv bench``:
+:mod:`apps.bench.command`).
 
 Each subcommand module is imported only when it is run (``auv --help`` stays fast and does not
 import zenoh, rerun or scipy). Bad input exits with status 2 and one clear message. A reader
@@ -23,7 +24,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("launch", "apps.commands.launch", "run a mission: every app its own process (pAntler)"),
     ("poke", "apps.commands.poke", "post variables to a community (uPokeDB)"),
     ("scope", "apps.commands.scope", "live table of variables, value, source, age (uXMS)"),
-    ("bench", "apps.commands.bench", "benchmarks: bus latency/throughput, simulator speed"),
+    ("bench", "apps.bench.command", "benchmarks: bus latency/throughput, simulator speed"),
     ("model", "apps.commands.model", "vehicle models: transfer functions, linearisation"),
     ("log", "apps.commands.log", "inspect and convert logs (.alog, .rrd)"),
     ("replay", "apps.commands.replay", "open a run in the Rerun viewer"),

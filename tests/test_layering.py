@@ -11,10 +11,15 @@ module, else ``bus.logs``). The rules:
   (what each package's docstring says it may import);
 - no import cycle between modules (a strongly connected component of more than one module, or a
   module importing itself);
-- no module longer than :data:`MAX_LINES` lines (the guide's ~400, with a margin).
+- no module longer than :data:`MAX_LINES` lines (the guide's ~400, with a margin);
+- no import chain deeper than :data:`MAX_DEPTH` inside a package: the number of modules in the
+  longest chain A imports B imports C … where every module is inside the same second-level
+  package (``vehicle.sysid``, ``apps.launch``, ``bus.logs``; its ``__init__`` counts);
+- no module named ``bench`` (``bench.py`` or a ``bench/`` package) in ``bus`` or ``vehicle``:
+  the benchmarks live in ``apps/bench/``.
 
-The checker tests itself on a small synthetic tree with a planted reverse import, a planted cycle
-and a planted long module.
+The checker tests itself on a small synthetic tree with a planted reverse import, a planted cycle,
+a planted long module, a planted deep chain and a planted benchmark module.
 """
 
 from __future__ import annotations
@@ -27,6 +32,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("apps", "bus", "vehicle")
 MAX_LINES = 450
+#: Longest import chain inside one second-level package (modules in the chain).
+MAX_DEPTH = 6
+#: Packages allowed a deeper chain for now. vehicle.sysid (10 deep on main) is being flattened on
+#: branch r24sysid (issue 24 item 5); remove it from here when that branch is merged.
+DEPTH_EXCEPTIONS = {"vehicle.sysid"}
+#: Top-level packages that hold no benchmark module (they live in apps/bench/).
+NO_BENCH = ("bus", "vehicle")
 
 #: Top-level packages each package must not import.
 FORBIDDEN = {"vehicle": {"bus", "apps"}, "bus": {"apps", "vehicle"}}
@@ -171,6 +183,58 @@ def long_modules(root: Path, packages=PACKAGES, limit: int = MAX_LINES) -> list[
     return out
 
 
+def _package(mod: str, root: Path) -> str | None:
+    """The second-level package ``mod`` is inside (``vehicle.sysid`` of ``vehicle.sysid.fit``),
+    None for a top-level package or a module directly in one (``bus.wire``)."""
+    parts = mod.split(".")
+    if len(parts) < 2 or not (root.joinpath(*parts[:2]) / "__init__.py").exists():
+        return None
+    return ".".join(parts[:2])
+
+
+def deepest_chains(graph: dict[str, set[str]], root: Path) -> dict[str, list[str]]:
+    """Second-level package -> its longest import chain inside it (a list of modules, the
+    importer first). Cycles are :func:`cycles`' to report: a module already on the chain ends
+    it."""
+    pkg = {m: _package(m, root) for m in graph}
+    memo: dict[str, list[str]] = {}
+
+    def chain(m: str, on: frozenset) -> list[str]:
+        if m in memo:
+            return memo[m]
+        best: list[str] = []
+        for d in sorted(graph.get(m, ())):
+            if d in graph and d not in on and pkg[d] == pkg[m]:
+                c = chain(d, on | {d})
+                if len(c) > len(best):
+                    best = c
+        memo[m] = [m, *best]
+        return memo[m]
+
+    out: dict[str, list[str]] = {}
+    for m in sorted(graph):
+        if pkg[m] is not None:
+            c = chain(m, frozenset({m}))
+            if len(c) > len(out.get(pkg[m], [])):
+                out[pkg[m]] = c
+    return out
+
+
+def deep_packages(graph: dict[str, set[str]], root: Path, limit: int = MAX_DEPTH,
+                  exceptions=frozenset()) -> list[str]:
+    """Packages whose longest inner import chain has more than ``limit`` modules, one line each."""
+    return [f"{p}: {len(c)} modules deep (limit {limit}): {' -> '.join(c)}"
+            for p, c in sorted(deepest_chains(graph, root).items())
+            if len(c) > limit and p not in exceptions]
+
+
+def bench_modules(root: Path, packages=NO_BENCH) -> list[str]:
+    """Modules or packages named ``bench`` under the given top-level packages."""
+    return sorted(str(f.relative_to(root)) for pkg in packages for f in (root / pkg).rglob("bench*")
+                  if ".venv" not in f.parts and (f.name == "bench.py" or
+                                                 (f.name == "bench" and f.is_dir())))
+
+
 # --- the tree ---------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -189,6 +253,20 @@ def test_the_tree_has_no_import_cycles(graph):
 
 def test_no_module_is_too_long():
     assert long_modules(ROOT) == []
+
+
+def test_no_package_imports_too_deep(graph):
+    assert deep_packages(graph, ROOT, exceptions=DEPTH_EXCEPTIONS) == []
+
+
+def test_the_depth_exceptions_are_still_needed(graph):
+    # an exception that is no longer deeper than the limit is removed from DEPTH_EXCEPTIONS
+    chains = deepest_chains(graph, ROOT)
+    assert all(len(chains[p]) > MAX_DEPTH for p in DEPTH_EXCEPTIONS)
+
+
+def test_bus_and_vehicle_hold_no_benchmark():
+    assert bench_modules(ROOT) == []
 
 
 def test_every_package_says_what_lives_there():
@@ -272,3 +350,41 @@ def test_checker_catches_a_three_module_cycle_and_a_self_import(tmp_path):
 def test_checker_catches_a_long_module(tmp_path):
     root = _tree(tmp_path, {**CLEAN, "apps/big.py": "x = 1\n" * (MAX_LINES + 1)})
     assert long_modules(root) == [f"apps/big.py: {MAX_LINES + 1} lines (limit {MAX_LINES})"]
+
+
+def _chain_tree(n: int) -> dict[str, str]:
+    """bus.logs.m1 imports m2 … imports mn (n modules deep), beside the clean tree."""
+    files = {"bus/logs/__init__.py": '"""logs"""\n'}
+    for i in range(1, n + 1):
+        files[f"bus/logs/m{i}.py"] = f"from bus.logs import m{i + 1}\n" if i < n else "X = 1\n"
+    return {**CLEAN, **files}
+
+
+def test_checker_measures_the_depth_inside_a_package(tmp_path):
+    root = _tree(tmp_path, {**_chain_tree(MAX_DEPTH),
+                            # a chain through another package does not count
+                            "vehicle/design/score.py": "from vehicle.model.law import gain\n",
+                            "vehicle/model/law.py": "import bus.logs.m1\n"})
+    g = import_graph(root)
+    chains = deepest_chains(g, root)
+    assert chains["bus.logs"] == [f"bus.logs.m{i}" for i in range(1, MAX_DEPTH + 1)]
+    assert chains["vehicle.design"] == ["vehicle.design.tune", "vehicle.design.score"]
+    assert "bus.core" not in chains and "bus" not in chains  # modules right in bus/: no package
+    assert deep_packages(g, root) == []
+
+
+def test_checker_catches_a_planted_deep_chain(tmp_path):
+    root = _tree(tmp_path, _chain_tree(MAX_DEPTH + 1))
+    g = import_graph(root)
+    chain = " -> ".join(f"bus.logs.m{i}" for i in range(1, MAX_DEPTH + 2))
+    assert deep_packages(g, root) == [
+        f"bus.logs: {MAX_DEPTH + 1} modules deep (limit {MAX_DEPTH}): {chain}"]
+    assert deep_packages(g, root, exceptions={"bus.logs"}) == []
+
+
+def test_checker_catches_a_planted_bench_module(tmp_path):
+    root = _tree(tmp_path, {**CLEAN, "bus/bench.py": "X = 1\n",
+                            "vehicle/model/bench/__init__.py": '"""timing"""\n',
+                            "vehicle/model/benchmarks.py": "X = 1\n",
+                            "apps/bench/__init__.py": '"""the benchmarks"""\n'})
+    assert bench_modules(root) == ["bus/bench.py", "vehicle/model/bench"]

@@ -219,7 +219,7 @@ class _Progress:
 def run(args: argparse.Namespace) -> int:
     """Identify the plane; report; write the sets and figures."""
     if args.bench:
-        from vehicle.sysid.bench import run_bench
+        from apps.bench.sysid import run_bench
 
         run_bench(print)
         return 0

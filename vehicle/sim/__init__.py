@@ -4,7 +4,6 @@
   field faults.
 - :mod:`~vehicle.sim.plant`: the nonlinear and the linear plant behind one interface, the
   surface, seeded sensor noise.
-- :mod:`~vehicle.sim.bench`: ``auv bench sim``.
 
 May import: :mod:`vehicle.model`, :mod:`vehicle.linear`.
 """

@@ -33,7 +33,6 @@ hands plain arrays (:class:`vehicle.sysid.signals.Signal`) to these modules.
 - :mod:`~vehicle.sysid.figures`: PNGs (matplotlib, optional) and a Rerun recording.
 - :mod:`~vehicle.sysid.speeds`: carrying a fitted set to other speeds (T9.3's rule).
 - :mod:`~vehicle.sysid.synth`: synthetic step missions (tests, benchmark).
-- :mod:`~vehicle.sysid.bench`: timing of a four-window fit.
 
 May import: :mod:`vehicle.model`, :mod:`vehicle.linear`, :mod:`vehicle.sim`,
 :mod:`vehicle.control`.

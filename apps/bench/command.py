@@ -7,17 +7,17 @@
 - ``auv bench mission [NAME] [--json]``: lockstep real-time factor of a mission with every app a
   process (whole run, and the running part without start-up and shutdown); ``--inproc``: the
   in-process runner's figures beside the simulator alone and that multi-process figure
-  (:mod:`apps.launch.bench`).
+  (:mod:`apps.bench.mission`).
 - ``auv bench moos [--json]``: one-way latency and loss MOOS client → MOOSDB → MOOS bridge →
   Zenoh app beside MOOS client → MOOSDB → MOOS client, at 1 kHz and in a burst
-  (:mod:`apps.moosbridge.bench`).
+  (:mod:`apps.bench.moos`).
 - ``auv bench logs [--mb 100] [--json]``: MB/s of reading an ``.alog``, converting it to
   ``.rrd`` and reading the ``.rrd``, beside the floors (bytes and lines; Rerun's own reader);
-  see :mod:`apps.commands.logspeed`.
+  see :mod:`apps.bench.logs`.
 - ``auv bench view [NAME] [--json]``: a mission's wall time without a viewer, streaming to a
-  live one, to one never there and to one killed mid-mission (:mod:`apps.commands.viewbench`).
+  live one, to one never there and to one killed mid-mission (:mod:`apps.bench.view`).
 - ``auv bench batch [--json]``: 200 runs of ``straight_run`` with two varied coefficients on 2
-  workers (:mod:`apps.batch.bench`); run again, it reuses the table.
+  workers (:mod:`apps.bench.batch`); run again, it reuses the table.
 """
 
 from __future__ import annotations
@@ -79,81 +79,44 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per run")
 
 
-def _bench_mission(name: str) -> dict:
-    import sys
-    import tempfile
-    from pathlib import Path
-
-    from apps.launch.launcher import launch
-    from apps.launch.mission import load_mission
-
-    mission = load_mission(name, ["clock.mode=lockstep"])
-    cpu0 = _cpu_s()
-    with tempfile.TemporaryDirectory(prefix="auv-bench-") as d:
-        res = launch(mission, Path(d) / "run", progress=lambda s: print(s, file=sys.stderr))
-    cpu = _cpu_s()
-    ticks = max(1, round(res.sim_time / mission.clock.tick))
-    return {
-        "mission": name, "ended": res.ended, "sim_time_s": round(res.sim_time, 1),
-        "wall_time_s": round(res.wall_time, 2),
-        "realtime_factor": round(res.sim_time / res.wall_time, 1),
-        "run_wall_time_s": round(res.run_wall_time, 2),
-        "run_realtime_factor": round(res.sim_time / max(res.run_wall_time, 1e-9), 1),
-        "tick_ms": res.tick_ms,
-        # CPU of the launcher and all apps per tick: over the whole run (start-up and shutdown
-        # included) and over the running part alone
-        "cpu_ms_per_tick": round(1e3 * (cpu[0] + cpu[1] - cpu0[0] - cpu0[1]) / ticks, 3),
-        "run_cpu_ms_per_tick": round(1e3 * sum(res.run_cpu.values()) / ticks, 3),
-        "run_cpu_ms_per_tick_by_app": {a: round(1e3 * v / ticks, 3)
-                                       for a, v in sorted(res.run_cpu.items())},
-    }
-
-
-def _cpu_s() -> tuple[float, float]:
-    """(this process, its waited-for children) user + system CPU seconds."""
-    import resource
-
-    me = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime, kids.ru_utime + kids.ru_stime
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the chosen benchmark and print its figures."""
     if args.what == "bus":
-        from bus.bench import run_bench
+        from apps.bench.bus import run_bench
 
         res = run_bench(round_trips=args.round_trips, burst=args.burst, progress=not args.json)
     elif args.what == "mission" and args.inproc:
-        from apps.launch.bench import bench_inproc
+        from apps.bench.mission import bench_inproc, bench_mission
 
         res = bench_inproc(args.name, max(1, args.reps),
-                           None if args.no_multiprocess else _bench_mission)
+                           None if args.no_multiprocess else bench_mission)
     elif args.what == "mission":
-        res = _bench_mission(args.name)
+        from apps.bench.mission import bench_mission
+
+        res = bench_mission(args.name)
     elif args.what == "moos":
-        from apps.moosbridge.bench import run_bench as run_moos
+        from apps.bench.moos import run_bench as run_moos
 
         res = run_moos(args.rate, args.count, args.burst, args.moos_bin, progress=not args.json)
     elif args.what == "logs":
-        from apps.commands.logspeed import print_result, run_bench
+        from apps.bench.logs import print_result, run_bench
 
         print_result(run_bench(args.mb, progress=not args.json), args.json)
         return 0
     elif args.what == "view":
-        from apps.commands.viewbench import run_bench as run_view
+        from apps.bench.view import run_bench as run_view
 
         res = run_view(args.name, max(1, args.reps), args.kill_after, progress=not args.json)
     elif args.what == "batch":
-        from apps.batch.bench import bench_batch
+        from apps.bench.batch import bench_batch
 
         res = bench_batch(args.runs, args.workers, args.out, args.fresh)
     elif args.what == "soak":
-        from apps.commands.soak import run_soak
+        from apps.bench.soak import run_soak
 
         res = run_soak(args.hours)
     else:
-        from vehicle.sim.bench import run_bench
+        from apps.bench.sim import run_bench
 
         res = run_bench(sim_seconds=args.seconds)
     if args.json:

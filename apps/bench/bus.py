@@ -1,7 +1,7 @@
 """``auv bench bus``: latency, throughput and burst loss between two processes on loopback.
 
-The bench starts an echo process (``python -m bus.bench --echo``) in a fresh community on a free
-port and measures, with the system-wide monotonic clock (``CLOCK_MONOTONIC`` is shared by all
+The bench starts an echo process (``python -m apps.bench.bus --echo``) in a fresh community on
+a free port and measures, with the system-wide monotonic clock (``CLOCK_MONOTONIC`` is shared by all
 processes, so one-way times are measured directly, not halved round trips):
 
 - **latency**: ``round_trips`` ping–pong exchanges of one double (PING → PONG); every leg's
@@ -142,7 +142,7 @@ def measure(round_trips: int = 5000, burst: int = 100_000, throughput_msgs: int 
 
     sys.setswitchinterval(0.0005)
     env = {**os.environ}
-    echo = subprocess.Popen([sys.executable, "-m", "bus.bench", "--echo", "--community",
+    echo = subprocess.Popen([sys.executable, "-m", "apps.bench.bus", "--echo", "--community",
                              community, "--port", str(port)], env=env)
     try:
         with Community("bench", community, port=port + 0) as c:
@@ -219,8 +219,8 @@ def measure(round_trips: int = 5000, burst: int = 100_000, throughput_msgs: int 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m bus.bench --echo``: the echo side of the benchmark."""
-    p = argparse.ArgumentParser(prog="python -m bus.bench")
+    """``python -m apps.bench.bus --echo``: the echo side of the benchmark."""
+    p = argparse.ArgumentParser(prog="python -m apps.bench.bus")
     p.add_argument("--echo", action="store_true")
     p.add_argument("--community", required=True)
     p.add_argument("--port", type=int, required=True)

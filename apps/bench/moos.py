@@ -159,7 +159,7 @@ def run_bench(rate_hz: float = 1000.0, count: int = 5000, burst: int = 10_000,
                str(z_port), "--config-json", json.dumps(cfg)], "bridge.log",
               stdout=subprocess.DEVNULL)
         time.sleep(0.5)  # the bridge takes the community's rendezvous port first
-        me = [sys.executable, "-m", "apps.moosbridge.bench"]
+        me = [sys.executable, "-m", "apps.bench.moos"]
 
         def receiver(kind: str, name: str) -> subprocess.Popen:
             p = start([*me, "--recv", kind, "--name", name, "--server", f"127.0.0.1:{db_port}",
@@ -245,8 +245,8 @@ def _paced(tx, name: str, count: int, rate_hz: float) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m apps.moosbridge.bench --recv moos|zenoh``: one receiver of the bench."""
-    p = argparse.ArgumentParser(prog="python -m apps.moosbridge.bench")
+    """``python -m apps.bench.moos --recv moos|zenoh``: one receiver of the bench."""
+    p = argparse.ArgumentParser(prog="python -m apps.bench.moos")
     p.add_argument("--recv", choices=("moos", "zenoh"), required=True)
     p.add_argument("--server", required=True)
     p.add_argument("--community", required=True)

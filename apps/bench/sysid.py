@@ -1,6 +1,6 @@
 """Benchmark: how long a four-window identification takes (target < 5 s, goal < 1 s).
 
-``python -m vehicle.sysid.bench`` or ``auv sysid --bench``. A rudder_steps-like synthetic
+``python -m apps.bench.sysid`` or ``auv sysid --bench``. A rudder_steps-like synthetic
 mission (T9.3 C1_3 truth, −6° rudder offset, 0.1 deg/s rate noise, four 10 s steps sampled at
 10 Hz) is identified from set A; printed: one residual evaluation, one Jacobian, the fit
 (least squares and Nelder–Mead), and the whole :func:`vehicle.sysid.identify.identify`
@@ -103,7 +103,7 @@ def run_bench(say=print, repeat: int = 3) -> dict:
 
 
 def main() -> int:
-    """Entry point of ``python -m vehicle.sysid.bench``."""
+    """Entry point of ``python -m apps.bench.sysid``."""
     run_bench()
     return 0
 

@@ -10,8 +10,8 @@ In one sitting (the machine's speed drifts; every figure here is of the same min
 - the same without the ``.rrd`` and without the logger at all (what ``auv batch`` flies);
 - the simulator's physics alone over the same mission time: RK4 at 100 Hz (``auv bench
   sim``'s figure) and the plant with its tailcone (what the sim app's tick cannot go below);
-- the multi-process lockstep run of the same mission (:func:`apps.commands.bench`'s mission
-  bench), the faithful deployment test.
+- the multi-process lockstep run of the same mission (:func:`bench_mission`), the faithful
+  deployment test.
 
 Every figure is simulated seconds per wall second.
 """
@@ -25,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-__all__ = ["bench_inproc"]
+__all__ = ["bench_mission", "bench_inproc"]
 
 
 def _plant_alone(seconds: float) -> tuple[float, float]:
@@ -98,3 +98,40 @@ def bench_inproc(name: str, reps: int = 5, multi=None) -> dict:
         out["inproc_over_multiprocess_whole_run"] = round(
             out["inproc_whole_run_factor_best"] / max(mp["realtime_factor"], 1e-9), 1)
     return out
+
+
+def bench_mission(name: str) -> dict:
+    """``auv bench mission NAME``: the lockstep run of ``name`` with every app a process:
+    real-time factor and CPU per tick, whole run and running part."""
+    from apps.launch.launcher import launch
+    from apps.launch.mission import load_mission
+
+    mission = load_mission(name, ["clock.mode=lockstep"])
+    cpu0 = _cpu_s()
+    with tempfile.TemporaryDirectory(prefix="auv-bench-") as d:
+        res = launch(mission, Path(d) / "run", progress=lambda s: print(s, file=sys.stderr))
+    cpu = _cpu_s()
+    ticks = max(1, round(res.sim_time / mission.clock.tick))
+    return {
+        "mission": name, "ended": res.ended, "sim_time_s": round(res.sim_time, 1),
+        "wall_time_s": round(res.wall_time, 2),
+        "realtime_factor": round(res.sim_time / res.wall_time, 1),
+        "run_wall_time_s": round(res.run_wall_time, 2),
+        "run_realtime_factor": round(res.sim_time / max(res.run_wall_time, 1e-9), 1),
+        "tick_ms": res.tick_ms,
+        # CPU of the launcher and all apps per tick: over the whole run (start-up and shutdown
+        # included) and over the running part alone
+        "cpu_ms_per_tick": round(1e3 * (cpu[0] + cpu[1] - cpu0[0] - cpu0[1]) / ticks, 3),
+        "run_cpu_ms_per_tick": round(1e3 * sum(res.run_cpu.values()) / ticks, 3),
+        "run_cpu_ms_per_tick_by_app": {a: round(1e3 * v / ticks, 3)
+                                       for a, v in sorted(res.run_cpu.items())},
+    }
+
+
+def _cpu_s() -> tuple[float, float]:
+    """(this process, its waited-for children) user + system CPU seconds."""
+    import resource
+
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime, kids.ru_utime + kids.ru_stime
