@@ -102,7 +102,7 @@ class LocalMember(Member):
     # -- receiving -----------------------------------------------------------------------
     def _frame_messages(self, frames: list[tuple[str, list[Message]]],
                         callbacks: bool = False) -> list:
-        """:meth:`bus.frames.FrameReceiver._frame_messages` for frames of messages (only
+        """:meth:`bus.tick_receiver.TickReceiver._frame_messages` for frames of messages (only
         this member's: the relay routed them, and dropped those that encoding and decoding
         would have, :func:`_carried`): the same routes, write rules and admission, for the
         mail or the callbacks. Admission is the value rules

@@ -1,8 +1,8 @@
 """The receiving side of a community member: admission checks and the mail queue.
 
 :class:`Mailbox` is a part of :class:`bus.community.Community` (a base class, like
-:class:`bus.frames.FrameReceiver`), kept in its own module: every message that reaches a member —
-by subscription, as a history reply or in a lockstep frame — passes :meth:`Mailbox._admit`
+:class:`bus.tick_receiver.TickReceiver`), kept in its own module: every message that reaches a
+member — by subscription, as a history reply or in a lockstep frame — passes :meth:`Mailbox._admit`
 (duplicates dropped, the kind fixed by the first value seen, NaN/inf rejected unless the
 registration allows them, retention of the latest value for late joiners), and
 :meth:`Mailbox.fetch_mail` hands the queued mail to the app in time order. It uses the member's

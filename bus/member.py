@@ -10,7 +10,7 @@ the counters — and the one implementation of
   counters; the carrier only sends (:meth:`_post_double`, :meth:`_post`);
 - registration bookkeeping (:meth:`_add_pattern`); the carrier subscribes;
 - admission and the mail (:class:`bus.mailbox.Mailbox`) and the lockstep tick messages
-  (:class:`bus.frames.FrameReceiver`), both mixed in here.
+  (:class:`bus.tick_receiver.TickReceiver`), both mixed in here.
 """
 
 from __future__ import annotations
@@ -21,12 +21,12 @@ import threading
 from collections.abc import Callable
 
 from bus import wire
-from bus.frames import FrameReceiver
 from bus.mailbox import Mailbox
+from bus.tick_receiver import TickReceiver
 from bus.wire import Message
 
 
-class Member(FrameReceiver, Mailbox):
+class Member(TickReceiver, Mailbox):
     """A member's state and its carrier-independent behaviour (see the module docstring).
 
     Parameters

@@ -78,7 +78,7 @@ def test_step_response_closed_forms():
         wn = 1.7
         lp = tm.LoopPolys(np.array([wn * wn]), np.array([1.0, 2 * zeta * wn, 0.0]),
                           np.array([wn * wn]), np.array([1.0]))
-        f = responses.step_figures(lp, t_end=60.0, n=20001)
+        f = responses.loop_step_figures(lp, t_end=60.0, n=20001)
         want = math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2))
         np.testing.assert_allclose(f.overshoot, want, rtol=1e-5)
 

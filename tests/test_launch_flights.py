@@ -66,9 +66,9 @@ def test_small_step_agrees_with_the_pade_polynomials(gains_name, tmp_path):
     g = VEH.gain_sets[gains_name]
     inner, _ = loop_delays(0.1, 0.2)
     pl = dt.plant_polys(A, VEH.linear_mass, VEH.actuator)
-    cont = responses.step_figures(dt.loop_polys("heading", pl, g), 200.0, 2048).overshoot
+    cont = responses.loop_step_figures(dt.loop_polys("heading", pl, g), 200.0, 2048).overshoot
     pl = dt.plant_polys(A, VEH.linear_mass, VEH.actuator, inner)
-    pade = responses.step_figures(dt.loop_polys("heading", pl, g), 200.0, 2048).overshoot
+    pade = responses.loop_step_figures(dt.loop_polys("heading", pl, g), 200.0, 2048).overshoot
     with StepCheck(VEH, {"A": A}, TuneGoals(heading_step_deg=2.0), workdir=tmp_path) as chk:
         flown = chk.step_overshoot("A", g, "heading")
     assert flown == pytest.approx(pade, abs=2e-3)

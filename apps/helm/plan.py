@@ -117,7 +117,7 @@ class Surface(Goals):
 
 
 @dataclass(frozen=True)
-class Bench(Goals):
+class BenchTest(Goals):
     """Tailcone bench test: heading and pitch loops on (pitch held at ``pitch_deg``), depth
     loop off, thrust 0 unless given."""
 
@@ -147,7 +147,7 @@ class External(Goals):
 #: The goals an ``external`` leg takes from the bus.
 EXTERNAL_GOALS = ("DESIRED_HEADING", "DESIRED_DEPTH", "DESIRED_THRUST")
 
-LEG_KINDS: dict[str, type] = {"bench": Bench, "hold": Hold, "rudder_step": RudderStep,
+LEG_KINDS: dict[str, type] = {"bench": BenchTest, "hold": Hold, "rudder_step": RudderStep,
                               "elevator_step": ElevatorStep, "thrust": Thrust,
                               "pitch_up": PitchUp, "surface": Surface, "external": External}
 
@@ -303,7 +303,7 @@ class Sequencer:
         elif isinstance(leg, ElevatorStep):
             cmd.depth_control = cmd.pitch_control = False
             cmd.elevator_deg = leg.elevator_deg
-        elif isinstance(leg, (PitchUp, Bench)):
+        elif isinstance(leg, (PitchUp, BenchTest)):
             cmd.depth_control = False
             cmd.pitch_deg = leg.pitch_deg
         elif isinstance(leg, Surface):

@@ -137,14 +137,14 @@ class SetFigures:
         Ratio (``inf`` without a phase crossover; 0 when unstable: not computed).
     phase_margin : float
         Degrees.
-    step : StepFigures or None
+    step : LoopStepFigures or None
         Reference step (heading, depth; only when stable).
     """
 
     poles: tm.PoleFigures
     gain_margin: float
     phase_margin: float
-    step: responses.StepFigures | None
+    step: responses.LoopStepFigures | None
 
     @property
     def stable(self) -> bool:
@@ -158,7 +158,7 @@ def set_figures(loop: tm.LoopPolys, goals: TuneGoals, with_step: bool) -> SetFig
     if pf.sigma <= 0.0:
         return SetFigures(pf, 0.0, 0.0, None)
     gm, pm = tm.grid_margins(loop.l_num, loop.l_den)
-    step = responses.step_figures(loop, t_end=200.0, n=512) if with_step else None
+    step = responses.loop_step_figures(loop, t_end=200.0, n=512) if with_step else None
     return SetFigures(pf, gm, pm, step)
 
 

@@ -92,8 +92,9 @@ def settling_time(t: np.ndarray, y: np.ndarray, final: float, band: float) -> fl
 
 
 @dataclass(frozen=True)
-class StepFigures:
-    """Reference-step figures of the flown loop: overshoot (fraction of the final value) and
+class LoopStepFigures:
+    """Reference-step figures of the designed loop's polynomials (not of a flown record, which is
+    :class:`vehicle.design.performance.StepFigures`): overshoot (fraction of the final value) and
     2 % / 5 % settling times (s, ``inf`` beyond the horizon)."""
 
     overshoot: float
@@ -110,13 +111,13 @@ def _cancel_origin(num: np.ndarray, den: np.ndarray, path: str) -> tuple[np.ndar
     return (poly_mul(num, np.r_[1.0, np.zeros(kn - k)]) if kn > k else num), char
 
 
-def step_figures(loop: LoopPolys, t_end: float = 200.0, n: int = 1024) -> StepFigures:
+def loop_step_figures(loop: LoopPolys, t_end: float = 200.0, n: int = 1024) -> LoopStepFigures:
     """Reference step through the flown path (``Kp s + Ki``, see the module docstring)."""
     r, char = _cancel_origin(loop.r_num, loop.char, "reference")
     t, y = step_response(r, char, t_end, n)
     final = float(np.polyval(r, 0.0) / np.polyval(char, 0.0))
     os = max(0.0, float((np.max(y) - final) / abs(final))) if final != 0.0 else np.inf
-    return StepFigures(os, settling_time(t, y, final, 0.02), settling_time(t, y, final, 0.05))
+    return LoopStepFigures(os, settling_time(t, y, final, 0.02), settling_time(t, y, final, 0.05))
 
 
 @dataclass(frozen=True)

@@ -96,7 +96,7 @@ class Robust:
         Exact poles, dominant pair, bandwidth, margins (flown reference path).
     sigma : float
         Decay rate of the slowest mode, rad/s (structural origin roots excluded).
-    step : StepFigures or None
+    step : LoopStepFigures or None
         Reference step through the flown path (heading, depth).
     steady_error : float or None
         Left by a clamped integral with the stated bias: heading in degrees (rudder bias
@@ -117,7 +117,7 @@ class Robust:
     loop: str
     analysis: design.LoopAnalysis
     sigma: float
-    step: responses.StepFigures | None
+    step: responses.LoopStepFigures | None
     steady_error: float | None
     trim_time: float | None
     zeta_slow: float = 1.0
@@ -231,7 +231,7 @@ def robustness(vehicle, gains: dict, sets: dict, goals: TuneGoals | None = None
                 pf = tm.pole_figures(tm.closed_loop_roots(lp), goals.slow_band)
                 ana = design.analyse_loop(_design_loop(name, lin, mass, g, act, goals))
                 stable = pf.sigma > 0.0
-                step = (responses.step_figures(lp, t_end=600.0, n=4096)
+                step = (responses.loop_step_figures(lp, t_end=600.0, n=4096)
                         if stable and name != "pitch" else None)
                 err, tt = _trim(name, lp, g, lin.U, goals) if stable else (None, None)
                 rows.append(Robust(gname, sname, float(lin.U), name, ana, float(pf.sigma), step,

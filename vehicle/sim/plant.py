@@ -267,7 +267,7 @@ class LinearPlant(_Plant):
         self.t += n * h
 
 
-class BenchPlant(_Plant):
+class BenchTestPlant(_Plant):
     """The tailcone bench test (§7.1): the vehicle does not move; heading and pitch are fake.
 
     The published NAV_HEADING and NAV_PITCH are sinusoids about the start heading and level,
@@ -333,10 +333,10 @@ class BenchPlant(_Plant):
 
 
 def make_plant(vehicle, model: str = "nonlinear", set_name: str | None = None, **kw):
-    """A :class:`NonlinearPlant`, :class:`LinearPlant` or :class:`BenchPlant` by ``model``."""
+    """A :class:`NonlinearPlant`, :class:`LinearPlant` or :class:`BenchTestPlant` by ``model``."""
     if model == "bench":
         kw.pop("roll_compensation", None)
-        return BenchPlant(vehicle, **kw)
+        return BenchTestPlant(vehicle, **kw)
     for k in ("amplitudes_deg", "periods_s", "cycles"):
         kw.pop(k, None)
     if model == "nonlinear":

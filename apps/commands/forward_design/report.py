@@ -146,7 +146,7 @@ def agreement(veh, nominal, gains: dict, goals, table: dict, on_fit: dict | None
                                               ("pade", goal_delays(goals))):
                     pl = plant_polys(nominal, veh.linear_mass, veh.actuator, inner)
                     lp = loop_polys(loop, pl, g, goals.pitch_path, goals.ref_path, outer, tau)
-                    row[label] = responses.step_figures(lp, 200.0, 2048).overshoot
+                    row[label] = responses.loop_step_figures(lp, 200.0, 2048).overshoot
                 row["sampled"] = check.step_overshoot("nominal", g, loop, tau)
                 m, metric = flown[loop]
                 log = (on_fit or {}).get(key, {}).get(m)

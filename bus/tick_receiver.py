@@ -1,6 +1,6 @@
 """The lockstep receive path of a community member: tick messages and their relayed frames.
 
-:class:`FrameReceiver` is a part of :class:`bus.community.Community` (its base class), kept in
+:class:`TickReceiver` is a part of :class:`bus.community.Community` (its base class), kept in
 its own module: it files the frames of each tick message into the member's mail or passes
 them to its callbacks, reading only the posts the member registered for
 (:func:`bus.wire.frame_scanner`), and then passes the tick on to the tick listeners (the
@@ -16,7 +16,7 @@ from bus import wire
 from bus.wire import Message, WireError
 
 
-class FrameReceiver:
+class TickReceiver:
     """Lockstep frames into a member's mail (mixed into :class:`bus.community.Community`)."""
 
     def _on_tick(self, sample) -> None:
