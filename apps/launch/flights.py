@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import shutil
 import tempfile
 from pathlib import Path
@@ -22,7 +21,7 @@ import yaml
 
 from apps.launch.inproc import launch_inproc
 from apps.launch.mission import load_mission, override
-from apps.launch.summary import leg_spans
+from apps.launch.summary import goal_steps
 
 __all__ = ["RECORD", "FlightError", "fly", "StepCheck", "flown_overshoot", "gain_overrides"]
 
@@ -76,29 +75,12 @@ def gain_overrides(gains) -> list[str]:
 
 def flown_overshoot(log, loop: str) -> float:
     """Largest overshoot past a changed goal of ``loop`` in a flown log: degrees of heading or
-    metres of depth (:func:`vehicle.design.performance.step_figures`), 0 if no goal changed.
+    metres of depth (:func:`apps.launch.summary.goal_steps`), 0 if no goal changed.
 
     The goals are the helm's leg markers (``heading_deg``, ``depth_m``); each step runs from
     its leg's marker to the next (the last to MISSION_DONE).
     """
-    from vehicle.design.performance import angle_error_deg, step_figures
-
-    if loop not in ("heading", "depth"):
-        raise ValueError(f"flown_overshoot: loop {loop!r}: expected heading or depth")
-    key, var = ("heading_deg", "NAV_HEADING") if loop == "heading" else ("depth_m", "NAV_DEPTH")
-    t, y = log[var].times, log[var].values.astype(float)
-    worst, goal = 0.0, None
-    for t0, t1, kv in leg_spans(log):
-        try:
-            new = float(kv[key])
-        except (KeyError, ValueError):
-            continue
-        if goal is not None and new != goal and math.isfinite(new):
-            err = angle_error_deg(y, new) if loop == "heading" else y - new
-            d = float(angle_error_deg(new, goal)) if loop == "heading" else new - goal
-            worst = max(worst, step_figures(t, err, d, t0, t1, 1.0).overshoot)
-        goal = new
-    return worst
+    return max((f.overshoot for _idx, _change, f in goal_steps(log, loop)), default=0.0)
 
 
 class StepCheck:

@@ -11,15 +11,32 @@ half the leg) are left out, then:
 
 each as RMS and maximum absolute value, plus the band (max − min, the thesis's ± figures of
 T11.1 are half of it).
+
+This module is the log half of a flown mission's figures: it cuts the arrays out of the log and
+hands them to the pure figures of :mod:`vehicle.design.flown` (which defines them). Besides the
+legs, :func:`goal_steps` gives each goal change's overshoot and settling, :func:`allstops` the
+helm's all-stops. ``auv launch``'s summary, ``auv batch``'s table, the tuner's step check and
+``auv forward-design``'s comparison all read their figures here.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from bus.logs.types import Log
+from vehicle.design.flown import (
+    GOALS,
+    GoalChange,
+    Leg,
+    change_figures,
+    goal_changes,
+    number,
+    switched_on,
+)
+from vehicle.design.flown import error_stats as _stats
+from vehicle.design.performance import StepFigures
+
+__all__ = ["leg_spans", "loop_on", "leg_summary", "goal_steps", "allstops", "format_summary"]
 
 
 def _parse_kv(text: str) -> dict[str, str]:
@@ -31,7 +48,7 @@ def _parse_kv(text: str) -> dict[str, str]:
     return out
 
 
-def leg_spans(log: Log) -> list[tuple[float, float, dict[str, str]]]:
+def leg_spans(log: Log) -> list[Leg]:
     """The helm's legs from its ``HELM_LEG`` markers: (start s, end s, marker fields).
 
     A leg ends where the next begins; the last at ``MISSION_DONE`` (or the end of the log).
@@ -43,25 +60,20 @@ def leg_spans(log: Log) -> list[tuple[float, float, dict[str, str]]]:
     end_t = log.span[1] if log.span else 0.0
     if "MISSION_DONE" in log and len(log["MISSION_DONE"]):
         end_t = float(log["MISSION_DONE"].times[0])
-    return [(float(legs.times[i]),
-             float(legs.times[i + 1]) if i + 1 < len(legs) else end_t,
-             _parse_kv(legs.values[i])) for i in range(len(legs))]
+    return [Leg(float(legs.times[i]),
+                float(legs.times[i + 1]) if i + 1 < len(legs) else end_t,
+                _parse_kv(legs.values[i])) for i in range(len(legs))]
 
 
-def _num(x: str | None) -> float | None:
-    try:
-        v = float(x)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
+def loop_on(log: Log, name: str, t0: float, t1: float) -> bool:
+    """Whether the on/off variable ``name`` (``DEPTH_CONTROL`` …) was on in ``[t0, t1)``
+    (:func:`vehicle.design.flown.switched_on`); False if the log lacks it."""
+    return name in log and switched_on(log[name].times, log[name].values, t0, t1)
 
 
-def _flag(log: Log, name: str, t0: float, t1: float) -> bool:
-    if name not in log:
-        return False
-    s = log[name]
-    i = np.searchsorted(s.times, 0.5 * (t0 + t1))
-    return i > 0 and str(s.values[i - 1]) == "true"
+def _index(leg: Leg, i: int) -> int:
+    """The leg's number: its marker's ``index`` (1-based), else its position + 1."""
+    return int(number(leg.fields.get("index")) or i + 1)
 
 
 def _window(log: Log, name: str, t0: float, t1: float):
@@ -72,30 +84,23 @@ def _window(log: Log, name: str, t0: float, t1: float):
     return s.times[m], s.values[m].astype(float)
 
 
-def _stats(err: np.ndarray) -> dict[str, float] | None:
-    if err.size == 0:
-        return None
-    return {"rms": float(np.sqrt(np.mean(err ** 2))), "max": float(np.max(np.abs(err))),
-            "band": float(np.max(err) - np.min(err)), "mean": float(np.mean(err))}
-
-
 def leg_summary(log: Log, settle_s: float = 20.0) -> list[dict]:
     """One dict per leg: index, leg kind, start, end, goals and the error statistics."""
     out = []
     for i, (t0, t1, kv) in enumerate(leg_spans(log)):
         a = t0 + min(settle_s, 0.5 * (t1 - t0))
-        row = {"index": int(_num(kv.get("index")) or i + 1), "leg": kv.get("leg", "?"),
+        row = {"index": _index(Leg(t0, t1, kv), i), "leg": kv.get("leg", "?"),
                "start": t0, "end": t1, "settled_from": a}
         if kv.get("update"):  # the rest of a leg after a live goal change (HELM_UPDATE)
-            row["update"] = int(_num(kv["update"]) or 0)
-        depth_goal, heading_goal = _num(kv.get("depth_m")), _num(kv.get("heading_deg"))
-        if depth_goal is not None and _flag(log, "DEPTH_CONTROL", a, t1):
+            row["update"] = int(number(kv["update"]) or 0)
+        depth_goal, heading_goal = number(kv.get("depth_m")), number(kv.get("heading_deg"))
+        if depth_goal is not None and loop_on(log, "DEPTH_CONTROL", a, t1):
             _, d = _window(log, "NAV_DEPTH", a, t1)
             row["depth_m"] = _stats(d - depth_goal)
-        if heading_goal is not None and _flag(log, "HEADING_CONTROL", a, t1):
+        if heading_goal is not None and loop_on(log, "HEADING_CONTROL", a, t1):
             _, h = _window(log, "NAV_HEADING", a, t1)
             row["heading_deg"] = _stats((h - heading_goal + 180.0) % 360.0 - 180.0)
-        if _flag(log, "PITCH_CONTROL", a, t1):
+        if loop_on(log, "PITCH_CONTROL", a, t1):
             tp, p = _window(log, "NAV_PITCH", a, t1)
             td, dp = _window(log, "DESIRED_PITCH", t0 - 5.0, t1)
             if tp.size and td.size:
@@ -103,6 +108,39 @@ def leg_summary(log: Log, settle_s: float = 20.0) -> list[dict]:
                 row["pitch_deg"] = _stats(p - dp[idx])
         out.append(row)
     return out
+
+
+def goal_steps(log: Log, loop: str) -> list[tuple[int, GoalChange, StepFigures]]:
+    """Each change of ``loop``'s goal (``"heading"`` or ``"depth"``) at a leg's start, with the
+    loop on in that leg: ``(leg number, the change, its figures)``
+    (:func:`vehicle.design.flown.change_figures`: overshoot past the new goal, settling into
+    the band by the leg's end). A log without the loop's on/off variable (``HEADING_CONTROL``,
+    ``DEPTH_CONTROL``: another helm's) counts the loop as on. Changes in a leg without samples
+    are left out; an empty list if the log has no measured variable or no change."""
+    if loop not in GOALS:
+        raise ValueError(f"goal_steps: loop {loop!r}: expected one of {sorted(GOALS)}")
+    _key, var, flag, _unit = GOALS[loop]
+    legs = leg_spans(log)
+    if var not in log:
+        return []
+    t, y = log[var].times, log[var].values
+    out = []
+    for ch in goal_changes(legs, loop):
+        if flag in log and not loop_on(log, flag, ch.t0, ch.t1):
+            continue
+        try:
+            f = change_figures(t, y, ch, loop)
+        except ValueError:
+            continue  # no sample in the leg
+        out.append((_index(legs[ch.leg], ch.leg), ch, f))
+    return out
+
+
+def allstops(log: Log) -> list[str]:
+    """The helm's all-stop reasons in order (``HELM_ALLSTOP`` posts other than ``cleared``)."""
+    if "HELM_ALLSTOP" not in log:
+        return []
+    return [str(v) for v in log["HELM_ALLSTOP"].values if str(v) != "cleared"]
 
 
 def format_summary(rows: list[dict]) -> str:

@@ -10,6 +10,8 @@
 - :mod:`~vehicle.design.robust`: speed sets and the robustness report.
 - :mod:`~vehicle.design.sampled`: the 10 Hz loop's tick delays (Padé) for the tuner.
 - :mod:`~vehicle.design.performance`: closed-loop figures from recorded arrays.
+- :mod:`~vehicle.design.flown`: a flown mission's legs, error statistics, goal changes and
+  settling bands.
 - :mod:`~vehicle.design.forward`: the numerical steps of ``auv forward-design``.
 
 May import: :mod:`vehicle.model`, :mod:`vehicle.linear`, :mod:`vehicle.sim`,

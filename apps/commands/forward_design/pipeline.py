@@ -31,14 +31,13 @@ from apps.commands.forward_design.missions import (
 )
 from apps.commands.forward_design.report import (
     CLOSED_LOOP,
-    DEPTH_BAND_M,
-    HEADING_BAND_DEG,
     markdown,
     mission_figures,
     plot_compare,
 )
 from apps.errors import UsageError
 from apps.jsonutil import jsonable as _jsonable
+from vehicle.design.flown import DEPTH_BAND_M, HEADING_BAND_DEG
 
 __all__ = ["pipeline", "identify_planes", "tune_gains", "worst_a1", "GOALS"]
 

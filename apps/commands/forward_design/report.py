@@ -1,8 +1,9 @@
 """Figures, table, plots and Markdown of ``auv forward-design`` (from the closed-loop logs).
 
-The logs' arrays are cut here (legs at the helm's ``HELM_LEG`` markers, goals from the
-markers' ``heading_deg``/``depth_m``, the run's end at ``MISSION_DONE``) and handed to the
-pure figures of :mod:`vehicle.design.performance`, whose docstring defines every figure.
+The logs' arrays are cut by :mod:`apps.launch.summary` (legs at the helm's ``HELM_LEG``
+markers, goals from the markers' ``heading_deg``/``depth_m``, the run's end at ``MISSION_DONE``;
+each goal change's figures) and handed to the pure figures of :mod:`vehicle.design.performance`
+and :mod:`vehicle.design.flown`, whose docstrings define every figure.
 """
 
 from __future__ import annotations
@@ -18,17 +19,16 @@ from apps.commands.forward_design.censored import (
     ratio_text,
     worst_text,
 )
-from apps.launch.summary import leg_spans
+from apps.launch.summary import goal_steps, leg_spans
 from vehicle.design import performance as vm
+from vehicle.design.flown import BANDS, DEPTH_BAND_M, HEADING_BAND_DEG, number
 
-__all__ = ["CLOSED_LOOP", "legs", "mission_figures", "format_table", "markdown", "plot_compare",
-           "HEADING_BAND_DEG", "DEPTH_BAND_M"]
+__all__ = ["CLOSED_LOOP", "legs", "mission_figures", "format_table", "markdown", "plot_compare"]
 
 #: The closed-loop missions of the comparison, in report order.
 CLOSED_LOOP = ("straight_run", "heading_change", "depth_change")
-#: Settling bands (§8 design goals: heading within 2°, depth within 10 cm).
-HEADING_BAND_DEG = 2.0
-DEPTH_BAND_M = 0.1
+#: The changing loop of each step mission.
+STEP_LOOP = {"heading_change": "heading", "depth_change": "depth"}
 
 
 def legs(log) -> list[dict]:
@@ -36,8 +36,8 @@ def legs(log) -> list[dict]:
     if "HELM_LEG" not in log:
         raise ValueError(f"{log.path}: no HELM_LEG markers (not a helm mission log?)")
     return [{"t0": t0, "t1": t1, "leg": kv.get("leg", "?"),
-             "heading_deg": float(kv.get("heading_deg", "nan")),
-             "depth_m": float(kv.get("depth_m", "nan"))} for t0, t1, kv in leg_spans(log)]
+             **{k: v if (v := number(kv.get(k))) is not None else math.nan
+                for k in ("heading_deg", "depth_m")}} for t0, t1, kv in leg_spans(log)]
 
 
 def _series(log, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -49,23 +49,6 @@ def _goal(lg: list[dict], key: str, t: np.ndarray) -> np.ndarray:
     t0 = np.array([g["t0"] for g in lg])
     idx = np.clip(np.searchsorted(t0, t, side="right") - 1, 0, len(lg) - 1)
     return np.array([g[key] for g in lg])[idx]
-
-
-def _steps(lg: list[dict], key: str) -> list[tuple[float, float, float, float]]:
-    """(t_step, t_end, old goal, new goal) of every goal change of ``key``."""
-    out = []
-    for a, b in zip(lg, lg[1:], strict=False):
-        if math.isfinite(a[key]) and math.isfinite(b[key]) and a[key] != b[key]:
-            out.append((b["t0"], b["t1"], a[key], b[key]))
-    return out
-
-
-def _step_figs(t, err, steps, band, wrap) -> list[vm.StepFigures]:
-    figs = []
-    for t_step, t_end, old, new in steps:
-        d = float(vm.angle_error_deg(new, old)) if wrap else new - old
-        figs.append(vm.step_figures(t, err, d, t_step, t_end, band))
-    return figs
 
 
 def mission_figures(mission: str, log, settle_s: float) -> tuple[dict, dict]:
@@ -83,36 +66,36 @@ def mission_figures(mission: str, log, settle_s: float) -> tuple[dict, dict]:
     (dict, dict)
         The table's figures ``{metric: value}`` and details (per-step figures, settled flags).
     """
+    if mission in STEP_LOOP:
+        loop = STEP_LOOP[mission]
+        legs(log)  # a log without the helm's markers is refused
+        steps = goal_steps(log, loop)
+        if not steps:
+            raise ValueError(f"{mission}: the plan changes no goal")
+        w = vm.worst_step([f for _i, _c, f in steps])
+        detail = {"steps": [{"t_step": c.t0, "from": c.old, "to": c.new,
+                             "overshoot": f.overshoot, "settling_s": f.settling_s,
+                             "settled": f.settled, "final_error": f.final_error}
+                            for _i, c, f in steps],
+                  "settled": w.settled, "band": BANDS[loop]}
+        unit = "deg" if loop == "heading" else "m"
+        return {f"overshoot_{unit}": w.overshoot, "settling_s": w.settling_s}, detail
+    if mission != "straight_run":
+        raise ValueError(f"unknown closed-loop mission {mission!r}")
     lg = legs(log)
     th, hdg = _series(log, "NAV_HEADING")
     herr = vm.angle_error_deg(hdg, _goal(lg, "heading_deg", th))
     tp, pitch = _series(log, "NAV_PITCH")
     td, dep = _series(log, "NAV_DEPTH")
     derr = dep - _goal(lg, "depth_m", td)
-    if mission == "straight_run":
-        t0, t1 = lg[0]["t0"], lg[-1]["t1"]
-        if not t1 - t0 > settle_s:
-            raise ValueError(f"straight run of {t1 - t0:.0f} s is not longer than the "
-                             f"{settle_s:g} s left out for settling")
-        f = vm.straight_run_figures((th, herr), (tp, pitch), (td, derr), t0 + settle_s, t1)
-        count = {k: int(np.count_nonzero((tt >= t0 + settle_s) & (tt < t1)))
-                 for k, tt in (("heading", th), ("pitch", tp), ("depth", td))}
-        return f.as_dict(), {"window_s": [t0 + settle_s, t1], "samples": count}
-    if mission == "heading_change":
-        steps, err, t, band, unit = _steps(lg, "heading_deg"), herr, th, HEADING_BAND_DEG, "deg"
-    elif mission == "depth_change":
-        steps, err, t, band, unit = _steps(lg, "depth_m"), derr, td, DEPTH_BAND_M, "m"
-    else:
-        raise ValueError(f"unknown closed-loop mission {mission!r}")
-    if not steps:
-        raise ValueError(f"{mission}: the plan changes no goal")
-    figs = _step_figs(t, err, steps, band, mission == "heading_change")
-    w = vm.worst_step(figs)
-    detail = {"steps": [{"t_step": s[0], "from": s[2], "to": s[3], "overshoot": f.overshoot,
-                         "settling_s": f.settling_s, "settled": f.settled,
-                         "final_error": f.final_error} for s, f in zip(steps, figs, strict=True)],
-              "settled": w.settled, "band": band}
-    return {f"overshoot_{unit}": w.overshoot, "settling_s": w.settling_s}, detail
+    t0, t1 = lg[0]["t0"], lg[-1]["t1"]
+    if not t1 - t0 > settle_s:
+        raise ValueError(f"straight run of {t1 - t0:.0f} s is not longer than the "
+                         f"{settle_s:g} s left out for settling")
+    f = vm.straight_run_figures((th, herr), (tp, pitch), (td, derr), t0 + settle_s, t1)
+    count = {k: int(np.count_nonzero((tt >= t0 + settle_s) & (tt < t1)))
+             for k, tt in (("heading", th), ("pitch", tp), ("depth", td))}
+    return f.as_dict(), {"window_s": [t0 + settle_s, t1], "samples": count}
 
 
 def agreement(veh, nominal, gains: dict, goals, table: dict, on_fit: dict | None = None,
