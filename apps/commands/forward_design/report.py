@@ -21,7 +21,7 @@ from apps.commands.forward_design.censored import (
 )
 from apps.launch.summary import goal_steps, leg_spans
 from vehicle.design import performance as vm
-from vehicle.design.flown import BANDS, DEPTH_BAND_M, HEADING_BAND_DEG, number
+from vehicle.design.flown import BANDS, DEPTH_BAND_M, GOALS, HEADING_BAND_DEG, number
 
 __all__ = ["CLOSED_LOOP", "legs", "mission_figures", "format_table", "markdown", "plot_compare"]
 
@@ -35,9 +35,14 @@ def legs(log) -> list[dict]:
     """The plan's legs: ``{"t0", "t1", "leg", "heading_deg", "depth_m"}`` (s, deg, m)."""
     if "HELM_LEG" not in log:
         raise ValueError(f"{log.path}: no HELM_LEG markers (not a helm mission log?)")
-    return [{"t0": t0, "t1": t1, "leg": kv.get("leg", "?"),
-             **{k: v if (v := number(kv.get(k))) is not None else math.nan
-                for k in ("heading_deg", "depth_m")}} for t0, t1, kv in leg_spans(log)]
+    return [{"t0": t0, "t1": t1, "leg": kv.get("leg", "?"), "heading_deg": _goal_of(kv, "heading"),
+             "depth_m": _goal_of(kv, "depth")} for t0, t1, kv in leg_spans(log)]
+
+
+def _goal_of(fields, loop: str) -> float:
+    """A marker's goal of ``loop`` (deg or m), NaN if it gives none."""
+    x = number(fields.get(GOALS[loop][0]))
+    return math.nan if x is None else x
 
 
 def _series(log, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -78,8 +83,7 @@ def mission_figures(mission: str, log, settle_s: float) -> tuple[dict, dict]:
                              "settled": f.settled, "final_error": f.final_error}
                             for _i, c, f in steps],
                   "settled": w.settled, "band": BANDS[loop]}
-        unit = "deg" if loop == "heading" else "m"
-        return {f"overshoot_{unit}": w.overshoot, "settling_s": w.settling_s}, detail
+        return {f"overshoot_{GOALS[loop][3]}": w.overshoot, "settling_s": w.settling_s}, detail
     if mission != "straight_run":
         raise ValueError(f"unknown closed-loop mission {mission!r}")
     lg = legs(log)
