@@ -26,17 +26,6 @@ def test_clamp():
     assert control.clamp_symmetric(-3.0, -2.0) == -2.0
 
 
-def test_wrap_to_pi_range_and_equivalence():
-    rng = np.random.default_rng(0)
-    for a in rng.uniform(-50.0, 50.0, size=200):
-        w = control.wrap_to_pi(a)
-        assert -math.pi <= w < math.pi
-        np.testing.assert_allclose(math.cos(w), math.cos(a), atol=1e-9)
-        np.testing.assert_allclose(math.sin(w), math.sin(a), atol=1e-9)
-    assert control.wrap_to_pi(math.pi) == -math.pi
-    np.testing.assert_allclose(control.wrap_to_pi(math.radians(350.0)), math.radians(-10.0))
-
-
 def test_integrate_clamped_bounds_the_term():
     # Ki·e·dt accumulates; the term never leaves ±limit.
     term = 0.0

@@ -37,9 +37,11 @@ def test_empty_or_nonfinite_rejected(bad):
 def test_angle_error_wraps():
     np.testing.assert_allclose(vm.angle_error_deg([359.0, 1.0, 280.0, 100.0],
                                                   [1.0, 359.0, 300.0, 280.0]),
-                               [-2.0, 2.0, -20.0, 180.0], atol=1e-12)
-    assert float(vm.angle_error_deg(190.0, 10.0)) == pytest.approx(180.0)
-    assert float(vm.angle_error_deg(-170.0, 10.0)) == pytest.approx(180.0)
+                               [-2.0, 2.0, -20.0, -180.0], atol=1e-12)
+    # MOOS angle180's range, [-180, 180): half a turn either way is -180
+    assert float(vm.angle_error_deg(190.0, 10.0)) == -180.0
+    assert float(vm.angle_error_deg(-170.0, 10.0)) == -180.0
+    assert float(vm.angle_error_deg(10.0, 189.0)) == pytest.approx(-179.0)
 
 
 def test_window_half_open():

@@ -30,9 +30,11 @@ def test_wrap_functions_ranges_and_values():
     np.testing.assert_allclose(F.wrap_360_deg(np.array([-450.0, 725.0])), [270.0, 5.0])
     assert F.angle180(180.0) == -180.0 and F.angle180(190.0) == -170.0
     assert F.angle180(-190.0) == 170.0
-    # pMarinePID's heading error: nav 350, desired 10 -> -20 (turn to starboard by 20)
-    assert F.heading_error_deg(350.0, 10.0) == pytest.approx(-20.0, abs=1e-12)
-    assert F.heading_error_deg(10.0, 350.0) == pytest.approx(20.0, abs=1e-12)
+    # pMarinePID's heading error angle180(nav - desired): nav 350, desired 10 -> -20
+    assert F.angle180(350.0 - 10.0) == pytest.approx(-20.0, abs=1e-12)
+    assert F.angle180(10.0 - 350.0) == pytest.approx(20.0, abs=1e-12)
+    np.testing.assert_array_equal(F.angle180(np.array([180.0, 190.0, -190.0, 540.0])),
+                                  [-180.0, -170.0, 170.0, -180.0])
 
 
 def test_guard_cos_is_a_clamp_with_sign():
@@ -88,15 +90,28 @@ def test_euler_rates_finite_at_vertical():
         assert abs(rates[2]) <= (0.2 + 0.3) / 0.01 + 1e-9
 
 
+def _nav_to_state(nav):
+    """The model state of NAV_* values through the bus → model functions."""
+    return np.array([
+        nav["NAV_X"], nav["NAV_Y"], F.depth_to_model(nav["NAV_DEPTH"]),
+        F.roll_to_model(nav["NAV_ROLL"]), F.pitch_to_model(nav["NAV_PITCH"]),
+        F.psi_from_heading_deg(nav["NAV_HEADING"]),
+        nav["NAV_U"], F.velocity_to_model(nav["NAV_V"]), F.velocity_to_model(nav["NAV_W"]),
+        F.roll_to_model(nav["NAV_ROLL_RATE"]), F.rate_to_model(nav["NAV_PITCH_RATE"]),
+        F.rate_to_model(nav["NAV_YAW_RATE"])])
+
+
 def test_state_nav_round_trip_and_conventions():
     rng = np.random.default_rng(4)
     for _ in range(100):
         s = np.concatenate([rng.uniform(-100, 100, 3), rng.uniform(-1.2, 1.2, 2),
                             rng.uniform(-10, 10, 1), rng.uniform(-2, 2, 6)])
         nav = F.state_to_nav(s)
-        assert set(nav) == set(F.NAV_KEYS)
+        assert set(nav) == {"NAV_X", "NAV_Y", "NAV_DEPTH", "NAV_Z", "NAV_HEADING", "NAV_PITCH",
+                            "NAV_ROLL", "NAV_SPEED", "NAV_YAW_RATE", "NAV_PITCH_RATE",
+                            "NAV_ROLL_RATE", "NAV_U", "NAV_V", "NAV_W"}
         assert 0.0 <= nav["NAV_HEADING"] < 360.0
-        back = F.nav_to_state(nav)
+        back = _nav_to_state(nav)
         np.testing.assert_allclose(back[[0, 1, 2, 3, 4, 6, 7, 8, 9, 10, 11]],
                                    s[[0, 1, 2, 3, 4, 6, 7, 8, 9, 10, 11]], atol=1e-10)
         np.testing.assert_allclose(F.wrap_pi(back[5] - s[5]), 0.0, atol=1e-10)
@@ -118,7 +133,25 @@ def test_initial_state_and_deflection_signs():
     np.testing.assert_allclose([nav["NAV_DEPTH"], nav["NAV_HEADING"], nav["NAV_SPEED"],
                                 nav["NAV_X"], nav["NAV_Y"], nav["NAV_PITCH"]],
                                [4.0, 280.0, 1.5, 3.0, -2.0, 5.0], atol=1e-12)
-    assert F.rudder_to_model(10.0) == pytest.approx(math.radians(10.0))
-    assert F.rudder_to_bus(F.rudder_to_model(-7.5)) == pytest.approx(-7.5)
-    assert F.elevator_to_model(3.0) == pytest.approx(math.radians(3.0))
-    assert F.elevator_to_bus(F.elevator_to_model(-2.0)) == pytest.approx(-2.0)
+    # deflections keep their sign (positive rudder: heading grows; positive elevator: nose up)
+    assert F.deflection_to_model(-10.0) == pytest.approx(-math.pi / 18)
+    assert F.deflection_to_bus(F.deflection_to_model(-7.5)) == pytest.approx(-7.5)
+
+
+def test_conversions_give_the_same_bits_on_floats_and_arrays():
+    """The apps convert floats, the logger and sysid whole arrays: one function, same numbers,
+    and the same as the math-module forms the apps used before (``-math.radians(x)``)."""
+    x = np.random.default_rng(7).uniform(-720.0, 720.0, 500)
+    pairs = [(F.rate_to_model, lambda v: -math.radians(v)),
+             (F.rate_to_bus, lambda v: -math.degrees(v)),
+             (F.pitch_to_model, lambda v: -math.radians(v)),
+             (F.pitch_to_bus, lambda v: -math.degrees(v)),
+             (F.deflection_to_model, math.radians), (F.deflection_to_bus, math.degrees),
+             (F.roll_to_model, math.radians), (F.velocity_to_model, lambda v: -v),
+             (F.psi_from_heading_deg, lambda v: F.wrap_pi(math.radians(90.0 - v))),
+             (F.heading_deg_from_psi, lambda v: F.wrap_360_deg(90.0 - math.degrees(v)))]
+    for fn, ref in pairs:
+        floats = [fn(v) for v in x.tolist()]
+        assert all(type(f) is float for f in floats), fn.__name__
+        np.testing.assert_array_equal(floats, [ref(v) for v in x.tolist()], err_msg=fn.__name__)
+        np.testing.assert_array_equal(fn(x), floats, err_msg=fn.__name__)

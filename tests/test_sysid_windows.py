@@ -1,20 +1,11 @@
-"""sysid windows: bus → model sign mapping, markers, fallbacks (flags, command sources), screens."""
+"""sysid windows: markers, fallbacks (flags, command sources), screens."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from vehicle.model.frames import nav_to_state, state_to_nav
-from vehicle.sysid.signals import (
-    Signal,
-    deflection_to_model,
-    hold_previous,
-    pitch_to_model,
-    rate_to_bus,
-    rate_to_model,
-    velocity_to_model,
-)
+from vehicle.sysid.signals import Signal, hold_previous
 from vehicle.sysid.steps import parse_marker
 from vehicle.sysid.windows import (
     ScreenLimits,
@@ -22,22 +13,6 @@ from vehicle.sysid.windows import (
     screen_windows,
     warnings,
 )
-
-
-def test_array_sign_mapping_matches_frames():
-    rng = np.random.default_rng(11)
-    for _ in range(20):
-        state = rng.normal(size=12) * np.r_[10, 10, 5, 0.2, 0.3, 3, 1, 0.3, 0.2, 0.1, 0.2, 0.3]
-        nav = state_to_nav(state)
-        back = nav_to_state(nav)
-        assert rate_to_model(nav["NAV_YAW_RATE"]) == pytest.approx(state[11], rel=1e-12)
-        assert rate_to_model(nav["NAV_PITCH_RATE"]) == pytest.approx(state[10], rel=1e-12)
-        assert velocity_to_model(nav["NAV_V"]) == pytest.approx(state[7], rel=1e-12)
-        assert velocity_to_model(nav["NAV_W"]) == pytest.approx(state[8], rel=1e-12)
-        assert pitch_to_model(nav["NAV_PITCH"]) == pytest.approx(back[4], rel=1e-12)
-        assert rate_to_bus(state[11]) == pytest.approx(nav["NAV_YAW_RATE"], rel=1e-12)
-    # deflections keep their sign (frames: rudder_to_model)
-    assert deflection_to_model(-10.0) == pytest.approx(-np.pi / 18)
 
 
 def test_hold_previous_is_a_zero_order_hold():

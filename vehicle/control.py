@@ -63,11 +63,6 @@ def clamp_symmetric(x: float, limit: float) -> float:
     return clamp(x, -a, a)
 
 
-def wrap_to_pi(angle: float) -> float:
-    """Angle wrapped to ``[-π, π)`` (rad); :func:`vehicle.model.frames.wrap_pi`."""
-    return wrap_pi(angle)
-
-
 def lowpass_step(y: float, x: float, dt: float, tau: float) -> float:
     """One step of a first-order low-pass ``τ ẏ = x − y`` with ``x`` held over ``dt``.
 
@@ -165,7 +160,7 @@ class HeadingPID:
             Rudder command δr, rad, within ±``deflection_limit``.
         """
         g = self.gains
-        e = wrap_to_pi(psi_desired - psi)
+        e = wrap_pi(psi_desired - psi)
         self.integral = integrate_clamped(self.integral, g.ki, e, dt, g.ki_limit)
         pid = g.kp * e + g.kd * (psi_desired_rate - r) + self.integral
         return clamp_symmetric(-pid, self.deflection_limit)
@@ -194,7 +189,7 @@ class PitchPD:
                theta_desired_rate: float = 0.0) -> float:
         """Elevator command δe (rad) for desired/measured pitch θ (rad) and pitch rate q (rad/s)."""
         g = self.gains
-        e = wrap_to_pi(theta_desired - theta)
+        e = wrap_pi(theta_desired - theta)
         pd = g.kp * e + g.kd * (theta_desired_rate - q)
         return clamp_symmetric(-pd, self.deflection_limit)
 

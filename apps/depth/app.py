@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from apps.control_base import ControllerApp, ControllerConfig
 from bus.app import Interface, VarSpec
 from vehicle.control import DepthPI
+from vehicle.model import frames
 
 
 @dataclass(frozen=True)
@@ -49,4 +50,4 @@ class DepthApp(ControllerApp):
     def compute(self, dt: float) -> float:
         v = self.values
         theta_d = self.law.update(v["DESIRED_DEPTH"], v["NAV_DEPTH"], dt)
-        return -math.degrees(theta_d)  # model θ positive nose down; bus pitch nose up
+        return frames.pitch_to_bus(theta_d)

@@ -54,5 +54,5 @@ class HeadingApp(ControllerApp):
         v = self.values
         psi_d = frames.psi_from_heading_deg(v["DESIRED_HEADING"])
         psi = frames.psi_from_heading_deg(v["NAV_HEADING"])
-        r = -math.radians(v["NAV_YAW_RATE"])  # bus yaw rate is −r (frames module table)
-        return frames.rudder_to_bus(self.law.update(psi_d, psi, r, dt))
+        r = frames.rate_to_model(v["NAV_YAW_RATE"])
+        return frames.deflection_to_bus(self.law.update(psi_d, psi, r, dt))

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from bus.config import ConfigError, from_mapping
+from vehicle.model.frames import angle180
 
 
 def _deg15(default: float = 0.0):
@@ -194,10 +195,6 @@ class Command:
 _EPS = 1e-6
 
 
-def _angle_diff(a: float, b: float) -> float:
-    return (a - b + 180.0) % 360.0 - 180.0
-
-
 class Sequencer:
     """Flies a plan leg by leg.
 
@@ -267,7 +264,7 @@ class Sequencer:
             if self.goals.depth_m is not None and "NAV_DEPTH" in nav:
                 ok &= abs(nav["NAV_DEPTH"] - self.goals.depth_m) <= leg.tol_depth_m
             if self.goals.heading_deg is not None and "NAV_HEADING" in nav:
-                ok &= abs(_angle_diff(nav["NAV_HEADING"], self.goals.heading_deg)) \
+                ok &= abs(angle180(nav["NAV_HEADING"] - self.goals.heading_deg)) \
                     <= leg.tol_heading_deg
             if not ok:
                 self.settled_since = None

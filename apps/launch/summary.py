@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from bus.logs.types import Log
+from vehicle.model.frames import angle180
 
 
 def _parse_kv(text: str) -> dict[str, str]:
@@ -94,7 +95,7 @@ def leg_summary(log: Log, settle_s: float = 20.0) -> list[dict]:
             row["depth_m"] = _stats(d - depth_goal)
         if heading_goal is not None and _flag(log, "HEADING_CONTROL", a, t1):
             _, h = _window(log, "NAV_HEADING", a, t1)
-            row["heading_deg"] = _stats((h - heading_goal + 180.0) % 360.0 - 180.0)
+            row["heading_deg"] = _stats(angle180(h - heading_goal))
         if _flag(log, "PITCH_CONTROL", a, t1):
             tp, p = _window(log, "NAV_PITCH", a, t1)
             td, dp = _window(log, "DESIRED_PITCH", t0 - 5.0, t1)

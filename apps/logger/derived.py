@@ -38,6 +38,7 @@ from apps.logger.layout import (
 from apps.logger.pose import POSE_VARS, nav_pose
 from bus.logs.rrd.layout import time_column
 from bus.logs.types import Log
+from vehicle.model.frames import angle180
 
 #: Position fixes without any NAV_DEPTH after which the vehicle is taken to be on the surface.
 SURFACE_FIXES = 10
@@ -149,7 +150,7 @@ class Derived:
         if self._heading is None:
             self._heading = h
         else:
-            self._heading += (h - self._raw_heading + 180.0) % 360.0 - 180.0
+            self._heading += angle180(h - self._raw_heading)
         self._raw_heading = h
         self._hdg[0].append(t)
         self._hdg[1].append(self._heading)

@@ -5,12 +5,15 @@ World frame **x east, y north, z up** (ENU): a NAV_X/NAV_Y/NAV_DEPTH position is
 combines the latest NAV_X, NAV_Y, NAV_DEPTH, NAV_HEADING, NAV_PITCH, NAV_ROLL at every NAV_X or
 NAV_Y update (MOOS units: heading deg clockwise from north, pitch deg nose-up positive, roll deg
 starboard-down positive, depth m down); which updates make a pose is :mod:`apps.logger.derived`.
-The body's orientation in the world frame is ``Rz(90° − heading) · Ry(−pitch) · Rx(roll)``.
+The body's orientation in the world frame is ``Rz(ψ) · Ry(θ) · Rx(φ)``, the model's Euler angles
+of the navigation values (:mod:`vehicle.model.frames`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from vehicle.model import frames
 
 #: Variables that make the pose.
 POSE_VARS = ("NAV_X", "NAV_Y", "NAV_DEPTH", "NAV_HEADING", "NAV_PITCH", "NAV_ROLL")
@@ -47,9 +50,9 @@ def nav_pose(
         *(np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in (x, y, depth, heading_deg,
                                                                      pitch_deg, roll_deg))
     )
-    yaw = np.pi / 2 - np.radians(h)  # about world z (up), counter-clockwise from east
-    theta = -np.radians(p)  # about body y (port): positive is nose down
-    phi = np.radians(r)  # about body x (forward): positive lifts port, starboard down
+    yaw = frames.psi_from_heading_deg(h)  # about world z (up), counter-clockwise from east
+    theta = frames.pitch_to_model(p)  # about body y (port): positive is nose down
+    phi = frames.roll_to_model(r)  # about body x (forward): positive lifts port, starboard down
     cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
     cp, sp = np.cos(theta / 2), np.sin(theta / 2)
     cr, sr = np.cos(phi / 2), np.sin(phi / 2)
@@ -62,4 +65,4 @@ def nav_pose(
         ],
         axis=-1,
     )
-    return np.stack([x, y, -depth], axis=-1), q
+    return np.stack([x, y, frames.depth_to_model(depth)], axis=-1), q

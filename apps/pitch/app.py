@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from apps.control_base import ControllerApp, ControllerConfig
 from bus.app import Interface, VarSpec
 from vehicle.control import PitchPD, lowpass_step
+from vehicle.model import frames
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class PitchApp(ControllerApp):
     def on_input(self, name: str, value: float, t: float) -> None:
         if name != "DESIRED_PITCH" or not self.config.desired_rate:
             return
-        theta_d = -math.radians(value)
+        theta_d = frames.pitch_to_model(value)
         if self._prev_desired is not None and t > self._prev_desired[1]:
             dt = t - self._prev_desired[1]
             raw = (theta_d - self._prev_desired[0]) / dt
@@ -76,7 +77,7 @@ class PitchApp(ControllerApp):
 
     def compute(self, dt: float) -> float:
         v = self.values
-        theta_d = -math.radians(v["DESIRED_PITCH"])    # bus pitch is nose-up: θ = −pitch
-        theta = -math.radians(v["NAV_PITCH"])
-        q = -math.radians(v["NAV_PITCH_RATE"])
-        return math.degrees(self.law.update(theta_d, theta, q, self.desired_rate))
+        theta_d = frames.pitch_to_model(v["DESIRED_PITCH"])
+        theta = frames.pitch_to_model(v["NAV_PITCH"])
+        q = frames.rate_to_model(v["NAV_PITCH_RATE"])
+        return frames.deflection_to_bus(self.law.update(theta_d, theta, q, self.desired_rate))

@@ -7,7 +7,6 @@ that is out of range is clamped by the actuator (±15°) or to [0, 100] % of thr
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -188,8 +187,8 @@ class SimApp(App):
         cmd = self.commands(t)
         if self._last_t is not None:  # the physics advances one tick per iteration
             self.plant.step(self.dt, cmd["DESIRED_THRUST"] / 100.0,
-                            math.radians(cmd["DESIRED_RUDDER"]),
-                            math.radians(cmd["DESIRED_ELEVATOR"]))
+                            frames.deflection_to_model(cmd["DESIRED_RUDDER"]),
+                            frames.deflection_to_model(cmd["DESIRED_ELEVATOR"]))
         self._last_t = t
         for k, v in self.plant.nav(self.rng).items():
             self.notify(k, round(v, 6))

@@ -41,6 +41,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from vehicle.model.frames import angle180
+
 __all__ = ["half_band", "rms", "rms_about_mean", "window", "angle_error_deg",
            "StraightRunFigures", "straight_run_figures", "StepFigures", "step_figures",
            "worst_step", "improvement", "NoiseFloor", "noise_floor_band", "verdict",
@@ -108,9 +110,9 @@ def window(t, x, t_from: float, t_to: float = math.inf) -> tuple[np.ndarray, np.
 
 
 def angle_error_deg(measured_deg, goal_deg):
-    """Wrapped angle error ``measured − goal`` in (−180, 180] degrees (array or scalar)."""
-    e = (np.asarray(measured_deg, dtype=float) - np.asarray(goal_deg, dtype=float)) % 360.0
-    return np.where(e > 180.0, e - 360.0, e)
+    """Wrapped angle error ``measured − goal`` in [−180, 180) degrees (array or scalar),
+    :func:`vehicle.model.frames.angle180`."""
+    return angle180(np.asarray(measured_deg, dtype=float) - np.asarray(goal_deg, dtype=float))
 
 
 @dataclass(frozen=True)

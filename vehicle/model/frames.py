@@ -32,6 +32,11 @@ Deflections
     and the vehicle rises. With these signs MOOS's ``rudder = −PID(angle180(heading − desired))``
     and ``elevator = −PID(pitch − desired)`` close the loops with positive gains, as the thesis's
     deflection = −PID(desired − measured) does in model angles.
+
+Every bus ↔ model conversion of the tree goes through the functions here (the controller apps,
+the simulator, the logger's pose, sysid and its synthetic missions); the per-quantity ones take
+floats or numpy arrays and give the same bits either way. Angles are wrapped here too:
+:func:`angle180` for heading differences in degrees, :func:`wrap_pi` in radians.
 """
 
 from __future__ import annotations
@@ -41,19 +46,19 @@ import math
 import numpy as np
 
 __all__ = [
-    "wrap_pi", "wrap_2pi", "wrap_360_deg", "angle180", "heading_error_deg", "guard_cos",
-    "rotation_body_to_world", "euler_rates", "heading_deg_from_psi", "psi_from_heading_deg",
-    "rudder_to_model", "rudder_to_bus", "elevator_to_model", "elevator_to_bus",
-    "state_to_nav", "nav_to_state", "initial_state", "NAV_KEYS", "STATE_NAMES",
+    "wrap_pi", "wrap_2pi", "wrap_360_deg", "angle180", "guard_cos", "rotation_body_to_world",
+    "euler_rates",
+    "heading_deg_from_psi", "psi_from_heading_deg", "depth_to_model", "depth_to_bus",
+    "roll_to_model", "roll_to_bus", "pitch_to_model", "pitch_to_bus",
+    "rate_to_model", "rate_to_bus", "velocity_to_model", "velocity_to_bus",
+    "deflection_to_model", "deflection_to_bus", "state_to_nav", "initial_state",
 ]
 
-#: Names of the 12 model states, in order.
-STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
-#: Keys of :func:`state_to_nav`.
-NAV_KEYS = ("NAV_X", "NAV_Y", "NAV_DEPTH", "NAV_Z", "NAV_HEADING", "NAV_PITCH", "NAV_ROLL",
-            "NAV_SPEED", "NAV_YAW_RATE", "NAV_PITCH_RATE", "NAV_ROLL_RATE",
-            "NAV_U", "NAV_V", "NAV_W")
 _TWO_PI = 2.0 * math.pi
+#: Degrees → radians and back as factors: ``x * _RAD`` is ``math.radians(x)`` and
+#: ``np.radians(x)`` to the last bit, for floats and arrays alike.
+_RAD = math.pi / 180.0
+_DEG = 180.0 / math.pi
 
 
 def wrap_pi(a):
@@ -86,11 +91,6 @@ def wrap_360_deg(deg):
 def angle180(deg):
     """Wrap angle(s) in degrees into [−180, 180) (MOOS ``angle180``, for heading errors)."""
     return wrap_360_deg(deg + 180.0) - 180.0
-
-
-def heading_error_deg(nav_deg: float, desired_deg: float) -> float:
-    """Heading error in degrees the way pMarinePID forms it: angle180(nav − desired)."""
-    return angle180(nav_deg - desired_deg)
 
 
 def guard_cos(c, c_min: float):
@@ -129,34 +129,75 @@ def euler_rates(phi: float, theta: float, p: float, q: float, r: float,
     return p + a * math.sin(theta) / ct, q * cf - r * sf, a / ct
 
 
-def heading_deg_from_psi(psi: float) -> float:
+def heading_deg_from_psi(psi):
     """Compass heading (deg, [0, 360), clockwise from north) of model yaw ψ (rad, ccw from east)."""
-    return wrap_360_deg(90.0 - math.degrees(psi))
+    return wrap_360_deg(90.0 - psi * _DEG)
 
 
-def psi_from_heading_deg(heading_deg: float) -> float:
+def psi_from_heading_deg(heading_deg):
     """Model yaw ψ (rad, in [−π, π)) of a compass heading in degrees."""
-    return wrap_pi(math.radians(90.0 - heading_deg))
+    return wrap_pi((90.0 - heading_deg) * _RAD)
 
 
-def rudder_to_model(deg: float) -> float:
-    """Bus rudder (deg) → model δr (rad); same sign (positive: compass heading increases)."""
-    return math.radians(deg)
+def depth_to_model(depth):
+    """Bus NAV_DEPTH (m, positive down) → model z (m, up): ``−x``."""
+    return -depth
 
 
-def rudder_to_bus(rad: float) -> float:
-    """Model δr (rad) → bus rudder (deg)."""
-    return math.degrees(rad)
+def depth_to_bus(z):
+    """Model z (m, up) → bus NAV_DEPTH (m, positive down): ``−x``."""
+    return -z
 
 
-def elevator_to_model(deg: float) -> float:
-    """Bus elevator (deg) → model δe (rad); same sign (positive: nose up, vehicle rises)."""
-    return math.radians(deg)
+def roll_to_model(deg):
+    """Bus NAV_ROLL (deg, starboard down) → model φ (rad, starboard down), same sign."""
+    return deg * _RAD
 
 
-def elevator_to_bus(rad: float) -> float:
-    """Model δe (rad) → bus elevator (deg)."""
-    return math.degrees(rad)
+def roll_to_bus(rad):
+    """Model φ (rad) → bus NAV_ROLL (deg), same sign."""
+    return rad * _DEG
+
+
+def pitch_to_model(deg):
+    """Bus NAV_PITCH / DESIRED_PITCH (deg, nose up) → model θ (rad, nose down): ``−rad(x)``."""
+    return -deg * _RAD
+
+
+def pitch_to_bus(rad):
+    """Model θ (rad, nose down) → bus pitch (deg, nose up): ``−deg(x)``."""
+    return -rad * _DEG
+
+
+def rate_to_model(deg_s):
+    """Bus NAV_YAW_RATE / NAV_PITCH_RATE (deg/s) → model r / q (rad/s): ``−rad(x)``."""
+    return -deg_s * _RAD
+
+
+def rate_to_bus(rad_s):
+    """Model r / q (rad/s) → bus NAV_YAW_RATE / NAV_PITCH_RATE (deg/s): ``−deg(x)``."""
+    return -rad_s * _DEG
+
+
+def velocity_to_model(mps):
+    """Bus NAV_V / NAV_W (m/s, starboard / down) → model v / w (port / up): ``−x``."""
+    return -mps
+
+
+def velocity_to_bus(mps):
+    """Model v / w (m/s, port / up) → bus NAV_V / NAV_W (starboard / down): ``−x``."""
+    return -mps
+
+
+def deflection_to_model(deg):
+    """Bus rudder / elevator (deg) → model δr / δe (rad), same sign (positive rudder: compass
+    heading increases; positive elevator: nose up, the vehicle rises)."""
+    return deg * _RAD
+
+
+def deflection_to_bus(rad):
+    """Model δr / δe (rad) → bus rudder / elevator (deg), same sign."""
+    return rad * _DEG
 
 
 def state_to_nav(state) -> dict[str, float]:
@@ -165,34 +206,19 @@ def state_to_nav(state) -> dict[str, float]:
     return {
         "NAV_X": x,
         "NAV_Y": y,
-        "NAV_DEPTH": -z,
+        "NAV_DEPTH": depth_to_bus(z),
         "NAV_Z": z,
         "NAV_HEADING": heading_deg_from_psi(psi),
-        "NAV_PITCH": -math.degrees(theta),
-        "NAV_ROLL": math.degrees(wrap_pi(phi)),
+        "NAV_PITCH": pitch_to_bus(theta),
+        "NAV_ROLL": roll_to_bus(wrap_pi(phi)),
         "NAV_SPEED": math.sqrt(u * u + v * v + w * w),
-        "NAV_YAW_RATE": -math.degrees(r),
-        "NAV_PITCH_RATE": -math.degrees(q),
-        "NAV_ROLL_RATE": math.degrees(p),
+        "NAV_YAW_RATE": rate_to_bus(r),
+        "NAV_PITCH_RATE": rate_to_bus(q),
+        "NAV_ROLL_RATE": roll_to_bus(p),
         "NAV_U": u,
-        "NAV_V": -v,
-        "NAV_W": -w,
+        "NAV_V": velocity_to_bus(v),
+        "NAV_W": velocity_to_bus(w),
     }
-
-
-def nav_to_state(nav: dict[str, float]) -> np.ndarray:
-    """Model state, shape (12,), from NAV_* values (inverse of :func:`state_to_nav`).
-
-    ψ comes back wrapped into [−π, π) and φ into [−π, π); NAV_SPEED and NAV_Z are not read.
-    """
-    return np.array([
-        nav["NAV_X"], nav["NAV_Y"], -nav["NAV_DEPTH"],
-        math.radians(nav["NAV_ROLL"]), -math.radians(nav["NAV_PITCH"]),
-        psi_from_heading_deg(nav["NAV_HEADING"]),
-        nav["NAV_U"], -nav["NAV_V"], -nav["NAV_W"],
-        math.radians(nav["NAV_ROLL_RATE"]), -math.radians(nav["NAV_PITCH_RATE"]),
-        -math.radians(nav["NAV_YAW_RATE"]),
-    ], dtype=float)
 
 
 def initial_state(depth: float = 0.0, heading_deg: float = 0.0, speed: float = 0.0,
@@ -217,8 +243,8 @@ def initial_state(depth: float = 0.0, heading_deg: float = 0.0, speed: float = 0
     ndarray, shape (12,)
     """
     s = np.zeros(12)
-    s[0], s[1], s[2] = x, y, -depth
-    s[4] = -math.radians(pitch_deg)
+    s[0], s[1], s[2] = x, y, depth_to_model(depth)
+    s[4] = pitch_to_model(pitch_deg)
     s[5] = psi_from_heading_deg(heading_deg)
     s[6] = speed
     return s

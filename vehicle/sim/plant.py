@@ -130,8 +130,8 @@ class _Plant:
     def nav(self, rng: np.random.Generator | None = None) -> dict[str, float]:
         """Bus values: NAV_* (noisy if ``rng``), ACTUAL_RUDDER/ELEVATOR (deg), ACTUAL_THRUST (%)."""
         out = add_noise(frames.state_to_nav(self.state), self.noise, rng)
-        out["ACTUAL_RUDDER"] = frames.rudder_to_bus(self.tailcone.rudder)
-        out["ACTUAL_ELEVATOR"] = frames.elevator_to_bus(self.tailcone.elevator)
+        out["ACTUAL_RUDDER"] = frames.deflection_to_bus(self.tailcone.rudder)
+        out["ACTUAL_ELEVATOR"] = frames.deflection_to_bus(self.tailcone.elevator)
         out["ACTUAL_THRUST"] = 100.0 * self.thrust
         return out
 

@@ -30,6 +30,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vehicle.model.frames import (
+    deflection_to_model,
+    pitch_to_model,
+    rate_to_model,
+    velocity_to_model,
+)
 from vehicle.sim.actuator import Tailcone
 from vehicle.sysid.signals import (
     ACTUAL_VAR,
@@ -37,13 +43,9 @@ from vehicle.sysid.signals import (
     RATE_VAR,
     VELOCITY_VAR,
     Signal,
-    deflection_to_model,
     hold_previous,
     interp,
-    pitch_to_model,
-    rate_to_model,
     sample_period,
-    velocity_to_model,
 )
 from vehicle.sysid.windows import Window
 

@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
+from vehicle.model.frames import rate_to_bus, velocity_to_bus
 from vehicle.sysid import model as pm
 from vehicle.sysid.data import Stacked
-from vehicle.sysid.signals import rate_to_bus, velocity_to_bus
 
 __all__ = ["OFFSET", "DELAY", "INPUT_PARAMS", "DEFAULT_FREE", "Problem", "METHODS", "X0_SCALE",
            "X0_SCALES", "DELAY_UNIT", "DELAY_LIMIT", "is_nuisance", "is_input"]

@@ -1,23 +1,10 @@
-"""Plain-array signals of a log and the bus → model mapping used by the identification.
+"""Plain-array signals of a log, the bus variables of each plane, holding and interpolation.
 
 A log reaches :mod:`vehicle.sysid` as a ``dict`` of variable name → :class:`Signal` (times in
 s, values, and optionally the posting app of each sample); nothing here knows about the bus.
 
-Sign mapping (the array versions of :mod:`vehicle.model.frames`, whose table is the reference):
-
-============== ============================== ===========================
-bus variable   bus meaning                    model quantity
-============== ============================== ===========================
-NAV_YAW_RATE   deg/s, positive: heading grows r = −rad(NAV_YAW_RATE)
-NAV_PITCH_RATE deg/s, positive: nose pitches up q = −rad(NAV_PITCH_RATE)
-NAV_PITCH      deg, nose up                   θ = −rad(NAV_PITCH)
-NAV_V, NAV_W   m/s, starboard / down          v = −NAV_V, w = −NAV_W
-*_RUDDER       deg                            δr = +rad(…)
-*_ELEVATOR     deg                            δe = +rad(…)
-============== ============================== ===========================
-
-(:mod:`vehicle.model.frames` has these as scalar functions and as whole-state conversions; the
-vectorised forms live here and are tested against :func:`vehicle.model.frames.nav_to_state`.)
+The bus → model signs of these signals (rates, velocities, pitch, deflections) are those of
+:mod:`vehicle.model.frames`, whose functions take these arrays as they are.
 """
 
 from __future__ import annotations
@@ -28,9 +15,7 @@ import numpy as np
 
 __all__ = [
     "Signal", "RATE_VAR", "VELOCITY_VAR", "ANGLE_VAR", "DESIRED_VAR", "ACTUAL_VAR",
-    "CONTROL_FLAG", "rate_to_model", "rate_to_bus", "velocity_to_model", "velocity_to_bus",
-    "pitch_to_model", "deflection_to_model", "deflection_to_bus", "sample_period",
-    "hold_previous", "interp", "HOLD_TOL_S",
+    "CONTROL_FLAG", "sample_period", "hold_previous", "interp", "HOLD_TOL_S",
 ]
 
 #: Bus variables of each plane.
@@ -69,41 +54,6 @@ class Signal:
 
     def __len__(self) -> int:
         return len(self.times)
-
-
-def rate_to_model(deg_s):
-    """Bus yaw or pitch rate (deg/s) → model r or q (rad/s): ``−rad(x)``."""
-    return -np.radians(deg_s)
-
-
-def rate_to_bus(rad_s):
-    """Model r or q (rad/s) → bus NAV_YAW_RATE / NAV_PITCH_RATE (deg/s): ``−deg(x)``."""
-    return -np.degrees(rad_s)
-
-
-def velocity_to_model(mps):
-    """Bus NAV_V / NAV_W (m/s, starboard / down) → model v / w (port / up): ``−x``."""
-    return -np.asarray(mps, dtype=float)
-
-
-def velocity_to_bus(mps):
-    """Model v / w (m/s) → bus NAV_V / NAV_W: ``−x``."""
-    return -np.asarray(mps, dtype=float)
-
-
-def pitch_to_model(deg):
-    """Bus NAV_PITCH (deg, nose up) → model θ (rad, nose down): ``−rad(x)``."""
-    return -np.radians(deg)
-
-
-def deflection_to_model(deg):
-    """Bus rudder / elevator (deg) → model δr / δe (rad), same sign."""
-    return np.radians(deg)
-
-
-def deflection_to_bus(rad):
-    """Model δr / δe (rad) → bus degrees, same sign."""
-    return np.degrees(rad)
 
 
 def sample_period(times: np.ndarray) -> float:

@@ -30,11 +30,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from vehicle.control import DepthPI, HeadingPID, PitchPD
+from vehicle.linear.lti import zoh
 from vehicle.linear.plane import depth_state_space, yaw_state_space
-from vehicle.model.frames import wrap_360_deg
+from vehicle.model import frames as F
 from vehicle.sim.actuator import Tailcone
 from vehicle.sysid.signals import Signal
 
@@ -67,14 +67,6 @@ class Disturbance:
 #: The rudder_steps mission of §9 and the elevator steps (3°, 5°; 10°, 15°).
 RUDDER_STEPS = tuple(Step("yaw", d) for d in (-10.0, 10.0, -15.0, 15.0))
 ELEVATOR_STEPS = tuple(Step("pitch", d) for d in (3.0, 5.0, 10.0, 15.0))
-
-
-def _zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    n = A.shape[0]
-    aug = np.zeros((n + 1, n + 1))
-    aug[:n, :n], aug[:n, n] = A * dt, B * dt
-    E = expm(aug)
-    return E[:n, :n], E[:n, n]
 
 
 def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0,
@@ -122,13 +114,14 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
     mass = vehicle.linear_mass
     U = truth.U
     ys, ps = yaw_state_space(truth, mass), depth_state_space(truth, mass)
-    Py, Gy = _zoh(ys.A, ys.B, dt)
-    Pp, Gp = _zoh(ps.A, ps.B, dt)
+    Py, Gy = zoh(ys.A, ys.B, dt)
+    Pp, Gp = zoh(ps.A, ps.B, dt)
+    Gy, Gp = Gy[:, 0], Gp[:, 0]
     g = vehicle.gain_sets[gains]
     hpid, ppd, dpi = HeadingPID(g.heading), PitchPD(g.pitch), DepthPI(g.depth)
     act = Tailcone(vehicle.actuator, dt, rudder_zero_offset_deg=rudder_offset_deg,
                    position_check=False)
-    psi_d = math.radians(90.0 - heading_deg)
+    psi_d = F.psi_from_heading_deg(heading_deg)
     xy = np.array([0.0, 0.0, psi_d])
     xp = np.array([0.0, 0.0, 0.0, depth_m])
 
@@ -153,16 +146,16 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
         w, q, theta, depth = xp
         nz = rng.normal(size=9)
         meas = {
-            "NAV_YAW_RATE": -math.degrees(r) + rate_noise_dps * nz[0],
-            "NAV_PITCH_RATE": -math.degrees(q) + rate_noise_dps * nz[1],
+            "NAV_YAW_RATE": F.rate_to_bus(r) + rate_noise_dps * nz[0],
+            "NAV_PITCH_RATE": F.rate_to_bus(q) + rate_noise_dps * nz[1],
             "NAV_ROLL_RATE": rate_noise_dps * nz[2],
-            "NAV_HEADING": float(wrap_360_deg(90.0 - math.degrees(psi)
-                                              + angle_noise_deg * nz[3])),
-            "NAV_PITCH": -math.degrees(theta) + angle_noise_deg * nz[4],
+            "NAV_HEADING": float(F.wrap_360_deg(F.heading_deg_from_psi(psi)
+                                                + angle_noise_deg * nz[3])),
+            "NAV_PITCH": F.pitch_to_bus(theta) + angle_noise_deg * nz[4],
             "NAV_ROLL": angle_noise_deg * nz[5],
             "NAV_DEPTH": depth + 0.01 * nz[6],
-            "NAV_V": -v + velocity_noise_mps * nz[7],
-            "NAV_W": -w + velocity_noise_mps * nz[8],
+            "NAV_V": F.velocity_to_bus(v) + velocity_noise_mps * nz[7],
+            "NAV_W": F.velocity_to_bus(w) + velocity_noise_mps * nz[8],
             "NAV_U": U,
             "NAV_SPEED": math.sqrt(U * U + v * v + w * w),
         }
@@ -195,29 +188,29 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
                 post(flag, t, "true", HELM)
             post("DESIRED_THRUST", t, float(truth.thrust_pct), HELM)
         # ---- controllers on the measured values (model frame)
-        psi_m = math.radians(90.0 - meas["NAV_HEADING"])
-        r_m = -math.radians(meas["NAV_YAW_RATE"])
-        th_m = -math.radians(meas["NAV_PITCH"])
-        q_m = -math.radians(meas["NAV_PITCH_RATE"])
+        psi_m = F.psi_from_heading_deg(meas["NAV_HEADING"])
+        r_m = F.rate_to_model(meas["NAV_YAW_RATE"])
+        th_m = F.pitch_to_model(meas["NAV_PITCH"])
+        q_m = F.rate_to_model(meas["NAV_PITCH_RATE"])
         if active is not None and active.plane == "yaw":
-            rud, rud_src = math.radians(active.deflection_deg), HELM
+            rud, rud_src = F.deflection_to_model(active.deflection_deg), HELM
         else:
             rud, rud_src = hpid.update(psi_d, psi_m, r_m, sample_dt), CONTROLLER
         if active is not None and active.plane == "pitch":
-            elev, elev_src = math.radians(active.deflection_deg), HELM
+            elev, elev_src = F.deflection_to_model(active.deflection_deg), HELM
         else:
             th_d = dpi.update(depth_m, meas["NAV_DEPTH"], sample_dt)
             elev, elev_src = ppd.update(th_d, th_m, q_m), CONTROLLER
         for d in disturbances:
             if d.t0 <= t < d.t1:
                 if d.plane == "yaw":
-                    rud += math.radians(d.extra_deg)
+                    rud += F.deflection_to_model(d.extra_deg)
                 else:
-                    elev += math.radians(d.extra_deg)
-        post("DESIRED_RUDDER", t, math.degrees(rud), rud_src)
-        post("DESIRED_ELEVATOR", t, math.degrees(elev), elev_src)
-        post("ACTUAL_RUDDER", t, math.degrees(act.rudder - act.rudder_offset), "iActuator")
-        post("ACTUAL_ELEVATOR", t, math.degrees(act.elevator), "iActuator")
+                    elev += F.deflection_to_model(d.extra_deg)
+        post("DESIRED_RUDDER", t, F.deflection_to_bus(rud), rud_src)
+        post("DESIRED_ELEVATOR", t, F.deflection_to_bus(elev), elev_src)
+        post("ACTUAL_RUDDER", t, F.deflection_to_bus(act.rudder - act.rudder_offset), "iActuator")
+        post("ACTUAL_ELEVATOR", t, F.deflection_to_bus(act.elevator), "iActuator")
         # ---- plant
         for _ in range(sub):
             r_prev, e_prev = act.rudder, act.elevator
