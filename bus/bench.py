@@ -19,7 +19,6 @@ import argparse
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -28,15 +27,11 @@ import uuid
 
 from bus.children import terminate
 from bus.community import Community
+from bus.netconf import free_port
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _percentile(xs: list[float], q: float) -> float:
+def percentile(xs: list[float], q: float) -> float:
+    """The nearest-rank ``q``-th percentile (0–100) of ``xs``, a sample of it; NaN when empty."""
     s = sorted(xs)
     if not s:
         return float("nan")
@@ -99,10 +94,10 @@ def run_bench(round_trips: int = 5000, burst: int = 100_000, throughput_msgs: in
     for _ in range(max(0, placements - 1)):
         more = measure(round_trips, 1000, 1000, progress)["_samples"]
         pooled += more
-        runs.append(round(_percentile(more, 50), 1))
-    res.update({"p50_us": round(_percentile(pooled, 50), 1),
-                "p90_us": round(_percentile(pooled, 90), 1),
-                "p99_us": round(_percentile(pooled, 99), 1),
+        runs.append(round(percentile(more, 50), 1))
+    res.update({"p50_us": round(percentile(pooled, 50), 1),
+                "p90_us": round(percentile(pooled, 90), 1),
+                "p99_us": round(percentile(pooled, 99), 1),
                 "max_us": round(max(pooled), 1), "latency_samples": len(pooled),
                 "p50_us_runs": runs})
     if hasattr(os, "sched_setaffinity"):
@@ -134,7 +129,7 @@ def measure(round_trips: int = 5000, burst: int = 100_000, throughput_msgs: int 
     progress:
         Print progress to stderr.
     """
-    community, port = "bench" + uuid.uuid4().hex[:8], _free_port()
+    community, port = "bench" + uuid.uuid4().hex[:8], free_port()
 
     def say(text: str) -> None:
         if progress:
@@ -204,9 +199,9 @@ def measure(round_trips: int = 5000, burst: int = 100_000, throughput_msgs: int 
     fl = r["first_last_ns"]["THRU"]
     thru_s = max((fl[1] - fl[0]) / 1e9, 1e-9)
     return {
-        "p50_us": round(_percentile(one_way, 50), 1),
-        "p90_us": round(_percentile(one_way, 90), 1),
-        "p99_us": round(_percentile(one_way, 99), 1),
+        "p50_us": round(percentile(one_way, 50), 1),
+        "p90_us": round(percentile(one_way, 90), 1),
+        "p99_us": round(percentile(one_way, 99), 1),
         "max_us": round(max(one_way), 1),
         "latency_samples": len(one_way),
         "round_trips_lost": lost_rt,

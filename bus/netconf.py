@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 from dataclasses import dataclass, field
 
 #: Default community rendezvous port base (MOOS's 9000 style; Zenoh's own default is 7447).
@@ -229,6 +230,13 @@ def make_zenoh_config(net: NetConfig):
         except Exception as exc:  # zenoh raises ZError
             raise ValueError(f"zenoh config {key} = {value!r}: {exc}") from exc
     return cfg
+
+
+def free_port() -> int:
+    """A TCP port that is free on 127.0.0.1 right now (for a community, a viewer, a test)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
 
 
 def rendezvous_endpoint(port: int) -> str:

@@ -18,16 +18,11 @@ from pathlib import Path
 import pytest
 
 from bus.children import terminate
+from bus.netconf import free_port
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"
 BUILD = SHARED / "tools" / "build-moosdb"
 MAIL = re.compile(r"^MAIL (\S+) (\S+) (\S+) ([DSB]) (.*)$")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="session")
@@ -47,7 +42,7 @@ class MoosDB:
 
     def __init__(self, bin_dir: Path, tmp: Path, warp: float = 1.0) -> None:
         self.bin, self.tmp, self.warp = bin_dir, tmp, warp
-        self.port = _free_port()
+        self.port = free_port()
         self.community = "m" + uuid.uuid4().hex[:8]
         self.proc: subprocess.Popen | None = None
         self.clients: list[subprocess.Popen] = []
@@ -59,7 +54,7 @@ class MoosDB:
         log = open(self.tmp / f"moosdb-{self.starts}.log", "w")  # noqa: SIM115
         argv = [str(self.bin / "MOOSDB"), f"--moos_port={self.port}",
                 f"--moos_community={self.community}", "--moos_suicide_disable",
-                f"--audit_port={_free_port()}", "--moos_no_colour"]
+                f"--audit_port={free_port()}", "--moos_no_colour"]
         if self.warp != 1.0:
             argv.append(f"--moos_time_warp={self.warp}")
         self.proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, cwd=self.tmp)

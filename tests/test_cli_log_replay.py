@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import select
 import signal
-import socket
 import subprocess
 import sys
 import urllib.parse
@@ -115,12 +114,6 @@ def _listeners(port: int) -> set[str]:
                 if state == "0A" and int(p, 16) == port:
                     found.add(addr)
     return found
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.mark.process

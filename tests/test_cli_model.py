@@ -10,7 +10,6 @@ import pytest
 
 from apps import cli
 from apps.commands import model as model_cmd
-from apps.commands import vehicles
 
 
 def _json(capsys, argv):
@@ -108,12 +107,16 @@ def test_extra_subcommand_registered_when_present(tmp_path, monkeypatch, capsys)
     assert "invalid choice: 'missing'" in capsys.readouterr().err
 
 
-def test_fmt_poly():
-    from vehicle.linear.tf import format_poly
+def test_fmt_poly_and_roots():
+    from vehicle.linear.tf import format_poly, format_roots
 
     assert format_poly([1.0, 1.471, 0.2891, 0.0]) == "s³ + 1.471 s² + 0.2891 s"
     assert format_poly([-0.6944, -0.4325]) == "-0.6944 s - 0.4325"
-    assert vehicles.fmt_roots([-1 + 2j, -1 - 2j, -3 + 0j]) == "-1 ± 2i, -3"
+    assert format_roots([-1 + 2j, -1 - 2j, -3 + 0j]) == "-1 ± 2i, -3"
+    assert format_roots([]) == "none"
+    assert format_roots([-0.5 - 0.25j, -0.5 + 0.25j, -2.0 + 0j],
+                        [(0.01, 0.02), (0.01, 0.02), (None, None)]
+                        ) == "-0.5 ± 0.25i (±0.01, ±0.02i), -2"
 
 
 def test_linearize_numeric_agrees_with_buildup_minus_crossflow(capsys):

@@ -38,8 +38,9 @@ VEHICLE_ORDER = {
     "sim": {"model", "linear"},
     "hull": {"model", "linear"},
     "control": {"model"},
-    "sysid": {"model", "linear", "sim", "control"},
+    "sysid": {"model", "linear", "sim", "control", "plotting"},
     "design": {"model", "linear", "sim", "control", "sysid"},
+    "plotting": set(),
 }
 
 
@@ -203,7 +204,7 @@ def test_every_package_says_what_lives_there():
 
 def test_every_vehicle_subpackage_is_in_the_order():
     subs = {p.name for p in (ROOT / "vehicle").iterdir()
-            if (p / "__init__.py").exists()} | {"control"}
+            if (p / "__init__.py").exists()} | {"control", "plotting"}
     assert subs == set(VEHICLE_ORDER)
 
 

@@ -12,6 +12,7 @@ Subpackages, in the order they may import each other (a package imports only tho
 - :mod:`vehicle.hull`: hull geometry and the chapter-4 formulas behind ``auv model derive``.
 - :mod:`vehicle.control`: the control laws (§8) the apps run and the design tools analyse.
 - :mod:`vehicle.sysid`: identification of the plane models from recorded step missions.
+- :mod:`vehicle.plotting`: the matplotlib guard every figure writer uses (files only, optional).
 - :mod:`vehicle.design`: closed-loop analysis, the gain tuner, the sampled-loop model and the
   numerical steps of forward design.
 """

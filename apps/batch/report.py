@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from vehicle.plotting import pyplot
+
 __all__ = ["metrics", "summary", "format_summary", "plot"]
 
 _FIGURE = re.compile(r"^leg\d+_(depth|heading|pitch)_(rms|band)_(m|deg)$|"
@@ -102,12 +104,8 @@ def plot(rows: list[dict], factor_keys: list[str], drawn: list[str], path: Path,
          title: str, most: int = 16) -> Path | None:
     """Histograms of up to ``most`` metrics (one colour per group) in one PNG; None without
     matplotlib."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
+    plt = pyplot()
+    if plt is None:
         return None
     flown = [r for r in rows if r.get("status") in ("ok", "failed")]
     names = [n for n in metrics(flown, drawn)

@@ -34,13 +34,13 @@ from pathlib import Path
 
 from apps.commands.viewer import (
     HOST,
-    free_port,
     page_url,
     rerun_cmd,
     stop_process,
     wait_listening,
 )
 from apps.errors import UsageError
+from bus.netconf import free_port
 
 NAME = "replay"
 

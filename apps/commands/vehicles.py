@@ -35,18 +35,3 @@ def pick(table: dict, key: str, what: str, veh) -> object:
     return table[key]
 
 
-def fmt_root(z: complex) -> str:
-    """A root as ``-0.1632 ± 0.1693i`` style text (one member of a pair)."""
-    if abs(z.imag) < 1e-12:
-        return f"{z.real:.4g}"
-    return f"{z.real:.4g} {'+' if z.imag > 0 else '-'} {abs(z.imag):.4g}i"
-
-
-def fmt_roots(roots) -> str:
-    """Roots, conjugate pairs shown once as ``a ± bi``."""
-    out = []
-    for z in roots:
-        if z.imag < -1e-12:
-            continue
-        out.append(fmt_root(z).replace(" + ", " ± ") if z.imag > 1e-12 else fmt_root(z))
-    return ", ".join(out) if out else "none"

@@ -23,7 +23,8 @@ import tempfile
 import threading
 from pathlib import Path
 
-from apps.commands.viewer import free_port, start_web
+from apps.commands.viewer import start_web
+from bus.netconf import free_port
 
 VARIANTS = ("none", "live", "never_there", "killed")
 

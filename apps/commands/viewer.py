@@ -17,7 +17,6 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -27,17 +26,11 @@ from dataclasses import dataclass
 from apps.errors import UsageError
 from apps.logger.viewer import answers, viewer_address
 from bus.children import terminate
+from bus.netconf import free_port
 
 HOST = "127.0.0.1"
 #: What the web viewer's gRPC proxy may hold for late browsers before it drops the oldest data.
 SERVER_MEMORY_LIMIT = "25%"
-
-
-def free_port() -> int:
-    """A TCP port that is free on 127.0.0.1 right now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind((HOST, 0))
-        return int(s.getsockname()[1])
 
 
 def wait_listening(port: int, proc: subprocess.Popen, timeout: float) -> bool:

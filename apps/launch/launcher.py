@@ -17,7 +17,6 @@ import json
 import os
 import secrets
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -30,19 +29,13 @@ from apps.launch.mission import Mission
 from bus.clock_master import LockstepMaster
 from bus.community import Community
 from bus.config import plain
-from bus.netconf import STEERING_WRITERS, NetConfig, security_from_file
+from bus.netconf import STEERING_WRITERS, NetConfig, free_port, security_from_file
 
 #: Wall seconds between the launch and community time 0 in real-time runs.
 STARTUP_ALLOWANCE_S = 4.0
 #: Mission seconds the run goes on after an app failed for good (the helm's all-stop and the
 #: others' reactions get into the logs), before every app is stopped.
 GRACE_S = 3.0
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @dataclass
@@ -110,7 +103,7 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
     run_dir = Path(out) if out else Path("runs") / f"{mission.name}-{stamp}"
     run_dir.mkdir(parents=True, exist_ok=True)
     community = f"{mission.name.replace('_', '-')}-{uuid.uuid4().hex[:8]}"
-    port = port or _free_port()
+    port = port or free_port()
     res = RunResult(run_dir, community)
     clock = mission.clock
     # Real time: community time 0 is a few seconds ahead, so that every app is up (imports,

@@ -30,7 +30,6 @@ import json
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -39,16 +38,12 @@ import time
 import uuid
 from pathlib import Path
 
+from bus.bench import percentile
 from bus.children import terminate
+from bus.netconf import free_port
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD_SCRIPT = ROOT / ".." / "shared" / "tools" / "build-moosdb"
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def find_moosdb(moos_bin: str | None = None, progress=print) -> Path:
@@ -69,13 +64,6 @@ def find_moosdb(moos_bin: str | None = None, progress=print) -> Path:
         raise RuntimeError(f"build-moosdb failed: {r.stderr.strip()[-500:]}")
     raise RuntimeError("no MOOSDB: give --moos-bin DIR, put MOOSDB on the PATH, or keep "
                        "../shared/tools/build-moosdb beside this clone")
-
-
-def _percentile(xs: list[float], q: float) -> float:
-    s = sorted(xs)
-    if not s:
-        return float("nan")
-    return s[min(len(s) - 1, max(0, round(q / 100.0 * (len(s) - 1))))]
 
 
 # -- the receivers (each its own process) ---------------------------------------------------
@@ -122,7 +110,7 @@ def _receive(kind: str, args: argparse.Namespace) -> int:
 
 # -- the bench ------------------------------------------------------------------------------
 def _summary(xs: list[float], sent: int) -> dict:
-    return {"p50_us": round(_percentile(xs, 50), 1), "p99_us": round(_percentile(xs, 99), 1),
+    return {"p50_us": round(percentile(xs, 50), 1), "p99_us": round(percentile(xs, 99), 1),
             "received": len(xs), "lost": sent - len(xs)}
 
 
@@ -136,7 +124,7 @@ def run_bench(rate_hz: float = 1000.0, count: int = 5000, burst: int = 10_000,
     from bus.moos.client import MoosClient
 
     moosdb = find_moosdb(moos_bin, say)
-    db_port, z_port = _free_port(), _free_port()
+    db_port, z_port = free_port(), free_port()
     community = "benchmoos" + uuid.uuid4().hex[:8]
     tmp = Path(tempfile.mkdtemp(prefix="auv-bench-moos-"))
     procs: list[subprocess.Popen] = []
@@ -151,7 +139,7 @@ def run_bench(rate_hz: float = 1000.0, count: int = 5000, burst: int = 10_000,
 
     try:
         start([str(moosdb), f"--moos_port={db_port}", f"--moos_community={community}",
-               "--moos_suicide_disable", f"--audit_port={_free_port()}", "--moos_no_colour"],
+               "--moos_suicide_disable", f"--audit_port={free_port()}", "--moos_no_colour"],
               "moosdb.log", stdout=subprocess.DEVNULL)
         cfg = {"server": f"127.0.0.1:{db_port}", "from_moos": ["BENCH_*"], "to_moos": [],
                "appcast_interval": 0.0}

@@ -176,11 +176,6 @@ class TransferFunction:
         }
 
 
-def tf_poly(num, den) -> TransferFunction:
-    """Shorthand for :meth:`TransferFunction.make`."""
-    return TransferFunction.make(num, den)
-
-
 def roots_as_pairs(roots: np.ndarray) -> list[list[float]]:
     """Complex roots as ``[[re, im], ...]`` lists (JSON friendly)."""
     return [[float(np.real(r)), float(np.imag(r))] for r in np.atleast_1d(roots)]
@@ -227,3 +222,30 @@ def format_poly(c, var: str = "s") -> str:
         return "0"
     first = ("-" if terms[0][0] == "-" else "") + terms[0][1]
     return " ".join([first] + [f"{s} {b}" for s, b in terms[1:]])
+
+
+def format_root(z: complex) -> str:
+    """A root as text, ``-0.803`` or, for a complex pair, ``-0.1632 ± 0.1693i`` (4 significant
+    figures; imaginary parts under 1e-12 count as zero)."""
+    if abs(z.imag) < 1e-12:
+        return f"{z.real:.4g}"
+    return f"{z.real:.4g} ± {abs(z.imag):.4g}i"
+
+
+def format_roots(roots, stderr=None) -> str:
+    """Roots as text, each conjugate pair once (``-1 ± 2i, -3``; ``none`` for no roots).
+
+    ``stderr``, optional, holds per root ``(se of the real part, se of the imaginary part)``
+    (either None when unknown), shown as ``(±0.01, ±0.02i)``.
+    """
+    out = []
+    for i, z in enumerate(roots):
+        if z.imag < -1e-12:
+            continue
+        txt = format_root(z)
+        if stderr is not None:
+            sr, si = stderr[i]
+            if sr is not None:
+                txt += f" (±{sr:.2g}" + (f", ±{si:.2g}i)" if abs(z.imag) > 1e-12 else ")")
+        out.append(txt)
+    return ", ".join(out) if out else "none"

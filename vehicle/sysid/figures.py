@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vehicle.plotting import pyplot
 from vehicle.sysid.report import window_curves
 
 __all__ = ["write_png", "write_rrd"]
@@ -31,10 +32,9 @@ def write_png(ident, outdir: str | Path, progress: bool = True) -> list[Path]:
     residual (recorded − fitted) below it against the rate noise, and the duct angle the
     fitted model was driven with (zero offset included).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
+    if plt is None:
+        raise ImportError("matplotlib is not installed")
 
     plane = ident.options.plane
     out = Path(outdir)

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from vehicle.linear.tf import format_poly
+from vehicle.linear.tf import format_poly, format_roots
 from vehicle.sysid import model as pm
 from vehicle.sysid.fit import DELAY, OFFSET, Problem, is_input, is_nuisance
 from vehicle.sysid.signals import ACTUAL_VAR
@@ -173,20 +173,6 @@ def _fmt(v: float | None, digits: int = 4) -> str:
     return f"{v:.{digits}g}"
 
 
-def _roots(roots, se=None) -> str:
-    out = []
-    for i, z in enumerate(roots):
-        if z.imag < -1e-12:
-            continue
-        txt = f"{z.real:.4g}" if abs(z.imag) < 1e-12 else f"{z.real:.4g} ± {abs(z.imag):.4g}i"
-        if se is not None:
-            sr, si = se[i]
-            if sr is not None:
-                txt += f" (±{sr:.2g}" + (f", ±{si:.2g}i)" if abs(z.imag) > 1e-12 else ")")
-        out.append(txt)
-    return ", ".join(out) if out else "none"
-
-
 def to_text(ident) -> str:
     """The terminal report."""
     o = ident.options
@@ -298,8 +284,8 @@ def to_text(ident) -> str:
     for label, s, se in (("initial", ident.summary_initial, None),
                          ("fitted", ident.summary_fitted, se_pairs)):
         lines.append(f"{label}: {sym} = ({format_poly(s.tf.num)}) / ({format_poly(s.tf.den)})")
-        lines.append(f"  poles {_roots(s.tf.poles(), se[:n_p] if se else None)}; "
-                     f"zeros {_roots(s.tf.zeros(), se[n_p:] if se else None)}")
+        lines.append(f"  poles {format_roots(s.tf.poles(), se[:n_p] if se else None)}; "
+                     f"zeros {format_roots(s.tf.zeros(), se[n_p:] if se else None)}")
         extra = f"  {ss_name} {s.steady_state:.4g} {ss_units}"
         if s.stability_factor is not None:
             verdict = "stable" if s.stability_factor > 0 else "UNSTABLE"

@@ -26,7 +26,8 @@ import textwrap
 from apps.commands.design.plots import root_locus_pngs
 from apps.commands.design.robust import run_robustness
 from apps.commands.design.tune import run_tune
-from apps.commands.vehicles import DEFAULT_VEHICLE, fmt_root, pick, resolve_vehicle
+from apps.commands.vehicles import DEFAULT_VEHICLE, pick, resolve_vehicle
+from vehicle.linear.tf import format_root
 
 NAME = "design"
 #: Speed sets the tuner checks its goals at, besides the nominal one.
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
 def _pole_text(p: complex, kind: str) -> str:
     from vehicle.design import modes
 
-    text = fmt_root(p).replace(" + ", " ± ") if p.imag > 1e-12 else fmt_root(p)
+    text = format_root(p)
     if modes.at_origin(p):
         text = "0"
     return text + {modes.CANCELLED: " (cancelled)", modes.REFERENCE_ZERO: " (cancelled in T)",
@@ -174,7 +175,7 @@ def _report(args, veh, lin, res, plots) -> None:
         for line in pole_lines(a):
             print(line)
         if a.dominant is not None:
-            print(f"  dominant pair {fmt_root(a.dominant).replace(' + ', ' ± ')}: "
+            print(f"  dominant pair {format_root(a.dominant)}: "
                   f"damping {a.damping:.3f}, natural frequency {a.natural_frequency:.4g} rad/s")
         else:
             print("  dominant pair: none (no oscillatory poles)")

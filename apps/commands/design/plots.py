@@ -5,20 +5,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from vehicle.plotting import pyplot
+
 
 def root_locus_pngs(res, outdir: str, title: str) -> list[Path]:
     """Write ``rootlocus_<loop>.png`` into ``outdir`` for each loop of ``res`` (a dict of
     :class:`vehicle.design.analysis.LoopAnalysis`); returns the paths."""
     from apps.errors import UsageError
 
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise UsageError("--plot needs matplotlib (pip install 'caribou-autopilot[plot]')"
-                         ) from None
+    plt = pyplot()
+    if plt is None:
+        raise UsageError("--plot needs matplotlib (pip install 'caribou-autopilot[plot]')")
     import numpy as np
 
     from vehicle.design.analysis import root_locus

@@ -20,6 +20,8 @@ from apps.commands.forward_design.censored import (
 )
 from apps.launch.summary import leg_spans
 from vehicle.design import performance as vm
+from vehicle.linear.tf import format_roots
+from vehicle.plotting import pyplot
 
 __all__ = ["CLOSED_LOOP", "legs", "mission_figures", "format_table", "markdown", "plot_compare",
            "HEADING_BAND_DEG", "DEPTH_BAND_M"]
@@ -229,14 +231,9 @@ def _gain_rows(gains: dict) -> list[str]:
 
 
 def roots_text(rs) -> str:
-    """Roots as text: `-0.803, -0.64−0.295i` (pairs `[re, im]` as complex numbers)."""
-    out = []
-    for r in rs:
-        if isinstance(r, list):
-            out.append(f"{r[0]:.3g}{'+' if r[1] >= 0 else '−'}{abs(r[1]):.3g}i")
-        else:
-            out.append(f"{r:.3g}")
-    return ", ".join(out)
+    """Roots of the JSON document (numbers, pairs ``[re, im]``) as text, ``-0.803, -0.64 ± 0.295i``
+    (:func:`vehicle.linear.tf.format_roots`)."""
+    return format_roots([complex(*r) if isinstance(r, list) else complex(r) for r in rs])
 
 
 def markdown(doc: dict) -> str:
@@ -341,12 +338,8 @@ def plot_compare(mission: str, logs: dict, out: Path) -> Path | None:
     ``logs`` maps a label (``"A1"``, ``"new"``) to a loaded log. Returns None without
     matplotlib.
     """
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
+    plt = pyplot()
+    if plt is None:
         return None
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for (label, log), color in zip(logs.items(), ("tab:blue", "tab:red"), strict=False):

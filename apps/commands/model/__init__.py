@@ -21,8 +21,8 @@ import importlib.util
 import json
 import textwrap
 
-from apps.commands.vehicles import fmt_roots, pick, resolve_vehicle, vehicle_arg
-from vehicle.linear.tf import format_poly
+from apps.commands.vehicles import pick, resolve_vehicle, vehicle_arg
+from vehicle.linear.tf import format_poly, format_roots
 
 NAME = "model"
 #: (subcommand, module, help) registered only when the module exists.
@@ -104,8 +104,8 @@ def _run_tf(args: argparse.Namespace) -> int:
     print(f"{veh.name}, set {args.set} (U = {lin.U:g} m/s, {lin.thrust_pct:g} % thrust), "
           f"{args.plane} plane")
     print(f"  {pretty} [{units}] = ({format_poly(tf.num)}) / ({format_poly(tf.den)})")
-    print(f"  poles [rad/s]: {fmt_roots(tf.poles())}")
-    print(f"  zeros [rad/s]: {fmt_roots(tf.zeros())}")
+    print(f"  poles [rad/s]: {format_roots(tf.poles())}")
+    print(f"  zeros [rad/s]: {format_roots(tf.zeros())}")
     label = {"yaw": "steady turn rate r/δr", "pitch": "steady pitch θ/δe",
              "depth": "steady depth rate ḋ/δe"}[args.plane]
     print(f"  {label}: {s.steady_state:.4g} {s.steady_state_units}")
