@@ -24,9 +24,15 @@ last line, and a planted garbage value.
 
 from __future__ import annotations
 
+import tempfile
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+
+from bus.logs.alog.write import AlogWriter
+from bus.logs.types import Log, Message
 
 GENERATIONS = ("moos2007", "moos2021", "ivp2025", "precise", "marked", "foreign")
 DOUBLES = ("NAV_X", "NAV_Y", "NAV_HEADING", "NAV_SPEED", "NAV_DEPTH", "DESIRED_RUDDER",
@@ -249,3 +255,41 @@ def make(seed: int, gen: str = "moos2021", *, n: int = 300, multiline: bool = Fa
 def prefix_cut(marked: bool) -> str:
     """A double value cut by a killed writer (no padding left)."""
     return ("D:" if marked else "") + "12.30000"
+
+
+# --- our own writer, for tests that need a log written by it ----------------------------------
+
+def write_alog(
+    path: str | Path,
+    messages: Log | Iterable[Message],
+    *,
+    logstart: float | None = None,
+    opened: str | None = None,
+    log_file: str | None = None,
+    **kwargs: object,
+) -> int:
+    """Write messages (or a whole :class:`Log`, in time order) to a new ``.alog``.
+
+    Header fields default to the log's own header when ``messages`` is a :class:`Log`.
+    Extra keyword arguments go to :class:`AlogWriter`. Returns the number of lines written.
+    """
+    if isinstance(messages, Log):
+        log = messages
+        if logstart is None and log.logstart is not None:
+            logstart = log.logstart
+        opened = log.header.get("opened") if opened is None else opened
+        log_file = log.header.get("file") if log_file is None else log_file
+        messages = log.messages()
+    with AlogWriter(path, logstart=logstart, opened=opened, log_file=log_file, **kwargs) as w:
+        for m in messages:
+            w.write_message(m)
+        return w.lines
+
+
+def alog_line(t: float, name: str, value, src: str, aux: str | None = None) -> str:
+    """The data line (with its newline) that :meth:`AlogWriter.write` writes for one message."""
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "one.alog"
+        with AlogWriter(p, logstart=0.0, opened="now") as w:
+            w.write(name, t, value, src, aux)
+        return p.read_text().splitlines(keepends=True)[-1]

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from alogs import write_alog
 
 from apps.cli import main
-from bus.logs.alog.write import write_alog
 from bus.logs.types import Message
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"

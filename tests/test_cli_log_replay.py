@@ -12,10 +12,10 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from alogs import write_alog
 
 from apps.cli import main
 from bus.logs import load_log
-from bus.logs.alog.write import write_alog
 from bus.logs.rrd.layout import has_footer
 from bus.logs.rrd.read import read_rrd
 from bus.logs.types import Message

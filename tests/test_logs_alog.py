@@ -7,11 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from alogs import alog_line, write_alog
 
 from bus.logs import load_log
-from bus.logs.alog.layout import format_header, format_line, is_double_text
+from bus.logs.alog.layout import format_header, is_double_text
 from bus.logs.alog.read import read_alog
-from bus.logs.alog.write import AlogWriter, write_alog
+from bus.logs.alog.write import AlogWriter
 from bus.logs.types import LogError, Message
 
 SHARED = Path(__file__).parents[1] / ".." / "shared"
@@ -72,14 +73,15 @@ def test_real_log_values_types_and_sources():
 
 
 @needs_real
-def test_real_lines_reformat_to_themselves():
-    """pLogger's layout: every line of the real file is what format_line writes for it."""
+def test_real_lines_reformat_to_themselves(tmp_path):
+    """pLogger's layout: every line of the real file is what our writer writes for it."""
     log = read_alog(REAL)
     text = REAL.read_text().split("\n")
     assert format_header(log.header["file"], log.logstart, log.header["opened"]) == (
         "\n".join(text[:5]) + "\n"
     )
-    ours = Counter(format_line(m.t, m.name, m.value, m.source) for m in log.messages())
+    write_alog(tmp_path / "again.alog", log.messages(), logstart=log.logstart)
+    ours = Counter(ln + "\n" for ln in _data_lines(tmp_path / "again.alog"))
     assert ours == Counter(ln + "\n" for ln in _data_lines(REAL))
 
 
@@ -87,11 +89,11 @@ def test_real_lines_reformat_to_themselves():
 def test_overflowing_fields_push_the_line_right_like_pLogger():
     line = next(ln for ln in _data_lines(REAL) if " NODE_REPORT_LOCAL_FIRST " in ln)
     value = line.split("pNodeReporter   ", 1)[1][:-1]
-    assert format_line(0.868, "NODE_REPORT_LOCAL_FIRST", value, "pNodeReporter") == line + "\n"
-    assert format_line(1.0, "X", 2.5, "a_source_longer_than_15", "aux") == (
+    assert alog_line(0.868, "NODE_REPORT_LOCAL_FIRST", value, "pNodeReporter") == line + "\n"
+    assert alog_line(1.0, "X", 2.5, "a_source_longer_than_15", "aux") == (
         "1.000           X                    a_source_longer_than_15:aux 2.50000      \n"
     )
-    assert format_line(12.3456, "NAV_HEADING", 181.2, "uSimMarine") == (
+    assert alog_line(12.3456, "NAV_HEADING", 181.2, "uSimMarine") == (
         f"{'12.346':<15} {'NAV_HEADING':<20} {'uSimMarine':<15} {'181.20000':<12} \n"
     )
 
@@ -230,9 +232,9 @@ def test_a_line_that_is_not_an_entry_continues_the_value_before_it(tmp_path):
     """MOOS-IvP's rule (getNextRawALogEntry): a line whose first field is not a time is no entry;
     pLogger writes a multi-line string verbatim, so such lines belong to the value above."""
     p = tmp_path / "multi.alog"
-    p.write_text(format_header("x", 0.0, "now") + format_line(1.0, "A", 1.0, "s")
-                 + "hello world this is not a log\n" + format_line(1.5, "NOTE", "first", "s")[:-2]
-                 + "\n  second line\n\nthird \n" + format_line(2.0, "A", 2.0, "s"))
+    p.write_text(format_header("x", 0.0, "now") + alog_line(1.0, "A", 1.0, "s")
+                 + "hello world this is not a log\n" + alog_line(1.5, "NOTE", "first", "s")[:-2]
+                 + "\n  second line\n\nthird \n" + alog_line(2.0, "A", 2.0, "s"))
     log = load_log(p)
     assert log.lines == 3 and list(log["A"].values) == [1.0, 2.0]
     assert list(log["NOTE"].values) == ["first\n  second line\n\nthird"]
@@ -244,11 +246,11 @@ def test_a_line_that_is_not_an_entry_continues_the_value_before_it(tmp_path):
 
 def test_cut_last_line_is_a_warning_not_an_error(tmp_path):
     p = tmp_path / "cut.alog"
-    whole = format_header("x", 0.0, "now") + format_line(1.0, "A", 1.0, "s")
+    whole = format_header("x", 0.0, "now") + alog_line(1.0, "A", 1.0, "s")
     p.write_text(whole + "2.5")
     log = read_alog(p)
     assert len(log["A"]) == 1 and "cut last line" in log.warnings[0]
-    p.write_text(whole + format_line(2.0, "A", 2.0, "s")[:-1])
+    p.write_text(whole + alog_line(2.0, "A", 2.0, "s")[:-1])
     log = read_alog(p)
     np.testing.assert_array_equal(log["A"].values, [1.0, 2.0])
     assert "no newline" in log.warnings[0]
@@ -282,9 +284,9 @@ def test_pLogger_columns_tell_a_value_line_that_looks_like_an_entry(tmp_path):
     but not in the 15 columns pLogger gives every time."""
     p = tmp_path / "list.alog"
     p.write_text(format_header("x", 0.0, "now")
-                 + "".join(format_line(0.1 * i, "A", 1.0, "s") for i in range(10))
-                 + format_line(1.5, "REPORT", "vehicles:", "app")[:-2] + "\n1 alpha OK\n"
-                 + "2 bravo lost \n" + format_line(2.0, "A", 2.0, "s") + "3 charlie late\n")
+                 + "".join(alog_line(0.1 * i, "A", 1.0, "s") for i in range(10))
+                 + alog_line(1.5, "REPORT", "vehicles:", "app")[:-2] + "\n1 alpha OK\n"
+                 + "2 bravo lost \n" + alog_line(2.0, "A", 2.0, "s") + "3 charlie late\n")
     log = load_log(p)
     assert list(log["REPORT"].values) == ["vehicles:\n1 alpha OK\n2 bravo lost"]
     assert log.lines == 13 and "alpha" not in log and log.continuation_lines == 2

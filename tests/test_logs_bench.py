@@ -28,8 +28,10 @@ def _median_s(fn, repeat: int = 5) -> float:
 
 def bench() -> dict[str, float]:
     """Measure and print the figures; returns them."""
+    from alogs import write_alog
+
     from bus.logs.alog.read import read_alog
-    from bus.logs.alog.write import AlogWriter, write_alog
+    from bus.logs.alog.write import AlogWriter
 
     res: dict[str, float] = {}
     log = read_alog(REAL)

@@ -6,10 +6,10 @@ import numpy as np
 import pyarrow as pa
 import pytest
 import rerun as rr
+from alogs import write_alog
 
 from apps.logger import derived, layout, pose, recording
 from bus.logs.alog.read import read_alog
-from bus.logs.alog.write import write_alog
 from bus.logs.types import Message
 
 

@@ -165,22 +165,3 @@ def format_value(
     raise TypeError(f"alog value must be a number, str or bytes, got {type(value).__name__}")
 
 
-def format_line(
-    t: float,
-    name: str,
-    value: float | int | str,
-    src: str,
-    aux: str | None = None,
-    *,
-    time_decimals: int = TIME_DECIMALS,
-    double_decimals: int = DOUBLE_DECIMALS,
-    mark_datatype: bool = False,
-) -> str:
-    """One data line of an ``.alog`` (with its newline) for a double or string message."""
-    return (
-        format_fields(t, name, src, aux, time_decimals=time_decimals)
-        + format_value(value, double_decimals=double_decimals, mark_datatype=mark_datatype)
-        + "\n"
-    )
-
-

@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Iterable
 from pathlib import Path
 
 from bus.logs.alog.layout import (
@@ -20,7 +19,7 @@ from bus.logs.alog.layout import (
     format_header,
     format_value,
 )
-from bus.logs.types import Log, Message
+from bus.logs.types import Message
 
 
 def _write_all(fd: int, data: bytes) -> None:
@@ -201,32 +200,3 @@ class AlogWriter:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def write_alog(
-    path: str | Path,
-    messages: Log | Iterable[Message],
-    *,
-    logstart: float | None = None,
-    opened: str | None = None,
-    log_file: str | None = None,
-    **kwargs: object,
-) -> int:
-    """Write messages (or a whole :class:`Log`, in time order) to a new ``.alog``.
-
-    Header fields default to the log's own header when ``messages`` is a :class:`Log`.
-    Extra keyword arguments go to :class:`AlogWriter`. Returns the number of lines written.
-    """
-    if isinstance(messages, Log):
-        log = messages
-        if logstart is None and log.logstart is not None:
-            logstart = log.logstart
-        opened = log.header.get("opened") if opened is None else opened
-        log_file = log.header.get("file") if log_file is None else log_file
-        messages = log.messages()
-    with AlogWriter(path, logstart=logstart, opened=opened, log_file=log_file, **kwargs) as w:
-        for m in messages:
-            w.write_message(m)
-        return w.lines
-
-
