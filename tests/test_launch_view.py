@@ -19,16 +19,18 @@ import threading
 import time
 import urllib.parse
 import urllib.request
+import warnings
 from pathlib import Path
 
+import pyarrow as pa
 import pytest
+import rerun as rr
 from conftest import ROOT, free_port
 
 from apps.commands.viewer import rerun_cmd
 from apps.logger.viewer import ViewerFeed, answers, viewer_address
 from bus.logs import load_log
 from bus.logs.rrd.layout import has_footer
-from bus.logs.rrd.read import rrd_content
 
 SEED = "7"
 #: The recording's name holds the community's name, which differs from run to run.
@@ -144,6 +146,33 @@ def plain_run(tmp_path_factory) -> Path:
             timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     return out
+
+
+def rrd_content(path: str | Path, *, ignore: tuple[str, ...] = ()) -> dict[str, list[str]]:
+    """Every row of every entity of an ``.rrd``, order-free: entity path -> sorted rows.
+
+    A row is the ``repr`` of its ``(column, value)`` pairs without Rerun's row id, so two
+    recordings of the same data compare equal however their writers cut them into chunks (and
+    whatever the wall time of each send). For tests and checks: it reads the whole file into
+    memory. ``ignore`` leaves out entity paths (e.g. ``"/__properties"``, the recording's name).
+    """
+    out: dict[str, list[str]] = {}
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*no footer.*")  # a stream saved as it came
+        chunks = list(rr.chunk.RrdReader(str(path)).stream())
+    for ch in chunks:
+        entity = str(ch.entity_path)
+        if entity in ignore:
+            continue
+        b = ch.to_record_batch()
+        cols = sorted(n for n in b.schema.names if "RowId" not in n)
+        # times as integer ns: Python's timedelta would refuse a time that is not whole µs
+        data = [(c.cast(pa.int64()) if pa.types.is_duration(c.type)
+                 or pa.types.is_timestamp(c.type) else c).to_pylist()
+                for c in (b.column(n) for n in cols)]
+        out.setdefault(entity, []).extend(
+            repr(tuple(zip(cols, row, strict=True))) for row in zip(*data, strict=True))
+    return {k: sorted(v) for k, v in out.items()}
 
 
 def normalised(run: Path) -> dict[str, list[str]]:

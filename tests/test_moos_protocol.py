@@ -18,6 +18,13 @@ from bus.moos import protocol as P
 from bus.moos.clock import SkewEstimate, warp_from_db_time
 
 
+def _one_packet(data: bytes) -> list:
+    """The messages of ``data``, one whole packet, as the client's stream reader reads it."""
+    packets = P.PacketReader().feed(data)
+    assert len(packets) == 1
+    return packets[0]
+
+
 def _random_msg(rng) -> P.MoosMsg:
     def text(n):
         return "".join(chr(c) for c in rng.integers(0x20, 0x2FF, n))
@@ -93,7 +100,7 @@ def test_trailing_bytes_of_a_longer_message_are_skipped():
     extra = bytes(body) + b"12345"
     pkt = struct.pack("<iiB", 9 + len(extra) + len(P.encode_msg(P.notify_msg("B", 2.0, 3.0, "y"))),
                       2, 0) + extra + P.encode_msg(P.notify_msg("B", 2.0, 3.0, "y"))
-    assert [m.key for m in P.decode_packet(pkt)] == ["A", "B"]
+    assert [m.key for m in _one_packet(pkt)] == ["A", "B"]
 
 
 @pytest.mark.parametrize("data, match", [
@@ -262,7 +269,7 @@ def test_outbox_sends_in_batches_and_drops_the_oldest_beyond_its_limit():
 
     def send(data, n):
         gate.wait(5)  # a MOOSDB that does not read: the caller must not wait for it
-        sent.append([m.key for m in P.decode_packet(data)])
+        sent.append([m.key for m in _one_packet(data)])
 
     box = Outbox(send, lambda why, n: dropped.append((why, n)), limit=5)
     box.put([P.notify_msg("A0", 0.0, 1.0, "me")])

@@ -215,17 +215,6 @@ def _packet_at(buf: bytes, pos: int, total: int) -> list[MoosMsg]:
     return msgs
 
 
-def decode_packet(data: bytes) -> list[MoosMsg]:
-    """The messages of one whole packet (``data`` holds exactly the packet)."""
-    data = bytes(data)
-    if len(data) < PACKET_HEADER.size:
-        raise ProtocolError(f"packet of {len(data)} bytes is shorter than its header")
-    (total,) = _INT.unpack_from(data, 0)
-    if total != len(data):
-        raise ProtocolError(f"packet says {total} bytes, holds {len(data)}")
-    return _packet_at(data, 0, total)
-
-
 class PacketReader:
     """Reassembles packets from a byte stream.
 
