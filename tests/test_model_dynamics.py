@@ -8,12 +8,13 @@ import math
 
 import numpy as np
 import pytest
+from reference_physics import duct_forces
 
 from vehicle.model import frames as F
 from vehicle.model import propulsion as P
 from vehicle.model.dynamics import build_model, derivative, kinetic_energy, mass_matrix
 from vehicle.model.files import load_vehicle
-from vehicle.model.integrate import make_stepper, rk4_step, simulate, simulate_batch
+from vehicle.model.integrate import make_stepper, simulate, simulate_batch
 
 EXT = load_vehicle("caribou_extended")
 MODEL = build_model(EXT)
@@ -46,7 +47,7 @@ def _reference(state, thrust, rudder, elevator, veh):
     A = np.diag([-c.Xudot, -c.Yvdot, -c.Zwdot])
     cor = -np.concatenate([np.cross(ang, mom[:3]),
                            np.cross(ang, mom[3:]) + np.cross(lin, mom[:3] - A @ lin)])
-    duct = P.duct_forces(nu, rudder, elevator, veh)
+    duct = duct_forces(nu, rudder, elevator, veh)
     T = P.propeller_thrust(u, thrust, veh)
     Fv = T * np.array(P.duct_direction(rudder, elevator))
     xp = veh.propeller.x
@@ -136,7 +137,7 @@ def test_munk_moment_is_left_out_and_body_lift_used_as_published():
     s2[8] = 0.0
     tau_w = full.M @ (derivative(s, (0, 0, 0), full)[6:] - derivative(s2, (0, 0, 0), full)[6:])
     # The pitch moment from w at speed u: M_uw·u·w + M_w|w|·w|w| + duct (T4.5, §4.5)
-    duct = P.duct_forces([1.5, 0, 0.1, 0, 0, 0], 0, 0, EXT)[4]
+    duct = duct_forces([1.5, 0, 0.1, 0, 0, 0], 0, 0, EXT)[4]
     expect = 413.0 * 1.5 * 0.1 + 33.0 * 0.01 + duct
     np.testing.assert_allclose(tau_w[4], expect, rtol=1e-9)
 
@@ -190,13 +191,14 @@ def test_added_mass_cross_terms_follow_section_4_3_4(veh):
     assert c.Npq == pytest.approx(c.Kpdot - c.Mqdot)
 
 
-def test_compiled_stepper_matches_numpy_rk4_and_converges():
+def test_compiled_stepper_matches_the_vectorised_rk4_and_converges():
     rng = np.random.default_rng(12)
     s = _random_states(rng, 1)[0]
     inp = (0.6, 0.1, -0.05)
     adv = make_stepper(MODEL, 0.01)
     fast = np.array(adv(tuple(s), *inp, 1))
-    np.testing.assert_allclose(fast, rk4_step(s, inp, MODEL, 0.01), rtol=1e-12, atol=1e-13)
+    vectorised = simulate_batch(s[None, :], inp, MODEL, 0.01, 1, record=False)[0]
+    np.testing.assert_allclose(fast, vectorised, rtol=1e-12, atol=1e-13)
     # fourth order: halving the step cuts the 2 s error by ~16
     def end(h):
         return simulate(s, inp, MODEL, h, round(2.0 / h))[-1]
@@ -274,7 +276,7 @@ def test_duct_crossflow_drag_is_counted_once_in_the_hull_coefficients():
                                       derivative(st, (0.6, *inp), no_cdc))
     # The duct force's normal coefficient is C_Lα sinα cosα (no C_Dc sinα|sinα| term).
     a = 0.4
-    fy = P.duct_forces([math.cos(a), -math.sin(a), 0, 0, 0, 0], 0.0, 0.0, EXT)[1]
+    fy = duct_forces([math.cos(a), -math.sin(a), 0, 0, 0, 0], 0.0, 0.0, EXT)[1]
     k = 0.5 * EXT.water.rho * f.area_eff * f.CL_alpha
     np.testing.assert_allclose(fy, k * math.sin(a) * math.cos(a), rtol=1e-12)
 

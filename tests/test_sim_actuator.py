@@ -9,7 +9,7 @@ import pytest
 from scipy import signal
 
 from vehicle.model.files import load_vehicle
-from vehicle.sim.actuator import Tailcone, clip, elevator_tf, rate_limit, rudder_tf
+from vehicle.sim.actuator import Tailcone, channel_tf, clip, rate_limit
 
 VEH = load_vehicle("caribou_extended")
 H = 0.01
@@ -17,7 +17,7 @@ DEG = math.pi / 180.0
 
 
 def test_transfer_functions_match_section_7():
-    num, den = rudder_tf(VEH)
+    num, den = channel_tf(VEH.actuator.rudder)
     k = 0.22222 / den[-1]  # §7 writes G with the constant term 0.22222
     np.testing.assert_allclose(num * k, [0.0036, -0.0429, 0.2222], atol=6e-5)
     np.testing.assert_allclose(den * k, [0.00014, 0.00279, 0.02535, 0.10950, 0.22222],
@@ -26,7 +26,7 @@ def test_transfer_functions_match_section_7():
     np.testing.assert_allclose(poles, np.sort_complex([-3.75 + 3.3072j, -3.75 - 3.3072j,
                                                        -5.9524 + 5.1281j, -5.9524 - 5.1281j]),
                                atol=1e-3)
-    num, den = elevator_tf(VEH)
+    num, den = channel_tf(VEH.actuator.elevator)
     k = 0.22222 / den[-1]
     np.testing.assert_allclose(num * k, [0.0045, -0.0333, 0.2222], atol=6e-5)
     np.testing.assert_allclose(den * k, [0.00014, 0.00279, 0.02450, 0.12222, 0.22222],
@@ -34,12 +34,13 @@ def test_transfer_functions_match_section_7():
     poles = np.sort_complex(np.roots(den))
     np.testing.assert_allclose(poles, np.sort_complex([-10, -10 / 3, -3.7037 + 5.9720j,
                                                        -3.7037 - 5.9720j]), atol=1e-3)
-    for tf in (rudder_tf(VEH), elevator_tf(VEH)):
+    for tf in (channel_tf(VEH.actuator.rudder), channel_tf(VEH.actuator.elevator)):
         np.testing.assert_allclose(np.polyval(tf[0], 0) / np.polyval(tf[1], 0), 1.0, rtol=1e-14)
 
 
 def test_bandwidths_near_section_7():
-    for tf, bw in ((rudder_tf(VEH), 4.5), (elevator_tf(VEH), 3.0)):
+    for ch, bw in ((VEH.actuator.rudder, 4.5), (VEH.actuator.elevator, 3.0)):
+        tf = channel_tf(ch)
         w = np.linspace(0.5, 20, 4000)
         _, mag = signal.freqs(*tf, worN=w)
         w_bw = w[np.argmax(np.abs(mag) < 1 / math.sqrt(2))]
@@ -55,7 +56,7 @@ def test_discrete_step_matches_continuous_step(axis):
     for k in range(n):
         r, e = act.step(step if axis == "rudder" else 0.0, step if axis == "elevator" else 0.0)
         out[k] = r if axis == "rudder" else e
-    tf = rudder_tf(VEH) if axis == "rudder" else elevator_tf(VEH)
+    tf = channel_tf(VEH.actuator.rudder) if axis == "rudder" else channel_tf(VEH.actuator.elevator)
     t = H * np.arange(1, n + 1)
     _, y = signal.step(tf, T=np.concatenate([[0.0], t]))
     np.testing.assert_allclose(out, step * y[1:], rtol=0, atol=1e-9 * step)

@@ -5,10 +5,9 @@
   model's right-hand side is inlined four times per step and the stage arithmetic is unrolled,
   so a 10 ms step costs a few µs of wall time (``auv bench sim``). Inputs are held constant over
   the ``n_steps`` (zero-order hold, as a 100 Hz simulator tick does).
-* :func:`rk4_step` advances a state (12,) or a batch (N, 12) by one step through
-  :func:`vehicle.model.dynamics.derivative` (numpy-vectorised over the batch).
-* :func:`simulate` and :func:`simulate_batch` run a fixed input schedule and return the
-  trajectory.
+* :func:`simulate` runs one vehicle with it on a fixed input schedule, and
+  :func:`simulate_batch` N vehicles at once with a numpy-vectorised RK4 of the same
+  right-hand side; both return the trajectory.
 
 Both paths evaluate the same right-hand side source and agree to rounding (tested). RK4 with
 a fixed step is deterministic: the same inputs give a bit-identical trajectory.
@@ -22,9 +21,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from vehicle.model.dynamics import _DERIVS, _STATE, Model, compile_function, derivative
+from vehicle.model.dynamics import _DERIVS, _STATE, Model, compile_function
 
-__all__ = ["make_stepper", "rk4_step", "simulate", "simulate_batch"]
+__all__ = ["make_stepper", "simulate", "simulate_batch"]
 
 
 def make_stepper(model: Model, h: float) -> Callable:
@@ -73,30 +72,6 @@ def _rename(src: str, names: dict[str, str]) -> str:
     """Rename whole-word identifiers of generated source."""
     pattern = re.compile(r"\b(" + "|".join(map(re.escape, names)) + r")\b")
     return pattern.sub(lambda m: names[m.group(1)], src)
-
-
-def rk4_step(state, inputs, model: Model, h: float) -> np.ndarray:
-    """One RK4 step of ``h`` (s) for a state (12,) or batch (N, 12); inputs held over the step.
-
-    Parameters
-    ----------
-    state : array_like, shape (12,) or (N, 12)
-    inputs : tuple (thrust, rudder, elevator)
-        Thrust fraction and actual duct angles (rad); scalars or (N,) arrays.
-    model : Model
-    h : float
-        Step (s).
-
-    Returns
-    -------
-    ndarray, same shape as ``state``
-    """
-    s = np.asarray(state, dtype=float)
-    k1 = derivative(s, inputs, model)
-    k2 = derivative(s + 0.5 * h * k1, inputs, model)
-    k3 = derivative(s + 0.5 * h * k2, inputs, model)
-    k4 = derivative(s + h * k3, inputs, model)
-    return s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def _schedule(inputs, n: int) -> np.ndarray:

@@ -48,12 +48,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 __all__ = [
-    "thrust_terms", "propeller_thrust", "duct_direction", "duct_forces", "roll_compensate",
-    "gimbal_commands",
-    "surge_drag_coefficient", "steady_speed", "rise_time", "calibrate_propeller",
+    "thrust_terms", "propeller_thrust", "duct_direction", "roll_compensate",
+    "surge_drag_coefficient", "steady_speed", "calibrate_propeller",
 ]
 
 
@@ -91,44 +88,6 @@ def duct_direction(rudder: float, elevator: float) -> tuple[float, float, float]
     return (cr * math.cos(elevator), math.sin(rudder), -cr * math.sin(elevator))
 
 
-def duct_forces(nu, rudder: float, elevator: float, vehicle) -> np.ndarray:
-    """Duct (ring wing) force and moment, reference implementation (not the fast path).
-
-    Parameters
-    ----------
-    nu : array_like, shape (6,)
-        Body velocities u, v, w (m/s), p, q, r (rad/s).
-    rudder, elevator : float
-        Actual duct angles (rad).
-    vehicle : vehicle.model.params.Vehicle
-
-    Returns
-    -------
-    ndarray, shape (6,)
-        X, Y, Z (N), K, M, N (N·m) in body axes.
-    """
-    u, v, w, _, q, r = (float(a) for a in nu)
-    d, rho = vehicle.duct, vehicle.water.rho
-    ex, ey, ez = duct_direction(rudder, elevator)
-    beta_r, beta_e = math.atan2(ey, ex), math.atan2(-ez, ex)
-    vr, wr = v + d.x * r, w - d.x * q
-    half = 0.5 * rho * d.area_eff
-    a_r = beta_r - math.atan2(vr, u) if (u or vr) else beta_r
-    a_e = beta_e + math.atan2(wr, u) if (u or wr) else beta_e
-    c_r = d.CL_alpha * math.sin(a_r) * math.cos(a_r)  # lift only: C_Dc is in Y_v|v| ...
-    c_e = d.CL_alpha * math.sin(a_e) * math.cos(a_e)
-    fy = half * (u * u + vr * vr) * c_r
-    fz = -half * (u * u + wr * wr) * c_e
-    speed2 = u * u + vr * vr + wr * wr
-    speed = math.sqrt(speed2)
-    if speed > 0.0:
-        induced = (fy * fy + fz * fz) / (math.pi * d.e * d.AR * half * speed2)
-        fx = -(half * d.Cd0 * speed2 + induced) * u / speed
-    else:
-        fx = 0.0
-    return np.array([fx, fy, fz, 0.0, -d.x * fz, d.x * fy])
-
-
 def roll_compensate(elevator_des: float, rudder_des: float, phi: float) -> tuple[float, float]:
     """Gimbal commands that give level-frame deflections at roll ``phi`` (eq. 3.40).
 
@@ -152,20 +111,6 @@ def roll_compensate(elevator_des: float, rudder_des: float, phi: float) -> tuple
     return de, dr
 
 
-def gimbal_commands(rudder_des: float, elevator_des: float, phi: float,
-                    vehicle) -> tuple[float, float]:
-    """Duct commands (rudder, elevator) in rad for the actuator from desired deflections.
-
-    With ``vehicle.model.roll_compensation`` the desired deflections are taken in the
-    roll-levelled frame and turned into gimbal angles by eq. 3.40 (:func:`roll_compensate`);
-    otherwise (as flown) they pass unchanged.
-    """
-    if not vehicle.model.roll_compensation:
-        return rudder_des, elevator_des
-    de, dr = roll_compensate(elevator_des, rudder_des, phi)
-    return dr, de
-
-
 def surge_drag_coefficient(vehicle) -> float:
     """c in the straight-line drag c u² (kg/m): hull X_u|u| plus the duct's profile drag."""
     d = vehicle.duct
@@ -183,15 +128,6 @@ def _rise(U: float, U2: float, c: float, mass: float, lo: float = 0.1, hi: float
     # u' = (c/M)(U − u)(u + U2): t(f) = M/(c(U+U2)) ln((f U + U2)/(U2 (1 − f)))
     k = mass / (c * (U + U2))
     return k * math.log((hi * U + U2) * (1.0 - lo) / ((lo * U + U2) * (1.0 - hi)))
-
-
-def rise_time(thrust: float, vehicle) -> float:
-    """10–90 % rise time (s) of the straight-line surge equation from rest (closed form)."""
-    a, b = thrust_terms(thrust, vehicle)
-    c = surge_drag_coefficient(vehicle)
-    U = steady_speed(thrust, vehicle)
-    U2 = U + b / c
-    return _rise(U, U2, c, vehicle.mass.m - vehicle.coefficients.Xudot)
 
 
 def calibrate_propeller(vehicle, speed: float = 1.5, thrust: float = 0.6,

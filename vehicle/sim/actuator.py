@@ -33,7 +33,7 @@ import numpy as np
 from vehicle.linear.lti import tf2ss, zoh
 from vehicle.model.dynamics import compile_function
 
-__all__ = ["channel_tf", "rudder_tf", "elevator_tf", "Tailcone", "clip", "rate_limit"]
+__all__ = ["channel_tf", "Tailcone", "clip", "rate_limit"]
 
 _HELD = 1e-9  # rad: a command that moved less than this since the last check is "held"
 
@@ -45,16 +45,6 @@ def channel_tf(ch) -> tuple[np.ndarray, np.ndarray]:
     allpass_num = np.array([ch.allpass_a2 * t * t, -ch.allpass_a1 * t, 1.0])
     allpass_den = np.array([ch.allpass_a2 * t * t, ch.allpass_a1 * t, 1.0])
     return allpass_num, np.polymul([a, b, c], allpass_den)
-
-
-def rudder_tf(vehicle) -> tuple[np.ndarray, np.ndarray]:
-    """Rudder G(s) (num, den) of §7 for ``vehicle``."""
-    return channel_tf(vehicle.actuator.rudder)
-
-
-def elevator_tf(vehicle) -> tuple[np.ndarray, np.ndarray]:
-    """Elevator G(s) (num, den) of §7 for ``vehicle``."""
-    return channel_tf(vehicle.actuator.elevator)
 
 
 def clip(x: float, limit: float) -> float:

@@ -150,7 +150,8 @@ class NonlinearPlant(_Plant):
         Tailcone fault options (see :class:`vehicle.actuator.Tailcone`).
     noise : Noise
     roll_compensation : bool
-        Apply eq. 3.40 to the commanded angles.
+        Apply eq. 3.40 to the commanded angles (also on when the vehicle file's
+        ``model.roll_compensation`` is).
     """
 
     def __init__(self, vehicle, state0, h: float = 0.01, preset: str | None = None,
@@ -159,7 +160,7 @@ class NonlinearPlant(_Plant):
         super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise)
         self.model, self._advance = _compiled(vehicle, h)
         self.state = np.array(state0, dtype=float)
-        self.roll_compensation = roll_compensation
+        self.roll_compensation = roll_compensation or vehicle.model.roll_compensation
 
     def step(self, dt: float, thrust: float, rudder_cmd: float, elevator_cmd: float) -> None:
         """Advance ``dt`` s with thrust fraction and commanded duct angles (rad) held."""

@@ -117,7 +117,7 @@ coefficients:              # T4.4 / T4.5 as published (extended configuration), 
 
 model:
   # Desired deflections are turned into gimbal commands with eq. 3.40 (roll compensation)
-  # before the actuator when true (vehicle.model.propulsion.gimbal_commands). Off as in the field.
+  # before the actuator when true (the simulator's plant, vehicle.sim.plant). Off as in the field.
   roll_compensation: false
   # Euler kinematics are singular at theta = ±90°: |cos theta| is floored at this value in
   # tan(theta) and 1/cos(theta) (≈ 89.4°), so rates stay finite and no NaN can appear.
