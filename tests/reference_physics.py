@@ -1,4 +1,5 @@
-"""Physics written out independently of the model's generated code, as references for tests."""
+"""Physics written out independently of the model's generated code (Euler rates, duct forces, the
+surge rise), as references the tests check the model against."""
 
 from __future__ import annotations
 
@@ -6,7 +7,21 @@ import math
 
 import numpy as np
 
+from vehicle.model import frames as F
 from vehicle.model import propulsion as P
+
+
+def euler_rates(phi: float, theta: float, p: float, q: float, r: float,
+                c_min: float = 0.01) -> tuple[float, float, float]:
+    """Euler angle rates (φ̇, θ̇, ψ̇) in rad/s from body rates, z-y-x convention.
+
+    φ̇ = p + (q sinφ + r cosφ) tanθ, θ̇ = q cosφ − r sinφ, ψ̇ = (q sinφ + r cosφ)/cosθ,
+    with cosθ passed through :func:`vehicle.model.frames.guard_cos` (finite at θ = ±90°).
+    """
+    sf, cf = math.sin(phi), math.cos(phi)
+    ct = F.guard_cos(math.cos(theta), c_min)
+    a = q * sf + r * cf
+    return p + a * math.sin(theta) / ct, q * cf - r * sf, a / ct
 
 
 def duct_forces(nu, rudder: float, elevator: float, vehicle) -> np.ndarray:

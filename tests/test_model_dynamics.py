@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from reference_physics import duct_forces
+from reference_physics import duct_forces, euler_rates
 
 from vehicle.model import frames as F
 from vehicle.model import propulsion as P
@@ -26,7 +26,7 @@ def _reference(state, thrust, rudder, elevator, veh):
     nu = np.array([u, v, w, p, q, r])
     lin, ang = nu[:3], nu[3:]
     pos_dot = F.rotation_body_to_world(phi, th, psi) @ lin
-    eul = F.euler_rates(phi, th, p, q, r, veh.model.cos_theta_min)
+    eul = euler_rates(phi, th, p, q, r, veh.model.cos_theta_min)
     W, B = veh.weight, veh.buoyancy
     mp, hs, c = veh.mass, veh.hydrostatics, veh.coefficients
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)

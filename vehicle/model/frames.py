@@ -1,4 +1,4 @@
-"""Frames, rotations, Euler rates, angle wrapping, and THE conversion model state ↔ bus.
+"""Frames, rotations, angle wrapping, and THE conversion model state ↔ bus.
 
 Model frame (caribou.md §1, thesis §2.4/§3.2)
     Body axes x forward, y to port, z up. World axes x east, y north, z up (ENU), so the
@@ -47,7 +47,6 @@ import numpy as np
 
 __all__ = [
     "wrap_pi", "wrap_2pi", "wrap_360_deg", "angle180", "guard_cos", "rotation_body_to_world",
-    "euler_rates",
     "heading_deg_from_psi", "psi_from_heading_deg", "depth_to_model", "depth_to_bus",
     "roll_to_model", "roll_to_bus", "pitch_to_model", "pitch_to_bus",
     "rate_to_model", "rate_to_bus", "velocity_to_model", "velocity_to_bus",
@@ -114,19 +113,6 @@ def rotation_body_to_world(phi: float, theta: float, psi: float) -> np.ndarray:
         [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
         [-st, ct * sf, ct * cf],
     ])
-
-
-def euler_rates(phi: float, theta: float, p: float, q: float, r: float,
-                c_min: float = 0.01) -> tuple[float, float, float]:
-    """Euler angle rates (φ̇, θ̇, ψ̇) in rad/s from body rates, z-y-x convention.
-
-    φ̇ = p + (q sinφ + r cosφ) tanθ, θ̇ = q cosφ − r sinφ, ψ̇ = (q sinφ + r cosφ)/cosθ,
-    with cosθ passed through :func:`guard_cos` (finite at θ = ±90°).
-    """
-    sf, cf = math.sin(phi), math.cos(phi)
-    ct = guard_cos(math.cos(theta), c_min)
-    a = q * sf + r * cf
-    return p + a * math.sin(theta) / ct, q * cf - r * sf, a / ct
 
 
 def heading_deg_from_psi(psi):
