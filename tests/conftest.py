@@ -15,7 +15,7 @@ import pytest
 from moosdb import moos_bin, moosdb  # noqa: F401  (fixtures of the tests marked moos)
 
 from bus.children import terminate
-from bus.netconf import free_port  # noqa: F401  (the tests import it from here)
+from bus.netconf import free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 BUSAPPS = str(ROOT / "tests" / "busapps.py")

@@ -125,7 +125,9 @@ def test_hung_process_seen_within_the_lease(procs, community, port):
 
 
 def test_two_communities_do_not_see_each_other(tmp_path, community, port):
-    from conftest import Procs, free_port
+    from conftest import Procs
+
+    from bus.netconf import free_port
 
     a = Procs(community + "a", port, tmp_path)
     b = Procs(community + "b", free_port(), tmp_path)
@@ -208,7 +210,7 @@ def run_lockstep(tmp_path, community, port, tag, ticks=60, inline=False):
 
 
 def test_lockstep_gives_identical_message_sequences(tmp_path, community, port):
-    from conftest import free_port
+    from bus.netconf import free_port
 
     one = run_lockstep(tmp_path, community, port, "1")
     late = run_lockstep.late

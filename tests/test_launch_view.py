@@ -25,12 +25,13 @@ from pathlib import Path
 import pyarrow as pa
 import pytest
 import rerun as rr
-from conftest import ROOT, free_port
+from conftest import ROOT
 
 from apps.commands.viewer import rerun_cmd
 from apps.logger.viewer import ViewerFeed, answers, viewer_address
 from bus.logs import load_log
 from bus.logs.rrd.layout import has_footer
+from bus.netconf import free_port
 
 SEED = "7"
 #: The recording's name holds the community's name, which differs from run to run.

@@ -9,9 +9,10 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, free_port, wait_for
+from conftest import ROOT, wait_for
 
 from bus.logs import load_log
+from bus.netconf import free_port
 
 #: Mission seconds given to the turn from 280° to 320° and its settling (gains B settle within
 #: 2° about 50 s after the update at warp 5; the margin is for a loaded machine).
