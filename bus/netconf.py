@@ -191,7 +191,7 @@ def _security_entries(sec: Security) -> dict[str, object]:
     return entries
 
 
-#: Who may write the variables that steer (issue 8): the helm its goals, the controllers
+#: Who may write the variables that steer: the helm its goals, the controllers
 #: their deflections (and the helm too, for the open-loop identification steps).
 STEERING_WRITERS: dict[str, tuple[str, ...]] = {
     "DESIRED_HEADING": ("helm",), "DESIRED_DEPTH": ("helm",), "DESIRED_THRUST": ("helm",),

@@ -1,4 +1,4 @@
-"""Closed-loop analysis of the heading, pitch and depth loops (§8, issue 7): poles, damping,
+"""Closed-loop analysis of the heading, pitch and depth loops (§8): poles, damping,
 bandwidth and stability margins, from a linear set, the actuator fits and a gain set.
 
 Loop structure (found by reproducing the thesis's published A1 poles and bandwidths):
@@ -27,10 +27,9 @@ Loop structure (found by reproducing the thesis's published A1 poles and bandwid
   instability (smallest ``|log gm|``, smallest ``|pm|``), like python-control's
   ``stability_margins``.
 
-Gain tuning (issue 7 item 2, ``auv design --tune``) is meant to sit on top of
-:func:`analyse_loops`: it varies a :class:`vehicle.model.params.GainSet` and scores the returned
-:class:`LoopAnalysis` objects (damping, bandwidth, margins) against design goals; nothing here
-needs to change for it.
+Gain tuning (``auv design --tune``) sits on top of :func:`analyse_loops`: it varies a
+:class:`vehicle.model.params.GainSet` and scores the returned :class:`LoopAnalysis` objects
+(damping, bandwidth, margins) against design goals.
 """
 
 from __future__ import annotations

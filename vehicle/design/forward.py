@@ -1,4 +1,4 @@
-"""Numerical steps of the forward design loop (issue 7 item 3, ``auv forward-design``).
+"""Numerical steps of the forward design loop (``auv forward-design``).
 
 The command (:mod:`apps.commands.forward_design`) flies the step missions, identifies the planes
 with :mod:`vehicle.sysid`, tunes gains with :mod:`vehicle.design.objective` and compares them in

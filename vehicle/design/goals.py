@@ -1,4 +1,4 @@
-"""Goals, search ranges and requirements of the gain tuner (issue 7 item 2).
+"""Goals, search ranges and requirements of the gain tuner.
 
 :class:`TuneGoals` holds every number the tuner is asked to meet; the functions here turn the
 physical requirements that are not pole figures into numbers:

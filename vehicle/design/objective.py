@@ -1,4 +1,4 @@
-"""The gain tuner's objective (issue 7 item 2, ``auv design --tune``): loop models, scoring.
+"""The gain tuner's objective (``auv design --tune``): loop models, scoring.
 
 Structure kept (§8, T10.1): heading PID (Kp, Kd, Ki); pitch PD (Kp, Kd, no integral); depth
 PI (Kp, Ki, no derivative) closed around the pitch loop with depth ≈ U/s·θ. Loops as in
@@ -21,23 +21,19 @@ sets; default C1_0, C1_5, C2_0 and the nominal set carried to 1.0 and 2.0 m/s):
 - **cost** = merit + 100 · penalty. A design meeting every goal has penalty 0.
 
 Loop model: the thesis's continuous loops with the apps' tick delays as first-order Padé
-factors (``TuneGoals.model_delay``, :mod:`vehicle.design.sampled`); the figures quoted below
-were computed without them (the delays move them by well under 1 %).
+factors (``TuneGoals.model_delay``, :mod:`vehicle.design.sampled`).
 :func:`vehicle.design.search.tune` can further check the overshoot goals on the
 sampled loop the apps fly (``sampled=check``, the steps flown by the apps in one process),
 which adds the ±15° clip and 15°/s rate limit of the §9 steps and the pitch app's
 finite-difference desired-pitch rate.
 
 Why not σ alone (the literal "fast slow poles")? With the PI zero ``−Ki/Kp`` in the flown
-reference path, σ can be raised by *lowering* Kp at fixed Ki (σ ≈ Ki/Kp). On model A with
-the default goals the σ-optimal heading loop has Kp 0.53 (σ 0.0162 rad/s) against 0.69
-(σ 0.0147) for the integral objective: the heading error while an 8° bias is taken up peaks
-at 13.9° instead of 11.1°, the 5 % settling time of a heading step is 26 s instead of 13 s,
-and the bias is trimmed into 2° no sooner (132 s vs 125 s). σ is still reported; by it the
-tuned heading loop is ten times faster than A1 (0.0147 vs 0.0015 rad/s), while the tuned
-depth loop's slowest pole stays where A1's is (0.0079 vs 0.0081 rad/s): the depth loop is
-held back by its overshoot and deflection-noise goals, and gets its steady accuracy from an
-integral limit that holds the trim (0.054 vs 0.004 rad) rather than from a faster trim mode.
+reference path, σ can be raised by *lowering* Kp at fixed Ki (σ ≈ Ki/Kp). On model A the
+σ-optimal heading loop has a smaller Kp than the integral objective's: a larger heading error
+while a rudder bias is taken up, a slower settling of a heading step, and the bias trimmed no
+sooner. σ is still reported. The depth loop is held back by its overshoot and
+deflection-noise goals, and gets its steady accuracy from an integral limit that holds the trim
+rather than from a faster trim mode.
 """
 
 from __future__ import annotations

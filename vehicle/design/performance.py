@@ -1,4 +1,4 @@
-"""Closed-loop performance figures from recorded arrays (issue 7 item 3, ``auv forward-design``).
+"""Closed-loop performance figures from recorded arrays (``auv forward-design``).
 
 Pure functions of time and error arrays; the command line cuts the arrays out of the logs. Every
 figure is "smaller is better". Units: degrees for heading and pitch, metres for depth, seconds

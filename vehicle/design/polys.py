@@ -1,4 +1,4 @@
-"""Fast closed-loop figures for gain tuning (issue 7 item 2): loop polynomials, poles, grid
+"""Fast closed-loop figures for gain tuning: loop polynomials, poles, grid
 margins. Step, disturbance and trim responses of these loops: :mod:`vehicle.design.responses`.
 
 :mod:`vehicle.design.analysis` analyses one gain set exactly (root finding on a fine grid, Brent

@@ -1,4 +1,4 @@
-"""The gain search of ``auv design --tune`` (issue 7 item 2): stages, differential evolution,
+"""The gain search of ``auv design --tune``: stages, differential evolution,
 Nelder–Mead polish. Objective and constraints: :mod:`vehicle.design.objective`.
 
 Stages (``cascade``):

@@ -1,4 +1,4 @@
-"""Integral needs of the gain tuner (issue 7 item 2): the integral term a trim must hold, and
+"""Integral needs of the gain tuner: the integral term a trim must hold, and
 the steady error left when the integral limit is below it.
 
 Integral needs (``Ki limit`` bounds the integral *term* in output radians, see

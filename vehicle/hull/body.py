@@ -21,9 +21,9 @@ l with the ring fin (2.58 / 3.63 m)                     223 / 425     +5 / +3 %
 slender body + viscous cut-off (Munk–Jones, DATCOM)     243 / 395     +14 / −4 %
 =====================================================  ============  =========
 
-The +14 % of the short hull that earlier versions derived came from the last line, a
-physical substitute for the chart (reported as a part, ``slender_body``), not from a
-different planform, length or d/l: the thesis used the streamlined length in A_p, in the
+The last line is a physical substitute for the chart (reported as a part, ``slender_body``),
+and its +14 % on the short hull is the method's, not a different planform, length or d/l:
+the thesis used the streamlined length in A_p, in the
 arm l and in d/l, with nothing added for the Munk moment (Hoerner's moment includes it).
 """
 

@@ -1,4 +1,4 @@
-"""System identification of the linear plane models from recorded step missions (§9.3, issue 6).
+"""System identification of the linear plane models from recorded step missions (§9.3).
 
 Pure numerical code, no bus: the command line (:mod:`apps.commands.sysid`) loads the logs and
 hands plain arrays (:class:`vehicle.sysid.signals.Signal`) to these modules.

@@ -1,4 +1,4 @@
-"""``auv design``: closed-loop analysis, gain tuning and robustness (§8, issue 7).
+"""``auv design``: closed-loop analysis, gain tuning and robustness (§8).
 
 - ``auv design --vehicle V --set SET --gains GAINS [--json] [--plot DIR]``: per loop the
   closed-loop poles, the dominant (slowest oscillatory) pair with its damping ratio and natural

@@ -1,63 +1,20 @@
-"""``auv forward-design``: the whole design loop — steps, fit, tune, compare (issue 7 item 3).
+"""``auv forward-design``: the whole design loop — steps, fit, tune, compare.
 
 ``auv forward-design [--truth VEHICLE_OR_SET] [--out DIR] [--json] [-D [MISSION:]KEY=VALUE …]``
 
-Starting from model A and gains A1 (``--start``, ``--gains``), on the simulator running the
-truth (default: the nonlinear Caribou; the missions' base adds the field faults — the −6°
-rudder zero offset — and sensor noise):
+From a start model and gain set (``--start``, ``--gains``; model A and A1), on the simulator
+running the truth (default: the nonlinear Caribou with the missions' field faults and noise):
+fly the step missions, identify the yaw and pitch planes with ``auv sysid``'s windows (a fit
+the identification does not trust stops the design, exit 1), carry the fit to the mission and
+robustness speeds (T9.3's speed law), tune new gains on those sets in the thesis's loop
+structure (:func:`vehicle.design.search.tune`, goals sized from the step missions' trims and
+noise, overshoot checked on the §9 steps flown by the apps), then fly ``straight_run``,
+``heading_change`` and ``depth_change`` with both gain sets and print the comparison
+(:mod:`vehicle.design.performance`). Every mission flies with the apps in this process.
 
-1. fly ``rudder_steps_long`` (+5° and +7° rudder steps of 30 s) and ``elevator_steps`` with A1;
-2. identify the yaw plane, then the pitch plane seeded with the mirrored yaw fit (§9.3), both
-   on ``auv sysid``'s windows (each step and its recovery while the record stays linear;
-   ``--yaw-window-s`` / ``--pitch-window-s`` fit a fixed length of each step instead). The
-   thesis's −10/+10/−15/+15° steps of 10 s (``rudder_steps``) pin the nonlinear Caribou's yaw
-   poles to ±50–70 % only, which ``auv sysid`` does not trust; the smaller, longer steps pin
-   them to ±7 %. The pitch fit holds Z_ẇ at the start model's value: rate data do not see the
-   heave equation's scale, and left free it drifts to the fit's floor. A fit the
-   identification does not trust stops the design there (exit 1, the fit's report written).
-   A fit that ends at a non-physical inertia is moved along the moment scale it cannot see
-   (:func:`vehicle.design.forward.rescale_moment`; responses unchanged);
-3. carry the fit to the mission speed (the mean forward speed of the step missions' approach
-   legs) and to the robustness speeds (``--tune-speeds``) with T9.3's speed law; a plane whose
-   fit fails H5's adequacy test (RMS rate error above twice the noise — on the default truth
-   the yaw plane, 0.46 against 0.09 deg/s) adds a set with the start model's plane at the
-   mission speed, so that the goals hold on both;
-4. tune new gains on those sets (H6's :func:`vehicle.design.search.tune`, the thesis's
-   loop structure) and write them, with the fitted sets, into a copy of the vehicle file.
-   Goals given to the tuner besides its defaults: the integral limits sized for the trim
-   rudder, elevator and pitch measured in the step missions' approach legs; the overshoot
-   bound of the §8 holding goals over the §9 changes flown (2° of 20°, 0.1 m of 1 m: 10 %);
-   the missions' sensor noise, and at most ``--noise-margin`` (0.8) times the fin jitter the
-   start gains make of it (at the noise floor that jitter sets the straight-run bands);
-   ``--goal KEY=VALUE`` sets any other :class:`vehicle.design.goals.TuneGoals` field.
-   The loops are modelled with the missions' 0.1 s tick delays (Padé), and the overshoot goals
-   are checked on the §9 steps flown by the apps on every tuning set
-   (:class:`apps.launch.flights.StepCheck`: ticks, ±15° clip, 15°/s rate limit, the pitch
-   app's desired-pitch difference) — a loop that overshoots there is searched again with a
-   tighter polynomial bound;
-5. fly ``straight_run`` (400 s; figures over its last 150 s, after ``--settle-s`` 250 s in
-   which the integrators take up the trims: the new heading and depth integrals have time
-   constants of ~40–60 s, and their tail would otherwise show in bands that are at the
-   sensor-noise floor), ``heading_change`` and ``depth_change`` with A1 and with the new
-   gains and print the comparison (:mod:`vehicle.design.performance`). Straight-run bands at
-   the sensor-noise floor for both gain sets that differ by less than two seed-to-seed spreads
-   of the noise's own band are reported as ties (:func:`vehicle.design.performance.verdict`). The
-   designed overshoot (continuous, Padé, the step flown on the fitted set) is printed beside
-   the flown one, with the missions flown again on the fitted set: that column against the
-   flown one is the fitted model's own error.
-
-Every mission flies with the apps in this process (``auv launch --inproc``: the logs the
-processes would write, in a fraction of the time).
-
-``--reuse-steps DIR`` identifies from the step missions of an earlier report folder instead of
-flying them again.
-
-The report folder (``--out``, default ``runs/forward_design-<time>``) holds the run folders
-(logs ``.alog``/``.rrd``; ``step_check/`` and ``on_fit/`` the flights on the fitted sets),
-``fit_yaw.json``/``fit_pitch.json`` and their figures, the vehicle copy,
-``compare_<mission>.png``, ``forward_design.json`` and ``summary.md``. Progress goes to stderr;
-``--json`` prints ``{"A1": {MISSION: {METRIC: value}}, "new": {…}, "gains_new": {…}}``
-(plus ``unsettled``, ``report`` and ``wall_time_s``).
+Modules: :mod:`.missions` (flying, progress, errors), :mod:`.pipeline` (the steps),
+:mod:`.report` (the table and ``summary.md``), :mod:`.censored` (ratios of censored figures).
+The method step by step, the report folder and the JSON: ``docs/forward_design.md``.
 """
 
 from __future__ import annotations

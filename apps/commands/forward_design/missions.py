@@ -15,8 +15,8 @@ from apps.errors import UsageError
 
 #: The step missions flown with the start gains: yaw from the datasheet's long rudder steps
 #: (+5° and +7° for 30 s: small enough for the nonlinear Caribou to stay near one linear model,
-#: long enough to pin the poles; the thesis's −10/+10/−15/+15° steps of 10 s leave them pinned
-#: to ±50–70 % only on the default truth), pitch from the elevator steps.
+#: long enough to pin the poles; the thesis's −10/+10/−15/+15° steps of 10 s leave the
+#: nonlinear vehicle's poles poorly pinned), pitch from the elevator steps.
 STEP_MISSIONS = ("rudder_steps_long", "elevator_steps")
 MISSIONS = (*STEP_MISSIONS, "straight_run", "heading_change", "depth_change")
 
