@@ -40,6 +40,10 @@ DEFAULT_OUT = ROOT / "docs" / "results.md"
 #: Seconds a single command may take before the section is marked failed.
 TIMEOUT_S = 3 * 3600
 
+#: straight_run's one 300 s hold as 40 s + 260 s: the summary's second leg is 60–300 s (its
+#: first 20 s are left out as settling), the window of the thesis's held bands.
+SPLIT_PLAN = ("apps.helm.plan=[{leg: hold, heading_deg: 280, depth_m: 4.0, thrust_pct: 58, "
+              "duration_s: 40}, {leg: hold, duration_s: 260}]")
 #: T11.1's field figures (held heading ±°, pitch ±°, depth ±m) of the gain sets flown there.
 T11_1 = {"A1": (2.5, 10.0, 0.50), "B": (2.0, 2.5, 0.10)}
 
@@ -112,8 +116,8 @@ def straight_run() -> str:
             out = Path(tmp) / f"{gains}-{int(swing)}"
             auv("launch", "straight_run", "--inproc", "--seed", "1", "--no-rrd", "--out",
                 str(out), "-D", f"gains={gains}", "-D",
-                f"apps.sim.position_check={'true' if swing else 'false'}")
-            leg = json.loads((out / "summary.json").read_text())["legs"][0]
+                f"apps.sim.position_check={'true' if swing else 'false'}", "-D", SPLIT_PLAN)
+            leg = json.loads((out / "summary.json").read_text())["legs"][1]
             h, p, d = leg["heading_deg"], leg["pitch_deg"], leg["depth_m"]
             field = T11_1.get(gains) if not swing else None
             ref = f"±{field[0]}° / ±{field[1]}° / ±{field[2]} m" if field else ""
@@ -121,10 +125,12 @@ def straight_run() -> str:
                         f"±{h['band'] / 2:.2f}° ({h['rms']:.2f}°) | ±{p['band'] / 2:.2f}° | "
                         f"±{d['band'] / 2:.3f} m ({d['rms']:.3f} m) | {ref} |")
     return ("`auv launch straight_run --inproc --seed 1 -D gains=G` (300 s at 4 m, 280°, 58 % "
-            "thrust, nonlinear Caribou, noise on; `-D apps.sim.position_check=true` adds the "
-            "stepper's periodic −10° swing). Figures from the launch summary: ± is half the "
-            "peak-to-peak of the error (T11.1's ± figures), RMS about the goal, both from the "
-            "time the leg settles to its end.\n\n" + "\n".join(rows))
+            "thrust, nonlinear Caribou with the −6° rudder offset, noise on; `-D "
+            "apps.sim.position_check=true` adds the stepper's periodic −10° swing). The plan is "
+            "split at 40 s so that the launch summary's second leg gives the figures over "
+            "60–300 s, after the start's transient: ± is half the peak-to-peak of the error "
+            "(T11.1's ± figures), RMS about the goal (a steady offset counts).\n\n"
+            + "\n".join(rows))
 
 
 def bench(what: str, *extra: str, about: str) -> Callable[[], str]:
@@ -231,13 +237,13 @@ def load() -> str:
 
 def measure(section: Section) -> tuple[str, bool]:
     """Run one section; its Markdown block (between markers) and whether it succeeded."""
-    t0, load0, when = time.monotonic(), load(), datetime.now(UTC)
+    t0, load0, when, at = time.monotonic(), load(), datetime.now(UTC), commit()
     try:
         body, ok = section.run(), True
     except (Failed, json.JSONDecodeError, KeyError, OSError) as exc:
         body, ok = f"**Failed**: {exc}", False
     stamp = (f"*Measured {when:%Y-%m-%d %H:%M} UTC on {machine()}; load average {load0} → "
-             f"{load()}; commit {commit()}; {time.monotonic() - t0:.0f} s.*")
+             f"{load()}; commit {at}; {time.monotonic() - t0:.0f} s.*")
     block = (f"<!-- section:{section.name} -->\n## {section.title}\n\n{stamp}\n\n{body}\n"
              f"<!-- /section:{section.name} -->")
     return block, ok
