@@ -223,7 +223,8 @@ def commit() -> str:
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, text=True,
                               capture_output=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                ".", ":!docs/results.md"],
                                cwd=ROOT, text=True, capture_output=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
@@ -255,7 +256,8 @@ def existing(path: Path) -> dict[str, str]:
         return {}
     text = path.read_text()
     pat = r"(<!-- section:(\w+) -->.*?<!-- /section:\2 -->)"
-    return {m.group(2): m.group(1) for m in re.finditer(pat, text, re.S)}
+    return {m.group(2): m.group(1) for m in re.finditer(pat, text, re.S)
+            if "Not measured yet" not in m.group(1)}
 
 
 def page(blocks: dict[str, str]) -> str:
@@ -264,12 +266,13 @@ def page(blocks: dict[str, str]) -> str:
             "(fast sections) and `python tools/results.py --slow` (all). Each section says "
             "when and on what machine it was measured: on a shared machine compare figures "
             "only within a section, where each benchmark prints its baseline beside it. What "
-            "each benchmark measures: [benchmarks.md](benchmarks.md).\n")
+            "each benchmark measures: [benchmarks.md](benchmarks.md).")
     parts = [head]
     for s in SECTIONS:
         parts.append(blocks.get(s.name) or
                      f"<!-- section:{s.name} -->\n## {s.title}\n\nNot measured yet: "
-                     f"`python tools/results.py --only {s.name}`.\n<!-- /section:{s.name} -->")
+                     f"`python tools/results.py --only {s.name}`"
+                     f"{' (a slow section)' if s.slow else ''}.\n<!-- /section:{s.name} -->")
     return "\n\n".join(parts) + "\n"
 
 
