@@ -2,7 +2,7 @@
 
 ``--lockstep`` / ``--warp N`` choose the clock (overriding the mission's); ``--inproc`` runs
 the same apps in lockstep in this one process on an in-memory bus (no Zenoh: the same
-``.alog`` for the same seed, hundreds of times faster than real time); ``--seed`` the
+``.alog`` for the same seed, many times faster than the processes); ``--seed`` the
 simulator's noise, ``--out DIR`` the run folder, ``--port P`` the community's rendezvous port
 (default: a free one), ``-D key.path=value`` overrides any mission value. The first progress
 line names the community, its port and the run folder: ``auv scope --run DIR`` and

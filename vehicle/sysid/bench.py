@@ -6,7 +6,7 @@ mission (T9.3 C1_3 truth, −6° rudder offset, 0.1 deg/s rate noise, four 10 s 
 (least squares and Nelder–Mead), and the whole :func:`vehicle.sysid.identify.identify`
 (windows, initial acceleration, fit, standard errors, sensitivity) with the thesis's 10 s
 windows, also with 30 s of the closed-loop recovery after each step and the latency fitted,
-and with no options at all (the defaults of issue 16). The mission itself is simulated
+and with no options at all (the tool's defaults). The mission itself is simulated
 once, outside the timings.
 """
 
