@@ -42,10 +42,12 @@ def test_a_run_keeps_the_sections_it_did_not_measure(tmp_path, monkeypatch):
 
 
 def test_forward_design_table(monkeypatch):
-    doc = {"A1": {"heading_change": {"overshoot_deg": 9.42}},
-           "new": {"heading_change": {"overshoot_deg": 2.3}},
-           "gains_new": {"heading": {"kp": 0.7}}, "unsettled": [], "wall_time_s": 92.0}
+    doc = {"A1": {"heading_change": {"overshoot_deg": 9.42, "settling_s": 120.0}},
+           "new": {"heading_change": {"overshoot_deg": 2.3, "settling_s": 69.7}},
+           "gains_new": {"heading": {"kp": 0.7}}, "unsettled": {"A1": ["heading_change"]},
+           "wall_time_s": 92.0}
     monkeypatch.setattr(results, "auv_json", lambda *a: doc)
     text = results.forward_design()
     assert "| heading_change | overshoot_deg | 9.42 | 2.3 |" in text
+    assert "| heading_change | settling_s | >120 | 69.7 |" in text  # A1 never settled
     assert "| `heading.kp` | 0.7 |" in text and "92 s of wall time" in text

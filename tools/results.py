@@ -146,16 +146,23 @@ def forward_design() -> str:
     """``auv forward-design`` with its defaults, A1 against the new gains."""
     with tempfile.TemporaryDirectory(prefix="results-fd-") as tmp:
         res = auv_json("forward-design", "--quiet", "--out", str(Path(tmp) / "fd"))
+    unsettled = res.get("unsettled") or {}
+
+    def cell(gains: str, mission: str, metric: str) -> str:
+        v = res.get(gains, {}).get(mission, {}).get(metric)
+        censored = metric.startswith("settling") and mission in unsettled.get(gains, ())
+        return (">" if censored else "") + fmt(v)
+
     rows = ["| mission | figure | A1 | new |", "|---|---|---|---|"]
     for mission, figs in res.get("A1", {}).items():
-        for metric, a1 in figs.items():
-            new = res.get("new", {}).get(mission, {}).get(metric)
-            rows.append(f"| {mission} | {metric} | {fmt(a1)} | {fmt(new)} |")
+        rows += [f"| {mission} | {metric} | {cell('A1', mission, metric)} | "
+                 f"{cell('new', mission, metric)} |" for metric in figs]
     gains = figure_table(res.get("gains_new", {}))
     return ("`auv forward-design` with no options (the nonlinear Caribou with the −6° offset, "
-            f"noise on, seed 1); {fmt(res.get('wall_time_s'))} s of wall time. Unsettled: "
-            f"{fmt(res.get('unsettled'))}.\n\n" + "\n".join(rows) + "\n\nThe new gains:\n\n"
-            + gains)
+            f"noise on, seed 1); {fmt(res.get('wall_time_s'))} s of wall time. Every figure: "
+            "smaller is better; bands are half the peak-to-peak; `>` marks a settling time "
+            "censored at the leg's end (the run had not settled).\n\n" + "\n".join(rows)
+            + "\n\nThe new gains:\n\n" + gains)
 
 
 @dataclass(frozen=True)
