@@ -23,7 +23,7 @@ import pytest
 
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
-from vehicle.sysid.derive import derivative, rate_kernel, with_derived_rates
+from vehicle.sysid.differentiate import derivative, rate_kernel, with_derived_rates
 from vehicle.sysid.extent import LinearRange, linear_until
 from vehicle.sysid.identify import Options, identify
 from vehicle.sysid.options import offset_choice

@@ -4,8 +4,8 @@ Pure numerical code, no bus: the command line (:mod:`apps.commands.sysid`) loads
 hands plain arrays (:class:`vehicle.sysid.signals.Signal`) to these modules.
 
 - :mod:`~vehicle.sysid.signals`: bus ↔ model sign mapping of arrays, resampling.
-- :mod:`~vehicle.sysid.derive`: rates differentiated from the logged angles (zero phase) for
-  logs without a rate variable.
+- :mod:`~vehicle.sysid.differentiate`: rates differentiated from the logged angles (zero
+  phase) for logs without a rate variable.
 - :mod:`~vehicle.sysid.steps`: where the steps are: the helm's ``SYSID_STEP`` markers, the
   control flags, the command sources, or the deflection signals alone.
 - :mod:`~vehicle.sysid.extent`: how far past a step the record stays in the linear range

@@ -1,10 +1,10 @@
 """The windows of every log and the fit's data for them (stage 1 of :func:`.identify`).
 
 :func:`gather` differentiates the rates a log lacks from its angles
-(:mod:`~vehicle.sysid.derive`), finds and screens the windows (:mod:`~vehicle.sysid.windows`),
-picks each window's input (the logged duct angle, else the actuator model of the command) and
-prepares the arrays (:mod:`~vehicle.sysid.data`); :func:`input_phrase` says which input the
-defaults chose.
+(:mod:`~vehicle.sysid.differentiate`), finds and screens the windows
+(:mod:`~vehicle.sysid.windows`), picks each window's input (the logged duct angle, else the
+actuator model of the command) and prepares the arrays (:mod:`~vehicle.sysid.data`);
+:func:`input_phrase` says which input the defaults chose.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 
 from vehicle.sysid.data import WindowData, actual_departure, common_period, prepare_window
-from vehicle.sysid.derive import with_derived_rates
+from vehicle.sysid.differentiate import with_derived_rates
 from vehicle.sysid.options import Options, SysidError, input_choice
 from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR
 from vehicle.sysid.windows import find_windows, screen_windows

@@ -87,8 +87,8 @@ class WindowData:
         ``input="actual"``: the median of the logged angle minus the actuator model of the
         command (deg), taken off the logged angle; None without a command.
     rate_kernel : numpy.ndarray or None, shape (2m + 1,)
-        The rate was differentiated from an angle (:mod:`vehicle.sysid.derive`): the smoothing
-        it equals, which the model's rate goes through too.
+        The rate was differentiated from an angle (:mod:`vehicle.sysid.differentiate`): the
+        smoothing it equals, which the model's rate goes through too.
     rate_noise : float or None
         That derivative's noise (deg/s).
     """
@@ -228,7 +228,7 @@ def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: floa
         Span before the step of the line fitted for the initial state, s.
     input : {"model", "actual"}
         Duct angle from the actuator model of the command, or the logged ``ACTUAL_*``.
-    derivation : vehicle.sysid.derive.Derivation, optional
+    derivation : vehicle.sysid.differentiate.Derivation, optional
         The plane's rate was differentiated from its angle.
     """
     plane = window.plane

@@ -2,7 +2,7 @@
 
 :func:`identify` strings the modules together the way §9.3 does it:
 
-1. rates differentiated from the angles where a log has none (:mod:`~vehicle.sysid.derive`);
+1. rates differentiated from the angles where a log has none (:mod:`~vehicle.sysid.differentiate`);
    step windows of every log (:mod:`~vehicle.sysid.windows`), screened; each window's input
    (the logged duct angle, else the actuator model of the command);
 2. the speed of the fit: the mean forward speed of the accepted windows (§9.3 held U at the

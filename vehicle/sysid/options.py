@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass, field
 
 from vehicle.sysid import model as pm
-from vehicle.sysid.derive import DEFAULT_HALF_WIDTH_S
+from vehicle.sysid.differentiate import DEFAULT_HALF_WIDTH_S
 from vehicle.sysid.extent import AUTO_AFTER_S, LinearRange
 from vehicle.sysid.fit import DEFAULT_FREE, DELAY, INPUT_PARAMS, OFFSET
 from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR, VELOCITY_VAR
@@ -79,7 +79,7 @@ class Options:
         command ("model"); "auto": the logged angle when the window has it.
     rate_half_width_s : float
         Half-width (s) of the derivative when a rate is differentiated from an angle
-        (:mod:`vehicle.sysid.derive`).
+        (:mod:`vehicle.sysid.differentiate`).
     linear : LinearRange
         Limits of the linear range for the default windows.
     fit_speed : float or None
