@@ -25,8 +25,8 @@ from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
 from vehicle.sysid.differentiate import derivative, rate_kernel, with_derived_rates
 from vehicle.sysid.extent import LinearRange, linear_until
-from vehicle.sysid.identify import Options, identify
-from vehicle.sysid.options import offset_choice
+from vehicle.sysid.identify import identify
+from vehicle.sysid.options import Options, offset_choice
 from vehicle.sysid.signals import Signal
 from vehicle.sysid.steps import from_signals
 from vehicle.sysid.synth import ELEVATOR_STEPS, RUDDER_STEPS, perturbed, simulate_mission

@@ -12,7 +12,9 @@ from vehicle.model.files import load_vehicle
 from vehicle.sysid import data as D
 from vehicle.sysid import model as pm
 from vehicle.sysid.accel import ALPHA_FREE, initial_acceleration, model_alpha
-from vehicle.sysid.fit import DEFAULT_FREE, DELAY, OFFSET, Problem, fit
+from vehicle.sysid.fit import fit
+from vehicle.sysid.options import DEFAULT_FREE
+from vehicle.sysid.problem import DELAY, OFFSET, FitSettings, Problem
 from vehicle.sysid.synth import ELEVATOR_STEPS, RUDDER_STEPS, simulate_mission
 from vehicle.sysid.trust import assess, sensitivity
 from vehicle.sysid.windows import find_windows, screen_windows
@@ -62,7 +64,8 @@ def _off(plane):
 @pytest.mark.parametrize("plane", ["yaw", "pitch"])
 def test_truth_reproduces_noise_free_data(clean, plane):
     _, st = clean[plane]
-    prob = Problem(plane, st, _plane(TRUTH, plane), (), TRUTH.U, MASS, offset=_off(plane))
+    prob = Problem(plane, st, _plane(TRUTH, plane), (), TRUTH.U, MASS,
+                   FitSettings(offset=_off(plane)))
     rms, per = prob.rms(np.zeros(0))
     # what is left is the FOH/actuator-substep discretisation and the initial-state line fit
     assert rms < 0.003 and per.max() < 0.004
@@ -72,7 +75,7 @@ def test_truth_reproduces_noise_free_data(clean, plane):
 def test_noise_free_fit_from_model_a_recovers_the_transfer_function(clean, plane):
     _, st = clean[plane]
     prob = Problem(plane, st, _plane(START, plane), ALPHA_FREE[plane], TRUTH.U, MASS,
-                   offset=_off(plane), prior_weight=1e-4)
+                   FitSettings(offset=_off(plane), prior_weight=1e-4))
     res = fit(prob, "lsq", max_iter=400)
     assert res.rms_before > 0.5 and res.rms_after < 0.003
     poles, zeros = _roots(plane, res.params)
@@ -85,7 +88,7 @@ def test_noise_free_fit_from_model_a_recovers_the_transfer_function(clean, plane
 def test_jacobian_matches_central_differences(noisy):
     _, st = noisy["yaw"]
     prob = Problem("yaw", st, _plane(START, "yaw"), DEFAULT_FREE["yaw"] + (OFFSET,), TRUTH.U,
-                   MASS, offset=OFFSET_RAD, tie_alpha=-0.51, prior_weight=0.03)
+                   MASS, FitSettings(offset=OFFSET_RAD, prior_weight=0.03), tie_alpha=-0.51)
     x = np.random.default_rng(1).normal(scale=0.1, size=len(prob.free))
     J = prob.jacobian(x)
     Jc = np.empty_like(J)
@@ -99,7 +102,7 @@ def test_jacobian_matches_central_differences(noisy):
 def test_lsq_and_nelder_mead_reach_the_same_cost(noisy):
     _, st = noisy["yaw"]
     prob = Problem("yaw", st, _plane(START, "yaw"), ALPHA_FREE["yaw"], TRUTH.U, MASS,
-                   offset=OFFSET_RAD)
+                   FitSettings(offset=OFFSET_RAD))
     a = fit(prob, "lsq")
     b = fit(prob, "nelder-mead", max_iter=1500)
     assert a.rms_after < 0.5 * a.rms_before
@@ -121,14 +124,14 @@ def test_problem_rejects_bad_settings(noisy):
         Problem("yaw", st, base, ("Izz",), 1.3, MASS, tie_alpha=-0.5)
     no_vel = dataclasses.replace(st, velocity=None)
     with pytest.raises(ValueError, match="use_velocity"):
-        Problem("yaw", no_vel, base, ("Yv",), 1.3, MASS, use_velocity=True)
+        Problem("yaw", no_vel, base, ("Yv",), 1.3, MASS, FitSettings(use_velocity=True))
 
 
 @pytest.mark.parametrize("plane", ["yaw", "pitch"])
 def test_initial_acceleration_matches_the_truth(noisy, plane):
     data, _ = noisy[plane]
     acc = initial_acceleration(plane, data, _plane(START, plane), TRUTH.U, MASS,
-                               offset=_off(plane))
+                               FitSettings(offset=_off(plane), free_x0=True))
     true = model_alpha(plane, _plane(TRUTH, plane), TRUTH.U, MASS)
     # T9.1 / T9.2 measured −0.51 and −0.46 deg/s² per deg; C1_3 encodes them
     assert true == pytest.approx(-0.51 if plane == "yaw" else -0.46, abs=0.002)
@@ -143,7 +146,7 @@ def test_initial_acceleration_matches_the_truth(noisy, plane):
 def test_rate_data_leave_four_yaw_combinations_undetermined(noisy):
     _, st = noisy["yaw"]
     prob = Problem("yaw", st, _plane(START, "yaw"), DEFAULT_FREE["yaw"], TRUTH.U, MASS,
-                   offset=OFFSET_RAD, tie_alpha=-0.51, prior_weight=0.03)
+                   FitSettings(offset=OFFSET_RAD, prior_weight=0.03), tie_alpha=-0.51)
     res = fit(prob, "lsq")
     tr = assess(prob, res.x)
     assert tr.observed == "r/δr" and tr.n_coefficients == 4
@@ -163,8 +166,8 @@ def test_velocity_with_mass_terms_fixed_determines_every_coefficient(noisy):
     data, st = noisy["yaw"]
     weight = D.velocity_weight(data)
     assert weight == pytest.approx(0.1 / 0.005, rel=0.15)  # rate and DVL noise of the mission
-    prob = Problem("yaw", st, base, free, TRUTH.U, MASS, offset=OFFSET_RAD, use_velocity=True,
-                   velocity_weight=weight)
+    prob = Problem("yaw", st, base, free, TRUTH.U, MASS,
+                   FitSettings(offset=OFFSET_RAD, use_velocity=True, velocity_weight=weight))
     res = fit(prob, "lsq")
     tr = assess(prob, res.x)
     assert tr.structural_rank == 6 and not tr.unidentifiable
@@ -176,7 +179,8 @@ def test_velocity_with_mass_terms_fixed_determines_every_coefficient(noisy):
 
 def test_sensitivity_ranks_nr_and_ndr_highest(noisy):
     _, st = noisy["yaw"]
-    prob = Problem("yaw", st, _plane(TRUTH, "yaw"), (), TRUTH.U, MASS, offset=OFFSET_RAD)
+    prob = Problem("yaw", st, _plane(TRUTH, "yaw"), (), TRUTH.U, MASS,
+                   FitSettings(offset=OFFSET_RAD))
     sens = sensitivity(prob, _plane(TRUTH, "yaw"), OFFSET_RAD)
     assert [s["name"] for s in sens] == list(pm.PLANE_PARAMS["yaw"])
     top = sorted(sens, key=lambda s: -(s["d_plus"] + s["d_minus"]))[:2]
@@ -203,12 +207,13 @@ def test_input_shift_to_second_order_matches_the_shifted_actuator(clean):
 def test_latency_and_offset_come_back_and_the_prior_leaves_them_alone(clean):
     _, st = clean["yaw"]
     truth = _plane(TRUTH, "yaw")
-    shifted = Problem("yaw", st, truth, (), TRUTH.U, MASS, offset=OFFSET_RAD, delay=0.02)
+    shifted = Problem("yaw", st, truth, (), TRUTH.U, MASS,
+                      FitSettings(offset=OFFSET_RAD, delay=0.02))
     rate, _ = shifted.simulate(np.zeros((1, 0)))
     st2 = dataclasses.replace(st, rate=rate[0])
     # a strong prior: it must hold the coefficients, not pull the input's parameters to zero
-    prob = Problem("yaw", st2, truth, ("Nr", OFFSET, DELAY), TRUTH.U, MASS, offset=0.0,
-                   prior_weight=1.0)
+    prob = Problem("yaw", st2, truth, ("Nr", OFFSET, DELAY), TRUTH.U, MASS,
+                   FitSettings(offset=0.0, prior_weight=1.0))
     res = fit(prob)
     assert res.delay == pytest.approx(0.02, abs=2e-4)
     assert res.offset == pytest.approx(OFFSET_RAD, abs=np.radians(0.02))
@@ -226,8 +231,8 @@ def test_whole_initial_state_unknowns_come_back(clean):
     _, st = clean["pitch"]
     truth = _plane(TRUTH, "pitch")
     W = st.x0.shape[0]
-    prob = Problem("pitch", st, truth, (), TRUTH.U, MASS, free_x0="all",
-                   x0_sigma=[0.002, None, 0.002])
+    prob = Problem("pitch", st, truth, (), TRUTH.U, MASS,
+                   FitSettings(free_x0="all", x0_sigma=[0.002, None, 0.002]))
     assert prob.free[:3] == ("w0:1", "q0:1", "theta0:1") and len(prob.free) == 3 * W
     assert prob.n_tie_rows == 2 * W  # w and θ tied to their measurements, q left to the data
     x = np.zeros(len(prob.free))
@@ -237,12 +242,12 @@ def test_whole_initial_state_unknowns_come_back(clean):
     # the windows' states, disturbed, are found again from the rate (noise-free data)
     bad = st.x0 + np.array([0.004, 0.002, 0.003])
     prob = Problem("pitch", dataclasses.replace(st, x0=bad), truth, (), TRUTH.U, MASS,
-                   free_x0="all")
+                   FitSettings(free_x0="all"))
     res = fit(prob)
     assert res.rms_after < 0.1 * res.rms_before
     np.testing.assert_allclose(res.x0[:, 1], st.x0[:, 1], atol=3e-4)
     with pytest.raises(ValueError, match="free_x0"):
-        Problem("pitch", st, truth, (), TRUTH.U, MASS, free_x0="some")
+        Problem("pitch", st, truth, (), TRUTH.U, MASS, FitSettings(free_x0="some"))
 
 
 def test_pole_errors_include_the_uncertainty_of_the_measured_alpha(noisy):
@@ -250,7 +255,7 @@ def test_pole_errors_include_the_uncertainty_of_the_measured_alpha(noisy):
 
     _, st = noisy["yaw"]
     prob = Problem("yaw", st, _plane(START, "yaw"), DEFAULT_FREE["yaw"], TRUTH.U, MASS,
-                   offset=OFFSET_RAD, tie_alpha=-0.51, prior_weight=0.03)
+                   FitSettings(offset=OFFSET_RAD, prior_weight=0.03), tie_alpha=-0.51)
     res = fit(prob)
     tr = assess(prob, res.x)
 

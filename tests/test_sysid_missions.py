@@ -86,7 +86,8 @@ def _plant_latency(h: float) -> float:
     from vehicle.sim.plant import LinearPlant
     from vehicle.sysid import data as D
     from vehicle.sysid import model as pm
-    from vehicle.sysid.fit import DELAY, Problem, fit
+    from vehicle.sysid.fit import fit
+    from vehicle.sysid.problem import DELAY, Problem
 
     plant = LinearPlant(VEH, "C1_3", initial_state(depth=8.0, speed=1.3), h=h)
     t = 0.1 * np.arange(151)

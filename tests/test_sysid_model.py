@@ -168,7 +168,7 @@ def test_carry_keeps_mass_terms():
 
 
 def test_pitch_from_yaw_mirrors_set_a():
-    from vehicle.sysid.identify import pitch_from_yaw
+    from vehicle.sysid.options import pitch_from_yaw
 
     a = VEH.linear_sets["A"]
     m = pitch_from_yaw(a)

@@ -230,12 +230,16 @@ def run(args: argparse.Namespace) -> int:
     if args.after_s is not None and not args.after_s >= 0:
         raise UsageError(f"--after-s {args.after_s}: expected zero or a positive number of "
                          "seconds")
-    if not abs(args.delay_s) <= 0.05:
-        raise UsageError(f"--delay-s {args.delay_s}: expected a latency within ±0.05 s")
+    from vehicle.sysid.problem import DELAY_LIMIT
+
+    if not abs(args.delay_s) <= DELAY_LIMIT:
+        raise UsageError(f"--delay-s {args.delay_s}: expected a latency within "
+                         f"±{DELAY_LIMIT:g} s")
     if args.prior_weight < 0 or (args.velocity_weight is not None and args.velocity_weight <= 0):
         raise UsageError("--prior-weight must be >= 0 and --velocity-weight > 0")
     from apps.commands.vehicles import pick, resolve_vehicle
-    from vehicle.sysid.identify import Options, SysidError, identify
+    from vehicle.sysid.identify import identify
+    from vehicle.sysid.options import Options, SysidError
     from vehicle.sysid.report import to_json, to_text
     from vehicle.sysid.verdict import EXIT_UNTRUSTED
 

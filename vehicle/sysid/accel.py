@@ -26,6 +26,7 @@ every response unchanged); see :mod:`vehicle.sysid.trust`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -33,7 +34,8 @@ import numpy as np
 
 from vehicle.sysid import model as pm
 from vehicle.sysid.data import WindowData, stack
-from vehicle.sysid.fit import DELAY, OFFSET, Problem, fit
+from vehicle.sysid.fit import fit
+from vehicle.sysid.problem import FitSettings, Problem
 from vehicle.sysid.trust import covariance
 
 __all__ = ["WindowAccel", "AccelSummary", "initial_acceleration", "model_alpha", "ALPHA_FREE"]
@@ -131,18 +133,13 @@ _ALPHA_PRIOR = 0.01
 ALPHA_MAX_NFEV = 60
 
 
-def _alpha_fit(plane: str, data: list[WindowData], base: dict, U: float, mass, offset: float,
-               use_velocity: bool, estimate_offset: bool, weight: float,
-               free_x0: bool, x0_sigma: float | None, rate_sigma: float,
-               delay: float = 0.0, estimate_delay: bool = False) -> tuple[float, float]:
+def _alpha_fit(plane: str, data: list[WindowData], base: dict, U: float, mass,
+               settings: FitSettings, inputs: tuple = ()) -> tuple[float, float]:
     st = stack(data, data[0].t[1] - data[0].t[0])
-    vel = use_velocity and st.velocity is not None
-    free = ALPHA_FREE[plane] + ((OFFSET,) if estimate_offset else ()) \
-        + ((DELAY,) if estimate_delay else ())
-    prob = Problem(plane, st, base, free, U, mass, offset=offset, use_velocity=vel,
-                   velocity_weight=weight, prior_weight=_ALPHA_PRIOR * rate_sigma,
-                   free_x0=free_x0,
-                   x0_sigma=x0_sigma, rate_sigma=rate_sigma, delay=delay)
+    fitted = dataclasses.replace(
+        settings, use_velocity=settings.use_velocity and st.velocity is not None,
+        prior_weight=_ALPHA_PRIOR * settings.rate_sigma)
+    prob = Problem(plane, st, base, ALPHA_FREE[plane] + tuple(inputs), U, mass, fitted)
     res = fit(prob, "lsq", max_iter=ALPHA_MAX_NFEV)
     alpha = model_alpha(plane, res.params, U, mass)
     cov, _ = covariance(prob, res.x)
@@ -156,11 +153,8 @@ def _alpha_fit(plane: str, data: list[WindowData], base: dict, U: float, mass, o
 
 
 def initial_acceleration(plane: str, data: list[WindowData], base: dict, U: float, mass,
-                         offset: float = 0.0, use_velocity: bool = False,
-                         estimate_offset: bool = False, velocity_weight: float = 10.0,
-                         free_x0: bool = True, x0_sigma: float | None = None,
-                         rate_sigma: float = 0.1, delay: float = 0.0,
-                         estimate_delay: bool = False) -> AccelSummary:
+                         settings: FitSettings | None = None, inputs: tuple = ()
+                         ) -> AccelSummary:
     """α per window (T9.1/T9.2), averaged, and from all windows at once.
 
     Parameters
@@ -172,32 +166,23 @@ def initial_acceleration(plane: str, data: list[WindowData], base: dict, U: floa
     U : float
         Speed, m/s.
     mass : LinearMass-like
-    offset : float
-        Deflection zero offset, rad.
-    use_velocity : bool
-        Use the body velocity too.
-    estimate_offset : bool
-        Fit the offset along (all-windows fit only; one window cannot tell it from the rest).
-    velocity_weight : float
-        deg/s per m/s, with ``use_velocity``.
-    free_x0 : bool
-        Fit the windows' initial sway/heave velocities (see :class:`~vehicle.sysid.fit.Problem`).
-    x0_sigma, rate_sigma : float
-        Standard error of the measured initial velocities (m/s, None: not measured) and the
-        rate noise (deg/s), as in :class:`~vehicle.sysid.fit.Problem`.
-    delay : float
-        Input latency, s.
-    estimate_delay : bool
-        Fit the latency along (all-windows fit only, like the offset).
+    settings : FitSettings, optional
+        The identification's (default ``FitSettings()``); its prior is replaced by the α fits'
+        own (:data:`_ALPHA_PRIOR` × its rate noise), its velocity used where the windows
+        have it.
+    inputs : tuple of str
+        Input parameters (:data:`~vehicle.sysid.problem.OFFSET`,
+        :data:`~vehicle.sysid.problem.DELAY`) fitted along, in the all-windows fit only: one
+        window cannot tell them from the rest.
 
     Returns
     -------
     AccelSummary
     """
+    settings = FitSettings() if settings is None else settings
     out = []
     for d in data:
-        alpha, se = _alpha_fit(plane, [d], base, U, mass, offset, use_velocity, False,
-                               velocity_weight, free_x0, x0_sigma, rate_sigma, delay)
+        alpha, se = _alpha_fit(plane, [d], base, U, mass, settings)
         # the step's own change, not the recovery's: up to the step's end t1
         k = int(np.searchsorted(d.t, d.window.t1 - d.window.t0 + 1e-9)) - 1
         step = math.degrees(float(d.deflection[max(k, 0)] - d.deflection[0]))
@@ -211,7 +196,5 @@ def initial_acceleration(plane: str, data: list[WindowData], base: dict, U: floa
         avg_se = float(1.0 / math.sqrt(wts.sum()))
     else:
         avg, avg_se = float(alphas.mean()), math.inf
-    joint, joint_se = _alpha_fit(plane, data, base, U, mass, offset, use_velocity,
-                                 estimate_offset, velocity_weight, free_x0, x0_sigma,
-                                 rate_sigma, delay, estimate_delay)
+    joint, joint_se = _alpha_fit(plane, data, base, U, mass, settings, inputs)
     return AccelSummary(tuple(out), joint, joint_se, avg, avg_se, float(alphas.mean()))

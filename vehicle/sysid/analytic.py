@@ -25,7 +25,7 @@ import numpy as np
 
 from vehicle.linear import buildup as lb
 from vehicle.sysid import model as pm
-from vehicle.sysid.fit import Problem
+from vehicle.sysid.problem import FitSettings, Problem
 
 __all__ = ["AnalyticComparison", "analytic_set", "compare_analytic"]
 
@@ -117,8 +117,8 @@ def compare_analytic(problem: Problem, vehicle, offset: float, delay: float = 0.
     plane = problem.plane
     params = {k: float(getattr(getattr(lin, plane), k)) for k in pm.PLANE_PARAMS[plane]}
     data = problem.data
-    p = Problem(plane, dataclasses.replace(data), params, (), U, problem.mass, offset=offset,
-                delay=delay)
+    p = Problem(plane, dataclasses.replace(data), params, (), U, problem.mass,
+                FitSettings(offset=offset, delay=delay))
     rms, rmsw = p.rms(np.zeros(0))
     return AnalyticComparison(U=U, thrust_pct=pct, thrust_N=T, thrust_source=source,
                               linear_set=lin, params=params, rms=rms, rms_windows=rmsw)

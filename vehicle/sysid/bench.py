@@ -33,8 +33,10 @@ def run_bench(say=print, repeat: int = 3) -> dict:
     from vehicle.model.files import load_vehicle
     from vehicle.sysid import data as D
     from vehicle.sysid import model as pm
-    from vehicle.sysid.fit import DEFAULT_FREE, Problem, fit
-    from vehicle.sysid.identify import Options, identify
+    from vehicle.sysid.fit import fit
+    from vehicle.sysid.identify import identify
+    from vehicle.sysid.options import DEFAULT_FREE, Options
+    from vehicle.sysid.problem import FitSettings, Problem
     from vehicle.sysid.synth import RUDDER_STEPS, simulate_mission
     from vehicle.sysid.windows import find_windows, screen_windows
 
@@ -47,7 +49,7 @@ def run_bench(say=print, repeat: int = 3) -> dict:
     st = D.stack(data, h)
     base = {k: getattr(start.yaw, k) for k in pm.PLANE_PARAMS["yaw"]}
     prob = Problem("yaw", st, base, DEFAULT_FREE["yaw"], truth.U, veh.linear_mass,
-                   offset=np.radians(-6.0), tie_alpha=-0.51, prior_weight=0.03)
+                   FitSettings(offset=np.radians(-6.0), prior_weight=0.03), tie_alpha=-0.51)
     x = np.zeros(len(prob.free))
     out = {
         "windows": len(wins), "samples": int(st.mask.sum()),

@@ -45,7 +45,6 @@ from vehicle.sysid.signals import (
     sample_period,
     velocity_to_model,
 )
-from vehicle.sysid.windows import Window
 
 __all__ = ["WindowData", "Stacked", "common_period", "prepare_window", "stack",
            "actuator_response", "noise_level", "noise_levels", "velocity_weight", "PRE_S",
@@ -62,7 +61,7 @@ class WindowData:
 
     Attributes
     ----------
-    window : Window
+    window : vehicle.sysid.windows.Window
     t : numpy.ndarray, shape (N,)
         Seconds since the window's start.
     rate : numpy.ndarray, shape (N,)
@@ -93,7 +92,7 @@ class WindowData:
         That derivative's noise (deg/s).
     """
 
-    window: Window
+    window: object
     t: np.ndarray
     rate: np.ndarray
     velocity: np.ndarray | None
@@ -133,8 +132,9 @@ class Stacked:
     rate_kernel: np.ndarray | None = None
 
 
-def common_period(signals_list: list[dict[str, Signal]], windows: list[Window]) -> float:
-    """Median sample period (s, to 1 ms) of the plane's rate inside the windows."""
+def common_period(signals_list: list[dict[str, Signal]], windows: list) -> float:
+    """Median sample period (s, to 1 ms) of the plane's rate inside the windows
+    (:class:`vehicle.sysid.windows.Window`, one per signals mapping)."""
     periods = []
     for sig, w in zip(signals_list, windows, strict=True):
         rate = sig[RATE_VAR[w.plane]]
@@ -209,7 +209,7 @@ def _pre_value(sig: Signal | None, t0: float, pre_s: float, convert, default: fl
     return float(convert(interp(sig.times, sig.values.astype(float), np.array([t0]))[0]))
 
 
-def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: float,
+def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
                    warmup_s: float = 5.0, pre_s: float = PRE_S, input: str = "model",
                    derivation=None) -> WindowData:
     """Arrays of one accepted window (see the module docstring).
@@ -218,7 +218,7 @@ def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: floa
     ----------
     signals : dict of str to Signal
         The log the window came from.
-    window : Window
+    window : vehicle.sysid.windows.Window
     actuator : vehicle.model.params.ActuatorParams
     h : float
         Grid step, s.

@@ -9,26 +9,22 @@ model of each window is simulated from its measured initial state with the input
 :mod:`vehicle.sysid.model`); the residuals are simulated − measured rate in bus deg/s over all
 samples of all windows, so the cost ``√(mean residual²)`` is the RMS rate error of §9.3.
 
-Options:
+What the residuals hold besides the rate (:class:`vehicle.sysid.problem.FitSettings`): the DVL
+body velocity, weighted in deg/s per m/s; a prior ``W x_i / √P`` on every free coefficient,
+so that directions the data cannot see stay where they started instead of wandering; the
+windows' initial states as nuisance unknowns tied to their measurements; and the input latency
+``τ``, free or given: the duct angle reaches the plant ``τ`` seconds later than the log's time
+stamps say, ``δ(t − τ) ≈ δ − τ δ̇ + τ²/2 δ̈`` (|τ| ≤ 50 ms; the derivatives come with the
+data). Logs time the *posts*; what the fins do between posts, and when, is the actuator's and
+the simulator's business: the lockstep simulator, for one, applies over each 10 ms physics step
+the duct angle of the step's *end*, a lead of half a step (τ = −5 ms), which is enough to move
+the yaw poles by 2 % in a noise-free recovery. With ``tie_alpha`` the inertia follows the
+moment control derivative, ``I = I_added + N_δ / α`` with α the measured initial angular
+acceleration per deflection (§9.3; :func:`vehicle.sysid.model.tied_inertia` keeps the tiny
+cross added masses so that the model's initial acceleration is α exactly); without it the
+inertia is fitted or fixed like any other parameter.
 
-- ``use_velocity``: the DVL body velocity (NAV_V / NAV_W) residuals join the vector, weighted by
-  ``velocity_weight`` deg/s per m/s (10: 0.1 m/s weighs like 1 deg/s; the identification
-  takes the ratio of the two noise levels);
-- ``prior_weight`` W (deg/s): rows ``W x_i / √P`` pull every parameter toward the initial
-  model, so directions the data cannot see stay where they started instead of wandering;
-- ``delay`` (free or given): the duct angle reaches the plant ``τ`` seconds later than the
-  log's time stamps say, ``δ(t − τ) ≈ δ − τ δ̇ + τ²/2 δ̈`` (|τ| ≤ 50 ms; the derivatives come
-  with the data). Logs time the *posts*; what the fins do between posts, and when, is the
-  actuator's and the simulator's business: the lockstep simulator, for one, applies over each
-  10 ms physics step the duct angle of the step's *end*, a lead of half a step (τ = −5 ms),
-  which is enough to move the yaw poles by 2 % in a noise-free recovery;
-- ``tie_alpha``: the inertia follows the moment control derivative,
-  ``I = I_added + N_δ / α`` with α the measured initial angular acceleration per deflection
-  (§9.3; :func:`vehicle.sysid.model.tied_inertia` keeps the tiny cross added masses so that the
-  model's initial acceleration is α exactly); set it to None to fit or fix the inertia like
-  any other parameter.
-
-The residuals themselves are :class:`vehicle.sysid.problem.Problem` (re-exported here).
+The residuals themselves are :class:`vehicle.sysid.problem.Problem`.
 
 Methods: ``"lsq"`` (default) is :func:`scipy.optimize.least_squares` (trust-region reflective,
 bounds keep each parameter's sign) with a forward-difference Jacobian computed in one batched
@@ -44,24 +40,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
-from vehicle.sysid.problem import (
-    DEFAULT_FREE,
-    DELAY,
-    DELAY_LIMIT,
-    DELAY_UNIT,
-    INPUT_PARAMS,
-    METHODS,
-    OFFSET,
-    X0_SCALE,
-    X0_SCALES,
-    Problem,
-    is_input,
-    is_nuisance,
-)
+from vehicle.sysid.problem import Problem
 
-__all__ = ["OFFSET", "DELAY", "INPUT_PARAMS", "DEFAULT_FREE", "Problem", "FitResult", "fit",
-           "METHODS", "X0_SCALE", "X0_SCALES", "DELAY_UNIT", "DELAY_LIMIT", "is_nuisance",
-           "is_input"]
+__all__ = ["FitResult", "fit", "METHODS"]
+
+#: Optimisers of :func:`fit`.
+METHODS = ("lsq", "nelder-mead")
 
 
 @dataclass

@@ -40,13 +40,14 @@ from vehicle.sysid.analytic import AnalyticComparison, compare_analytic
 from vehicle.sysid.collect import gather, input_phrase
 from vehicle.sysid.data import (
     PRE_S,
+    Stacked,
     mean_thrust,
     noise_level,
     noise_levels,
     stack,
     velocity_weight,
 )
-from vehicle.sysid.fit import DELAY, OFFSET, FitResult, Problem, fit
+from vehicle.sysid.fit import FitResult, fit
 from vehicle.sysid.options import (
     Options,
     SysidError,
@@ -56,6 +57,7 @@ from vehicle.sysid.options import (
     velocity_choice,
     window_phrase,
 )
+from vehicle.sysid.problem import DELAY, DELAY_LIMIT, OFFSET, FitSettings, Problem, is_input
 from vehicle.sysid.signals import VELOCITY_VAR, Signal
 from vehicle.sysid.trust import Trust, assess, sensitivity, tf_stderr
 from vehicle.sysid.verdict import Verdict, at_bounds, judge, pole_stderr
@@ -64,8 +66,7 @@ from vehicle.sysid.verdict import Verdict, at_bounds, judge, pole_stderr
 #: relative to its RMS.
 PRIOR_REFIT = 1.5
 
-__all__ = ["Options", "Identification", "identify", "free_list", "SysidError",
-           "pitch_from_yaw"]
+__all__ = ["Identification", "identify"]
 
 
 @dataclass
@@ -141,36 +142,68 @@ def _angle_noise(good) -> float:
 
 
 @dataclass
+class _Setup:
+    """What every fit of one identification shares (found by :func:`identify` before fitting).
+
+    ``init`` is the initial set at the fit speed ``U`` (m/s), ``base`` its plane parameters
+    with ``--fix`` values in (SI), ``free`` the unknowns and ``tied`` whether the inertia
+    follows the initial acceleration; ``warnings`` and ``defaults`` grow as the fits go.
+    """
+
+    plane: str
+    windows: list
+    good: list
+    data: list
+    st: Stacked
+    warnings: list
+    defaults: list
+    derivations: dict
+    initial_set: object
+    init: object
+    carried: bool
+    U: float
+    mass: object
+    base: dict
+    free: tuple
+    tied: bool
+
+
+@dataclass
 class _Run:
     """One fit of the plane (what :func:`_fit` returns)."""
 
-    free: tuple
-    tied: bool
-    base: dict
-    offset0: float
-    delay0: float
+    settings: FitSettings
     accel: AccelSummary | None
     problem: Problem
     result: FitResult
-    vweight: float
-    use_velocity: bool
 
 
-def _fit(o: Options, data, st, init, U, mass, estimate_offset, offset0, use_velocity,
-         rate_sigma, vel_sigma, good, h, say, prior_level: float | None = None) -> _Run:
-    plane = o.plane
-    free, tied = free_list(plane, o.free, tuple(o.fix), estimate_offset, o.estimate_delay)
-    base = _plane_dict(init, plane)
-    for name, value in o.fix.items():
-        if value is not None and name not in (OFFSET, DELAY):
-            base[name] = float(value)
+def _fit(o: Options, setup: _Setup, settings: FitSettings, say) -> _Run:
+    accel = alpha = None
+    if setup.tied:
+        say("accel", {})
+        accel = initial_acceleration(setup.plane, setup.data, setup.base, setup.U, setup.mass,
+                                     settings, tuple(f for f in setup.free if is_input(f)))
+        alpha = accel.alpha
+    prob = Problem(setup.plane, setup.st, setup.base, setup.free, setup.U, setup.mass, settings,
+                   tie_alpha=alpha)
+    res = fit(prob, o.method, o.max_iter,
+              progress=lambda it, nfev, rms: say("fit", {"iteration": it, "nfev": nfev,
+                                                          "rms": rms}))
+    return _Run(settings, accel, prob, res)
+
+
+def _settings(o: Options, setup: _Setup, h: float, offset0: float, use_velocity: bool,
+              noise: tuple) -> FitSettings:
+    """The first fit's settings; ``noise`` is (rate deg/s, velocity m/s or None)."""
+    rate_sigma, vel_sigma = noise
     delay0 = float(o.delay_s)
     if DELAY in o.fix and o.fix[DELAY] is not None:
         delay0 = float(o.fix[DELAY])
-    if abs(delay0) > 0.05:
-        raise SysidError(f"a latency of {delay0:g} s is outside ±0.05 s (the input shift is "
-                         "modelled to second order)")
-    vweight = o.velocity_weight if o.velocity_weight is not None else velocity_weight(data)
+    if abs(delay0) > DELAY_LIMIT:
+        raise SysidError(f"a latency of {delay0:g} s is outside ±{DELAY_LIMIT:g} s (the input "
+                         "shift is modelled to second order)")
+    vweight = o.velocity_weight if o.velocity_weight is not None else velocity_weight(setup.data)
     # the initial velocity is a line fitted to PRE_S seconds before the step: its standard
     # error at the end of the line is about 2σ/√n
     x0_sigma = None
@@ -180,25 +213,11 @@ def _fit(o: Options, data, st, init, U, mass, estimate_offset, offset0, use_velo
     free_x0 = o.fit_initial_velocity
     if o.fit_initial_state:
         free_x0 = "all"
-        x0_sigma = [x0_sigma, None] + ([line * _angle_noise(good)] if plane == "pitch" else [])
-    accel = alpha = None
-    if tied:
-        say("accel", {})
-        accel = initial_acceleration(plane, data, base, U, mass, offset=offset0,
-                                     use_velocity=use_velocity,
-                                     estimate_offset=OFFSET in free, velocity_weight=vweight,
-                                     free_x0=free_x0, x0_sigma=x0_sigma,
-                                     rate_sigma=rate_sigma, delay=delay0,
-                                     estimate_delay=DELAY in free)
-        alpha = accel.alpha
-    prob = Problem(plane, st, base, free, U, mass, offset=offset0, tie_alpha=alpha,
-                   use_velocity=use_velocity, velocity_weight=vweight,
-                   prior_weight=o.prior_weight * (prior_level or rate_sigma), free_x0=free_x0,
-                   x0_sigma=x0_sigma, rate_sigma=rate_sigma, delay=delay0)
-    res = fit(prob, o.method, o.max_iter,
-              progress=lambda it, nfev, rms: say("fit", {"iteration": it, "nfev": nfev,
-                                                          "rms": rms}))
-    return _Run(free, tied, base, offset0, delay0, accel, prob, res, vweight, use_velocity)
+        x0_sigma = [x0_sigma, None] + ([line * _angle_noise(setup.good)]
+                                       if setup.plane == "pitch" else [])
+    return FitSettings(offset=offset0, delay=delay0, use_velocity=use_velocity,
+                       velocity_weight=vweight, prior_weight=o.prior_weight * rate_sigma,
+                       free_x0=free_x0, x0_sigma=x0_sigma, rate_sigma=rate_sigma)
 
 
 def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
@@ -258,12 +277,18 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
     carried = o.carry_initial and abs(U - initial_set.U) > 0.005
     init = sp.carry(initial_set, vehicle, U, o.speed_law, initial_set.thrust_pct) if carried \
         else dataclasses.replace(initial_set, U=U)
-    mass = vehicle.linear_mass
     rate_sigma, vel_sigma = noise_levels(data)
     if not (math.isfinite(rate_sigma) and rate_sigma > 0):
         rate_sigma = 0.1
-    run = _fit(o, data, st, init, U, mass, estimate_offset, offset0, use_velocity,
-               rate_sigma, vel_sigma, good, h, say)
+    free, tied = free_list(plane, o.free, tuple(o.fix), estimate_offset, o.estimate_delay)
+    base = _plane_dict(init, plane)
+    for name, value in o.fix.items():
+        if value is not None and name not in (OFFSET, DELAY):
+            base[name] = float(value)
+    setup = _Setup(plane, windows, good, data, st, warnings, defaults, derivations, initial_set,
+                   init, carried, U, vehicle.linear_mass, base, free, tied)
+    run = _fit(o, setup, _settings(o, setup, h, offset0, use_velocity, (rate_sigma, vel_sigma)),
+               say)
     if o.use_velocity is None and use_velocity:
         v_rms = run.problem.velocity_rms(run.result.x)
         if vel_sigma and v_rms is not None and v_rms > 2.0 * vel_sigma:
@@ -272,9 +297,7 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
                             "the plane model does not explain it (a lever arm, a "
                             "misalignment, a nonlinear record); fitted from the rate alone")
             vphrase = f"rate only ({VELOCITY_VAR[plane]} does not follow the model)"
-            use_velocity = False
-            run = _fit(o, data, st, init, U, mass, estimate_offset, offset0, False,
-                       rate_sigma, vel_sigma, good, h, say)
+            run = _fit(o, setup, dataclasses.replace(run.settings, use_velocity=False), say)
     level = run.result.rms_after
     if level > PRIOR_REFIT * rate_sigma and o.prior_weight > 0:
         # the prior holds what the data cannot see as firmly as the data hold the rest: on a
@@ -283,25 +306,24 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
         warnings.append(f"the model leaves {level:.3g} deg/s RMS, {level / rate_sigma:.1f}× "
                         "the noise: the prior is taken relative to that RMS rather than the "
                         "noise, so that what the data cannot see stays at the initial model")
-        run = _fit(o, data, st, init, U, mass, estimate_offset, offset0, use_velocity,
-                   rate_sigma, vel_sigma, good, h, say, prior_level=level)
+        run = _fit(o, setup, dataclasses.replace(run.settings,
+                                                 prior_weight=o.prior_weight * level), say)
     if vphrase:
         defaults.append(vphrase)
-    return _finish(o, vehicle, windows, warnings, data, U, init, carried, initial_set, run,
-                   mass, good, rate_sigma, defaults, derivations, say)
+    return _finish(o, vehicle, setup, run, say)
 
 
-def _finish(o, vehicle, windows, warnings, data, U, init, carried, initial_set, run, mass,
-            good, rate_sigma, defaults, derivations, say) -> Identification:
+def _finish(o: Options, vehicle, setup: _Setup, run: _Run, say) -> Identification:
     """Trust, sensitivity, the fitted set, the warnings and the verdict of a fit."""
-    plane = o.plane
-    prob, res, accel = run.problem, run.result, run.accel
+    plane, init, U, mass, good = o.plane, setup.init, setup.U, setup.mass, setup.good
+    prob, res, accel, settings = run.problem, run.result, run.accel, run.settings
+    warnings = setup.warnings
     st = prob.data
     # The initial model as it stands (its own inertia, no tie) for the "before" figures.
     init_params = _plane_dict(init, plane)
-    before = Problem(plane, st, init_params, (), U, mass, offset=run.offset0,
-                     use_velocity=run.use_velocity, velocity_weight=run.vweight,
-                     delay=run.delay0)
+    before = Problem(plane, st, init_params, (), U, mass,
+                     dataclasses.replace(settings, prior_weight=0.0, free_x0=False,
+                                         x0_sigma=None))
     rms0, rmsw0 = before.rms(np.zeros(0))
     trust = assess(prob, res.x)
     sens = sensitivity(prob, res.params, res.offset, x0=res.x0, delay=res.delay)
@@ -326,6 +348,7 @@ def _finish(o, vehicle, windows, warnings, data, U, init, carried, initial_set, 
                         f"fit: the Cramér–Rao bound at this noise){more}")
     summary_init = plane_summary(init, mass, plane)
     summary_fit = plane_summary(fitted, mass, plane)
+    rate_sigma = settings.rate_sigma
     if res.rms_after > 2.0 * rate_sigma:
         per = ", ".join(f"{v:.2f}" for v in res.rms_windows_after)
         warnings.append(
@@ -350,15 +373,16 @@ def _finish(o, vehicle, windows, warnings, data, U, init, carried, initial_set, 
         at_bounds=floor)
     say("done", {"rms": res.rms_after})
     return Identification(
-        options=o, windows=windows, warnings=warnings, data=data, U=U,
-        initial_set=init, initial_carried=carried, initial_source_U=float(initial_set.U),
-        base=run.base, offset0=run.offset0, free=run.free,
-        tied=run.tied, accel=accel, problem=prob, result=res, trust=trust, sensitivity=sens,
+        options=o, windows=setup.windows, warnings=warnings, data=setup.data, U=U,
+        initial_set=init, initial_carried=setup.carried,
+        initial_source_U=float(setup.initial_set.U), base=setup.base, offset0=settings.offset,
+        free=setup.free, tied=setup.tied, accel=accel, problem=prob, result=res, trust=trust,
+        sensitivity=sens,
         fitted_set=fitted, speed_sets=speed_sets, rms_before=rms0, rms_windows_before=rmsw0,
         velocity_rms_before=before.velocity_rms(np.zeros(0)),
         velocity_rms_after=prob.velocity_rms(res.x), summary_initial=summary_init,
         summary_fitted=summary_fit,
         tf_poles_zeros_stderr={"real": pz_se[:n_roots], "imag": pz_se[n_roots:]},
-        velocity_weight=run.vweight, rate_noise=rate_sigma, analytic=analytic,
-        defaults=defaults, derivations=derivations, verdict=verdict,
-        use_velocity=run.use_velocity)
+        velocity_weight=settings.velocity_weight, rate_noise=rate_sigma, analytic=analytic,
+        defaults=setup.defaults, derivations=setup.derivations, verdict=verdict,
+        use_velocity=settings.use_velocity)

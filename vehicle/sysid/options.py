@@ -17,12 +17,18 @@ from dataclasses import dataclass, field
 from vehicle.sysid import model as pm
 from vehicle.sysid.differentiate import DEFAULT_HALF_WIDTH_S
 from vehicle.sysid.extent import AUTO_AFTER_S, LinearRange
-from vehicle.sysid.fit import DEFAULT_FREE, DELAY, INPUT_PARAMS, OFFSET
+from vehicle.sysid.problem import DELAY, INPUT_PARAMS, OFFSET
 from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR, VELOCITY_VAR
 from vehicle.sysid.windows import ScreenLimits
 
-__all__ = ["SysidError", "Options", "free_list", "pitch_from_yaw", "offset_choice",
-           "input_choice", "velocity_choice", "window_phrase"]
+__all__ = ["SysidError", "Options", "DEFAULT_FREE", "free_list", "pitch_from_yaw",
+           "offset_choice", "input_choice", "velocity_choice", "window_phrase"]
+
+#: Parameters adjusted by default (§9.3); the inertia follows from the initial acceleration.
+DEFAULT_FREE = {
+    "yaw": ("Yv", "Nv", "Yr", "Nr", "Ydr", "Ndr", "Yvdot"),
+    "pitch": ("Zw", "Mw", "Zq", "Mq", "Zde", "Mde", "Zwdot", "zcm"),
+}
 
 
 class SysidError(ValueError):
@@ -142,7 +148,7 @@ def free_list(plane: str, free=(), fix=(), estimate_offset: bool = False,
     ----------
     plane : {"yaw", "pitch"}
     free : sequence of str
-        Added to :data:`vehicle.sysid.fit.DEFAULT_FREE` (``offset``, ``delay`` allowed).
+        Added to :data:`DEFAULT_FREE` (``offset``, ``delay`` allowed).
     fix : sequence of str
         Removed.
     estimate_offset : bool

@@ -10,15 +10,15 @@ forward-difference Jacobian costs one call.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from vehicle.sysid import model as pm
-from vehicle.sysid.data import Stacked
 from vehicle.sysid.signals import rate_to_bus, velocity_to_bus
 
-__all__ = ["OFFSET", "DELAY", "INPUT_PARAMS", "DEFAULT_FREE", "Problem", "METHODS", "X0_SCALE",
-           "X0_SCALES", "DELAY_UNIT", "DELAY_LIMIT", "is_nuisance", "is_input"]
+__all__ = ["OFFSET", "DELAY", "INPUT_PARAMS", "FitSettings", "Problem", "X0_SCALE", "X0_SCALES",
+           "DELAY_UNIT", "DELAY_LIMIT", "is_nuisance", "is_input"]
 
 #: Name of the deflection zero-offset parameter (rad inside, degrees in the unknown vector).
 OFFSET = "offset"
@@ -26,15 +26,10 @@ OFFSET = "offset"
 DELAY = "delay"
 #: Parameters of the input rather than of the plane model.
 INPUT_PARAMS = (OFFSET, DELAY)
-#: Unit of the latency in the unknown vector (s) and its bound (s).
+#: Unit of the latency in the unknown vector (s) and its bound (s): the input shift is
+#: modelled to second order, which holds for a few sample periods at most.
 DELAY_UNIT = 0.01
 DELAY_LIMIT = 0.05
-#: Parameters adjusted by default (§9.3); the inertia follows from the initial acceleration.
-DEFAULT_FREE = {
-    "yaw": ("Yv", "Nv", "Yr", "Nr", "Ydr", "Ndr", "Yvdot"),
-    "pitch": ("Zw", "Mw", "Zq", "Mq", "Zde", "Mde", "Zwdot", "zcm"),
-}
-METHODS = ("lsq", "nelder-mead")
 _FD_STEP = 1e-6
 _REL_BOUNDS = (-0.95, 9.0)  # p/p0 in [0.05, 10]: each parameter keeps its sign
 _OFFSET_LIMIT_DEG = 15.0
@@ -46,36 +41,28 @@ X0_SCALES = {"v": X0_SCALE, "w": X0_SCALE, "r": 1e-3, "q": 1e-3, "theta": 1e-3}
 _X0_LIMITS = {"v": 0.5, "w": 0.5, "r": 0.3, "q": 0.3, "theta": 0.5}
 
 
-class Problem:
-    """Residuals of one plane over stacked windows, for batches of unknown vectors.
+@dataclass(frozen=True)
+class FitSettings:
+    """How a fit's residuals are formed besides the plane parameters: the input's zero offset
+    and latency, the DVL velocity, the windows' initial states, the pull toward the initial
+    model. One object, made once per fit (:func:`vehicle.sysid.identify.identify`) and handed
+    to every :class:`Problem` of it, the α fits (:mod:`vehicle.sysid.accel`) included.
 
-    Parameters
+    Attributes
     ----------
-    plane : {"yaw", "pitch"}
-    data : Stacked
-        The windows (:func:`vehicle.sysid.data.stack`).
-    base : dict of str to float
-        All plane parameters of the initial model (SI), see :data:`model.PLANE_PARAMS`.
-    free : sequence of str
-        Free parameter names; may include :data:`OFFSET`.
-    U : float
-        Forward speed, m/s.
-    mass : LinearMass-like
     offset : float
-        Initial (or fixed) deflection zero offset, rad.
+        Initial (or held) deflection zero offset, rad; fitted when :data:`OFFSET` is free.
     delay : float
-        Initial (or fixed) input latency, s (needs ``data.deflection_rate`` when not 0 or
-        when ``DELAY`` is free).
-    tie_alpha : float or None
-        Initial angular acceleration per deflection (rad/s² per rad, model signs); when given,
-        the inertia is ``I_added + N_δ/α`` (and must not be free).
+        Initial (or held) input latency, s, within ±:data:`DELAY_LIMIT`; fitted when
+        :data:`DELAY` is free. Not 0, or free, needs ``data.deflection_rate``.
     use_velocity : bool
+        Add the DVL body velocity (NAV_V / NAV_W) residuals to the vector.
     velocity_weight : float
-        deg/s per m/s.
+        Weight of those residuals, deg/s per m/s (10: 0.1 m/s weighs like 1 deg/s).
     prior_weight : float
-        deg/s per unit relative change of each free coefficient (not of the offset or the
-        latency).
-    free_x0 : bool or "all"
+        Pull toward the initial model, deg/s per unit relative change of each free coefficient
+        (not of the offset or the latency); 0: none.
+    free_x0 : {False, True, "all"}
         Also fit each window's initial sway (yaw) or heave (pitch) velocity (True), or its
         whole initial state (``"all"``: v, r or w, q, θ), starting from the measured one: the
         rate alone sees the velocity in its first second (ṙ = N_v/I v + …), and a DVL
@@ -87,18 +74,53 @@ class Problem:
     x0_sigma : float, sequence or None
         Standard error of the measured initial states: a float for the velocity (m/s), or
         one per state (SI, None entries: no tie). Each fitted state then also answers to its
-        measurement, ``(x0 − x0_measured)/σ`` in units of the rate noise ``rate_sigma``
-        (deg/s). None: no such rows (the data alone decide).
+        measurement, ``(x0 − x0_measured)/σ`` in units of ``rate_sigma``. None: no such rows
+        (the data alone decide).
     rate_sigma : float
-        Rate noise (deg/s) that scales those rows.
+        Rate noise, deg/s: scales the rows of ``x0_sigma``.
     """
 
-    def __init__(self, plane: str, data: Stacked, base: dict, free, U: float, mass,
-                 offset: float = 0.0, tie_alpha: float | None = None,
-                 use_velocity: bool = False, velocity_weight: float = 10.0,
-                 prior_weight: float = 0.0, free_x0: bool | str = False,
-                 x0_sigma=None, rate_sigma: float = 0.1,
-                 delay: float = 0.0) -> None:
+    offset: float = 0.0
+    delay: float = 0.0
+    use_velocity: bool = False
+    velocity_weight: float = 10.0
+    prior_weight: float = 0.0
+    free_x0: bool | str = False
+    x0_sigma: float | tuple | list | None = None
+    rate_sigma: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.free_x0 not in (False, True, "all"):
+            raise ValueError(f"free_x0 must be False, True or 'all', got {self.free_x0!r}")
+
+
+class Problem:
+    """Residuals of one plane over stacked windows, for batches of unknown vectors.
+
+    Parameters
+    ----------
+    plane : {"yaw", "pitch"}
+    data : vehicle.sysid.data.Stacked
+        The windows (:func:`vehicle.sysid.data.stack`).
+    base : dict of str to float
+        All plane parameters of the initial model (SI), see :data:`model.PLANE_PARAMS`.
+    free : sequence of str
+        Free parameter names; may include the input's :data:`OFFSET` and :data:`DELAY`.
+    U : float
+        Forward speed, m/s.
+    mass : LinearMass-like
+    settings : FitSettings, optional
+        How the residuals are formed besides the parameters (default ``FitSettings()``).
+    tie_alpha : float or None
+        Initial angular acceleration per deflection (rad/s² per rad, model signs); when given,
+        the inertia is ``I_added + N_δ/α`` (and must not be free).
+    """
+
+    def __init__(self, plane: str, data, base: dict, free, U: float, mass,
+                 settings: FitSettings | None = None, tie_alpha: float | None = None) -> None:
+        settings = FitSettings() if settings is None else settings
+        offset, delay, free_x0 = settings.offset, settings.delay, settings.free_x0
+        x0_sigma, use_velocity = settings.x0_sigma, settings.use_velocity
         names = pm.PLANE_PARAMS[plane]
         free = tuple(free)
         unknown = [f for f in free if f not in names and f not in INPUT_PARAMS]
@@ -124,8 +146,6 @@ class Problem:
                                     dtype=int)
         W = data.x0.shape[0]
         states = pm.STATES[plane]
-        if free_x0 not in (False, True, "all"):
-            raise ValueError(f"free_x0 must be False, True or 'all', got {free_x0!r}")
         fx = (() if not free_x0 else tuple(range(len(states))) if free_x0 == "all"
               else (pm.VELOCITY_INDEX,))
         #: (window, state index) of each initial-state unknown, in vector order.
@@ -146,13 +166,14 @@ class Problem:
         self._x0_tie_sigma = np.array([sig[self.x0_index[j][1]] for j in self._x0_tie])
         #: Rows of :meth:`vectors` that tie fitted initial states to their measurements.
         self.n_tie_rows = int(self._x0_tie.size)
-        self.rate_sigma = float(rate_sigma)
+        self.settings = settings
+        self.rate_sigma = float(settings.rate_sigma)
         self.offset0 = float(offset)
         self.delay0 = float(delay)
         self.tie_alpha = tie_alpha
         self.use_velocity = use_velocity
-        self.velocity_weight = float(velocity_weight)
-        self.prior_weight = float(prior_weight)
+        self.velocity_weight = float(settings.velocity_weight)
+        self.prior_weight = float(settings.prior_weight)
         self.scale = np.array([1.0 if f == OFFSET else DELAY_UNIT if f == DELAY
                                else _scale(self.base[f]) for f in free]
                               + list(self._x0_units))
@@ -269,7 +290,7 @@ class Problem:
     def _smooth(self, rate: np.ndarray) -> np.ndarray:
         """The model's rate (P, W, N) through each window's ``rate_kernel`` (a rate
         differentiated from an angle is that smoothing of the true rate; see
-        :mod:`vehicle.sysid.derive`); unchanged without kernels."""
+        :mod:`vehicle.sysid.differentiate`); unchanged without kernels."""
         c = self.data.rate_kernel
         if c is None:
             return rate

@@ -23,7 +23,7 @@ import numpy as np
 
 from vehicle.linear.tf import format_poly
 from vehicle.sysid import model as pm
-from vehicle.sysid.fit import DELAY, OFFSET, Problem, is_input, is_nuisance
+from vehicle.sysid.problem import DELAY, OFFSET, FitSettings, Problem, is_input, is_nuisance
 from vehicle.sysid.signals import ACTUAL_VAR
 
 __all__ = ["to_json", "to_text", "identifiability_statement", "window_curves", "SYMBOL"]
@@ -353,7 +353,7 @@ def window_curves(ident) -> list[dict]:
     init = {k: float(getattr(getattr(ident.initial_set, ident.options.plane), k))
             for k in pm.PLANE_PARAMS[ident.options.plane]}
     p0 = Problem(ident.options.plane, ident.problem.data, init, (), ident.U,
-                 ident.problem.mass, offset=ident.offset0, delay=ident.problem.delay0)
+                 ident.problem.mass, FitSettings(offset=ident.offset0, delay=ident.problem.delay0))
     r0, _ = p0.simulate(np.zeros((1, 0)))
     r1, _ = ident.problem.simulate(ident.result.x[None, :])
     st = ident.problem.data

@@ -35,7 +35,7 @@ import numpy as np
 
 from vehicle.linear.tf import TransferFunction
 from vehicle.sysid import model as pm
-from vehicle.sysid.fit import OFFSET, Problem, is_input, is_nuisance
+from vehicle.sysid.problem import OFFSET, FitSettings, Problem, is_input, is_nuisance
 
 __all__ = ["Trust", "assess", "covariance", "rate_tf", "velocity_tf", "tf_stderr", "sensitivity",
            "readable_basis", "GENERATORS"]
@@ -371,7 +371,8 @@ def sensitivity(prob: Problem, params: dict, offset: float, names=None,
     """
     names = tuple(pm.PLANE_PARAMS[prob.plane] if names is None else names)
     data = prob.data if x0 is None else dataclasses.replace(prob.data, x0=np.asarray(x0))
-    p = Problem(prob.plane, data, params, names, prob.U, prob.mass, offset=offset, delay=delay)
+    p = Problem(prob.plane, data, params, names, prob.U, prob.mass,
+                FitSettings(offset=offset, delay=delay))
     n = len(names)
     X = np.zeros((2 * n + 1, n))
     for j in range(n):

@@ -60,7 +60,8 @@ def _write_json(path: Path, doc: dict) -> Path:
 
 def _window_check(mission, logs, veh, seed, opts, ident, window: float) -> list[str]:
     """The same fit with the other window length (5 or 10 s), as a note."""
-    from vehicle.sysid.identify import SysidError, identify
+    from vehicle.sysid.identify import identify
+    from vehicle.sysid.options import SysidError
 
     other = 10.0 if window < 7.5 else 5.0
     try:
@@ -82,7 +83,8 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
     Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
     """
     from vehicle.design.forward import needs_rescale, plane_key_numbers, rescale_moment
-    from vehicle.sysid.identify import Options, SysidError, identify
+    from vehicle.sysid.identify import identify
+    from vehicle.sysid.options import Options, SysidError
     from vehicle.sysid.report import to_json
 
     mass = veh.linear_mass
