@@ -243,7 +243,7 @@ def test_heading_alone_gives_the_yaw_poles_within_10_percent(flights):
           f"{np.round(100 * zeros, 2)} %")
     assert np.all(poles < 0.10)
     assert "NAV_YAW_RATE differentiated from NAV_HEADING" in " ".join(ident.defaults)
-    assert ident.rate_noise == pytest.approx(ident.derivations["yaw"]["x"].noise)
+    assert ident.settings.rate_sigma == pytest.approx(ident.derivations["yaw"]["x"].noise)
 
 
 def test_a_measured_offset_in_the_vehicle_file_is_held():

@@ -46,7 +46,7 @@ def write_png(ident, outdir: str | Path, progress: bool = True) -> list[Path]:
     fig, axes = plt.subplots(3 * rows, cols, figsize=(6.5 * cols, 5.6 * rows), squeeze=False,
                              gridspec_kw={"height_ratios": [3, 1.2, 1] * rows})
     rms = ident.result.rms_windows_after
-    sigma = ident.rate_noise
+    sigma = ident.settings.rate_sigma
     for k, c in enumerate(curves):
         r, col = divmod(k, cols)
         ax, axr, axd = axes[3 * r, col], axes[3 * r + 1, col], axes[3 * r + 2, col]

@@ -71,7 +71,8 @@ __all__ = ["Identification", "identify"]
 
 @dataclass
 class Identification:
-    """Everything :func:`identify` found (see :mod:`vehicle.sysid.report`)."""
+    """Everything :func:`identify` found (see :mod:`vehicle.sysid.report`); ``settings`` are
+    those of the last fit (its offset and latency the starting ones, ``result`` the fitted)."""
 
     options: Options
     windows: list
@@ -82,7 +83,6 @@ class Identification:
     initial_carried: bool
     initial_source_U: float
     base: dict
-    offset0: float
     free: tuple
     tied: bool
     accel: AccelSummary | None
@@ -99,13 +99,11 @@ class Identification:
     summary_initial: object
     summary_fitted: object
     tf_poles_zeros_stderr: dict
-    velocity_weight: float
-    rate_noise: float
+    settings: FitSettings
     analytic: AnalyticComparison | None = None
     defaults: list = dataclasses.field(default_factory=list)
     derivations: dict = dataclasses.field(default_factory=dict)
     verdict: Verdict | None = None
-    use_velocity: bool = False
 
 def _plane_dict(lin, plane: str) -> dict:
     p = getattr(lin, plane)
@@ -375,7 +373,7 @@ def _finish(o: Options, vehicle, setup: _Setup, run: _Run, say) -> Identificatio
     return Identification(
         options=o, windows=setup.windows, warnings=warnings, data=setup.data, U=U,
         initial_set=init, initial_carried=setup.carried,
-        initial_source_U=float(setup.initial_set.U), base=setup.base, offset0=settings.offset,
+        initial_source_U=float(setup.initial_set.U), base=setup.base,
         free=setup.free, tied=setup.tied, accel=accel, problem=prob, result=res, trust=trust,
         sensitivity=sens,
         fitted_set=fitted, speed_sets=speed_sets, rms_before=rms0, rms_windows_before=rmsw0,
@@ -383,6 +381,5 @@ def _finish(o: Options, vehicle, setup: _Setup, run: _Run, say) -> Identificatio
         velocity_rms_after=prob.velocity_rms(res.x), summary_initial=summary_init,
         summary_fitted=summary_fit,
         tf_poles_zeros_stderr={"real": pz_se[:n_roots], "imag": pz_se[n_roots:]},
-        velocity_weight=settings.velocity_weight, rate_noise=rate_sigma, analytic=analytic,
-        defaults=setup.defaults, derivations=setup.derivations, verdict=verdict,
-        use_velocity=settings.use_velocity)
+        settings=settings, analytic=analytic, defaults=setup.defaults,
+        derivations=setup.derivations, verdict=verdict)

@@ -132,7 +132,7 @@ def to_json(ident, extra: dict | None = None) -> dict:
         "identifiability": identifiability_statement(ident),
         "singular_values": [float(v) for v in tr.singular_values],
         "noise_estimate_dps": tr.s,
-        "rate_noise_dps": ident.rate_noise,
+        "rate_noise_dps": ident.settings.rate_sigma,
         "windows": [w.as_dict() for w in ident.windows],
         "warnings": list(ident.warnings),
         "accel": ident.accel.as_dict() if ident.accel is not None else None,
@@ -141,14 +141,14 @@ def to_json(ident, extra: dict | None = None) -> dict:
                 "seconds": res.seconds, "message": str(res.message),
                 "prior_weight": o.prior_weight, "prior_weight_dps": ident.problem.prior_weight,
                 "use_velocity": o.use_velocity,
-                "velocity_weight": ident.velocity_weight},
+                "velocity_weight": ident.settings.velocity_weight},
         "defaults": list(ident.defaults),
         "inputs": [{"window": d.window.label, "input": d.input,
                     "readback_deg": _num(d.readback_deg)} for d in ident.data],
         "rates_derived": {p: {k: {"rate": v.rate_var, "from": v.angle_var,
                                   "half_width": v.half_width, "noise_dps": v.noise}
                               for k, v in per.items()} for p, per in ident.derivations.items()},
-        "use_velocity": ident.use_velocity,
+        "use_velocity": ident.settings.use_velocity,
         "verdict": ({**ident.verdict.as_dict(), "line": ident.verdict.line(plane)}
                     if ident.verdict is not None else None),
         "speeds": {f"{u:g}": {"U": s.U, "thrust_pct": s.thrust_pct,
@@ -225,11 +225,11 @@ def to_text(ident) -> str:
             lines.append("      " + "; ".join(extra))
     for wmsg in ident.warnings:
         lines.append(f"  warning: {wmsg}")
-    lines.append(f"  rate noise seen in the data: {ident.rate_noise:.3g} deg/s")
+    lines.append(f"  rate noise seen in the data: {ident.settings.rate_sigma:.3g} deg/s")
     init_name = "initial set" + (f" carried from {ident.initial_source_U:g} to {ident.U:.2f} m/s"
                                  f" ({o.speed_law} speed law)" if ident.initial_carried else "")
     off_word = "estimated" if OFFSET in ident.free else "held"
-    lines.append(f"{init_name}; deflection zero offset {math.degrees(ident.offset0):+.2f}° "
+    lines.append(f"{init_name}; deflection zero offset {math.degrees(ident.settings.offset):+.2f}° "
                  f"({off_word})")
     if ident.accel is not None:
         a = ident.accel
@@ -257,8 +257,8 @@ def to_text(ident) -> str:
     lines.append(f"fit: {res.method}, free {', '.join(ident.free)}{tie}; prior weight "
                  f"{o.prior_weight:g} × max(noise, RMS left) = "
                  f"{ident.problem.prior_weight:.3g} deg/s"
-                 + (f"; with DVL velocity, weight {ident.velocity_weight:.3g} deg/s per m/s"
-                    if o.use_velocity else ""))
+                 + (f"; with DVL velocity, weight {ident.settings.velocity_weight:.3g} deg/s "
+                    "per m/s" if o.use_velocity else ""))
     lines.append(f"  RMS rate error {ident.rms_before:.4f} → {res.rms_after:.4f} deg/s "
                  f"({res.nfev} evaluations, {res.seconds:.2f} s): {res.message}")
     if ident.velocity_rms_after is not None and o.use_velocity:
@@ -282,7 +282,7 @@ def to_text(ident) -> str:
     if OFFSET in ident.free:
         se = tr.stderr.get(OFFSET)
         note = f"±{math.degrees(se):.2g}°" if se else "undetermined"
-        lines.append(f"  {'offset':<8s} {math.degrees(ident.offset0):9.3f}° "
+        lines.append(f"  {'offset':<8s} {math.degrees(ident.settings.offset):9.3f}° "
                      f"{math.degrees(res.offset):9.3f}°          {note:>12s}")
     if DELAY in ident.free or res.delay != 0.0:
         se = tr.stderr.get(DELAY)
@@ -352,8 +352,8 @@ def window_curves(ident) -> list[dict]:
     modelled duct angle with the fitted zero offset (deg)."""
     init = {k: float(getattr(getattr(ident.initial_set, ident.options.plane), k))
             for k in pm.PLANE_PARAMS[ident.options.plane]}
-    p0 = Problem(ident.options.plane, ident.problem.data, init, (), ident.U,
-                 ident.problem.mass, FitSettings(offset=ident.offset0, delay=ident.problem.delay0))
+    p0 = Problem(ident.options.plane, ident.problem.data, init, (), ident.U, ident.problem.mass,
+                 FitSettings(offset=ident.settings.offset, delay=ident.settings.delay))
     r0, _ = p0.simulate(np.zeros((1, 0)))
     r1, _ = ident.problem.simulate(ident.result.x[None, :])
     st = ident.problem.data

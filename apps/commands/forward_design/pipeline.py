@@ -71,9 +71,9 @@ def _window_check(mission, logs, veh, seed, opts, ident, window: float) -> list[
         return [f"window check: {other:g} s windows do not fit ({exc})"]
     return [f"window check: {window:g} s windows leave an RMS rate error of "
             f"{ident.result.rms_after:.3f} deg/s "
-            f"({ident.result.rms_after / ident.rate_noise:.1f}× the noise), "
+            f"({ident.result.rms_after / ident.settings.rate_sigma:.1f}× the noise), "
             f"{other:g} s windows {alt.result.rms_after:.3f} deg/s "
-            f"({alt.result.rms_after / alt.rate_noise:.1f}×) at U {alt.U:.2f} m/s"]
+            f"({alt.result.rms_after / alt.settings.rate_sigma:.1f}×) at U {alt.U:.2f} m/s"]
 
 
 def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
@@ -130,8 +130,8 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
             "mission": mission, "window_s": window, "U": ident.U,
             "windows": sum(w.accepted for w in ident.windows), "rms_before": ident.rms_before,
             "rms_after": res.rms_after, "rms_windows_after": list(res.rms_windows_after),
-            "rate_noise": ident.rate_noise, "alpha": alpha,
-            "adequate": bool(res.rms_after <= ADEQUATE * ident.rate_noise),
+            "rate_noise": ident.settings.rate_sigma, "alpha": alpha,
+            "adequate": bool(res.rms_after <= ADEQUATE * ident.settings.rate_sigma),
             "offset_deg": math.degrees(res.offset),
             "params": {k: float(v) for k, v in vars(getattr(fitted, plane)).items()},
             "key": key, "notes": notes}
