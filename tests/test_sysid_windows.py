@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from vehicle.model.frames import nav_to_state, state_to_nav
+from vehicle.sysid.extent import ScreenLimits
 from vehicle.sysid.signals import (
     Signal,
     deflection_to_model,
@@ -17,7 +18,6 @@ from vehicle.sysid.signals import (
 )
 from vehicle.sysid.steps import parse_marker
 from vehicle.sysid.windows import (
-    ScreenLimits,
     find_windows,
     screen_windows,
     warnings,

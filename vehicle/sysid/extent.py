@@ -17,7 +17,10 @@ it does not, and says why:
   surface suction and waves, and the depth loop against the surface;
 - **roll**: ``|NAV_ROLL|`` above ``max_roll_deg`` (5°): the planes couple.
 
-Thresholds are :class:`LinearRange`; variables missing from the log are not checked.
+Thresholds are :class:`LinearRange`; variables missing from the log are not checked. The
+other test of a window, that nothing in the other plane disturbed it, has its thresholds here
+too (:class:`ScreenLimits`, applied by :func:`vehicle.sysid.windows.screen_windows`): both are
+limits on what a record may hold for one linear plane model to describe it.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import numpy as np
 
 from vehicle.sysid.signals import DESIRED_VAR, Signal
 
-__all__ = ["LinearRange", "linear_until", "MIN_STEP_S", "AUTO_AFTER_S"]
+__all__ = ["LinearRange", "ScreenLimits", "linear_until", "MIN_STEP_S", "AUTO_AFTER_S"]
 
 #: Seconds of a step always used (the thesis's windows, §9.3: the first 5–10 s), in or out of
 #: the linear range.
@@ -61,6 +64,35 @@ class LinearRange:
     fin_limit_deg: float = 15.0
     min_depth_m: float = 0.5
     max_roll_deg: float = 5.0
+
+
+@dataclass(frozen=True)
+class ScreenLimits:
+    """Thresholds of :func:`screen_windows` (bus units: deg, deg/s, m/s, s).
+
+    Attributes
+    ----------
+    min_length_fraction : float
+        A window shorter than this fraction of ``window_s`` is rejected.
+    held_tolerance_deg : float
+        Largest span of the plane's own command inside the window.
+    max_cross_rate_dps : float
+        Largest RMS (about its mean) of the other plane's rate.
+    max_cross_deflection_deg : float
+        Largest span of the other plane's command (the loops that stay on do work: the pitch
+        loop moves the elevator ~5° while the vehicle turns at full rudder).
+    max_roll_deg : float
+        Largest |NAV_ROLL|.
+    max_speed_change_mps : float
+        Span of NAV_U (or NAV_SPEED) above which :func:`warnings` speaks.
+    """
+
+    min_length_fraction: float = 0.5
+    held_tolerance_deg: float = 0.5
+    max_cross_rate_dps: float = 2.0
+    max_cross_deflection_deg: float = 8.0
+    max_roll_deg: float = 10.0
+    max_speed_change_mps: float = 0.3
 
 
 def _span(sig: Signal | None, t0: float, t1: float):

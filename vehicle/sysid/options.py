@@ -16,10 +16,9 @@ from dataclasses import dataclass, field
 
 from vehicle.sysid import model as pm
 from vehicle.sysid.differentiate import DEFAULT_HALF_WIDTH_S
-from vehicle.sysid.extent import AUTO_AFTER_S, LinearRange
+from vehicle.sysid.extent import AUTO_AFTER_S, LinearRange, ScreenLimits
 from vehicle.sysid.problem import DELAY, INPUT_PARAMS, OFFSET
 from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR, VELOCITY_VAR
-from vehicle.sysid.windows import ScreenLimits
 
 __all__ = ["SysidError", "Options", "DEFAULT_FREE", "free_list", "pitch_from_yaw",
            "offset_choice", "input_choice", "velocity_choice", "window_phrase"]

@@ -34,11 +34,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle.sysid.extent import AUTO_AFTER_S, MIN_STEP_S, LinearRange, linear_until
+from vehicle.sysid.extent import (
+    AUTO_AFTER_S,
+    MIN_STEP_S,
+    LinearRange,
+    ScreenLimits,
+    linear_until,
+)
 from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR, RATE_VAR, Signal
 from vehicle.sysid.steps import HELD_S, OTHER_PLANE, find_steps
 
-__all__ = ["Window", "ScreenLimits", "find_windows", "screen_windows", "warnings"]
+__all__ = ["Window", "find_windows", "screen_windows", "warnings"]
 
 #: Seconds after a step's start before its command must be held (posting order slack).
 HELD_GRACE_S = 0.5
@@ -110,35 +116,6 @@ class Window:
         out = dataclasses.asdict(self)
         out["accepted"] = self.accepted
         return out
-
-
-@dataclass(frozen=True)
-class ScreenLimits:
-    """Thresholds of :func:`screen_windows` (bus units: deg, deg/s, m/s, s).
-
-    Attributes
-    ----------
-    min_length_fraction : float
-        A window shorter than this fraction of ``window_s`` is rejected.
-    held_tolerance_deg : float
-        Largest span of the plane's own command inside the window.
-    max_cross_rate_dps : float
-        Largest RMS (about its mean) of the other plane's rate.
-    max_cross_deflection_deg : float
-        Largest span of the other plane's command (the loops that stay on do work: the pitch
-        loop moves the elevator ~5° while the vehicle turns at full rudder).
-    max_roll_deg : float
-        Largest |NAV_ROLL|.
-    max_speed_change_mps : float
-        Span of NAV_U (or NAV_SPEED) above which :func:`warnings` speaks.
-    """
-
-    min_length_fraction: float = 0.5
-    held_tolerance_deg: float = 0.5
-    max_cross_rate_dps: float = 2.0
-    max_cross_deflection_deg: float = 8.0
-    max_roll_deg: float = 10.0
-    max_speed_change_mps: float = 0.3
 
 
 def find_windows(signals: dict[str, Signal], plane: str, window_s: float | None = 10.0,
@@ -269,7 +246,7 @@ def _inside(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
 
 def screen_windows(signals: dict[str, Signal], windows: list[Window],
                    window_s: float | None = 10.0,
-                   limits: ScreenLimits = ScreenLimits()) -> list[Window]:
+                   limits: ScreenLimits | None = None) -> list[Window]:
     """Mark windows that are unfit for identification; return all, with ``rejected`` set.
 
     Parameters
@@ -280,13 +257,15 @@ def screen_windows(signals: dict[str, Signal], windows: list[Window],
     window_s : float or None
         The requested window length (for the length screen), s; None (the whole step): at
         least :data:`vehicle.sysid.steps.HELD_S`.
-    limits : ScreenLimits
+    limits : vehicle.sysid.extent.ScreenLimits, optional
+        Default ``ScreenLimits()``.
 
     Returns
     -------
     list of Window
         Same order; ``rejected`` holds the first reason found ('' if accepted).
     """
+    limits = ScreenLimits() if limits is None else limits
     out = []
     for w in windows:
         out.append(dataclasses.replace(w, rejected=_reason(signals, w, window_s, limits)))
@@ -334,8 +313,10 @@ def _reason(signals: dict[str, Signal], w: Window, window_s: float | None,
 
 
 def warnings(signals: dict[str, Signal], w: Window,
-             limits: ScreenLimits = ScreenLimits()) -> list[str]:
-    """Things about an accepted window worth telling (not reasons to drop it)."""
+             limits: ScreenLimits | None = None) -> list[str]:
+    """Things about an accepted window worth telling (not reasons to drop it); ``limits``
+    default to ``ScreenLimits()``."""
+    limits = ScreenLimits() if limits is None else limits
     out = []
     speed = _inside(signals.get("NAV_U", signals.get("NAV_SPEED")), w.t0, w.end)
     if speed is not None and speed.size > 1 and float(np.ptp(speed)) > limits.max_speed_change_mps:
