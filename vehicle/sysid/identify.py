@@ -191,7 +191,7 @@ def _fit(o: Options, setup: _Setup, settings: FitSettings, say) -> _Run:
     return _Run(settings, accel, prob, res)
 
 
-def _settings(o: Options, setup: _Setup, h: float, offset0: float, use_velocity: bool,
+def _settings(o: Options, setup: _Setup, offset0: float, use_velocity: bool,
               noise: tuple) -> FitSettings:
     """The first fit's settings; ``noise`` is (rate deg/s, velocity m/s or None)."""
     rate_sigma, vel_sigma = noise
@@ -205,7 +205,7 @@ def _settings(o: Options, setup: _Setup, h: float, offset0: float, use_velocity:
     # the initial velocity is a line fitted to PRE_S seconds before the step: its standard
     # error at the end of the line is about 2σ/√n
     x0_sigma = None
-    line = 2.0 / math.sqrt(PRE_S / h + 1.0)
+    line = 2.0 / math.sqrt(PRE_S / setup.st.h + 1.0)
     if vel_sigma is not None and vel_sigma > 0:
         x0_sigma = line * vel_sigma
     free_x0 = o.fit_initial_velocity
@@ -285,8 +285,7 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
             base[name] = float(value)
     setup = _Setup(plane, windows, good, data, st, warnings, defaults, derivations, initial_set,
                    init, carried, U, vehicle.linear_mass, base, free, tied)
-    run = _fit(o, setup, _settings(o, setup, h, offset0, use_velocity, (rate_sigma, vel_sigma)),
-               say)
+    run = _fit(o, setup, _settings(o, setup, offset0, use_velocity, (rate_sigma, vel_sigma)), say)
     if o.use_velocity is None and use_velocity:
         v_rms = run.problem.velocity_rms(run.result.x)
         if vel_sigma and v_rms is not None and v_rms > 2.0 * vel_sigma:
