@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vehicle.sysid import model as pm
+from vehicle.sysid.problem import is_input
 
 __all__ = ["Verdict", "judge", "pole_stderr", "at_bounds", "PIN_LIMIT", "EXIT_UNTRUSTED"]
 
@@ -157,7 +158,7 @@ def at_bounds(prob, x: np.ndarray, params: dict) -> tuple[list[str], list[str]]:
     floor, other = [], []
     for j, name in enumerate(prob.physical):
         low, high = x[j] <= lo[j] + 1e-5, x[j] >= hi[j] - 1e-5
-        if name in ("offset", "delay") or not (low or high):
+        if is_input(name) or not (low or high):
             continue
         if prob.tie_alpha is not None and name == pm.CONTROL[prob.plane]:
             # the inertia's floor or ceiling, whichever this end of N_δ is
