@@ -45,8 +45,8 @@ _X0_LIMITS = {"v": 0.5, "w": 0.5, "r": 0.3, "q": 0.3, "theta": 0.5}
 class FitSettings:
     """How a fit's residuals are formed besides the plane parameters: the input's zero offset
     and latency, the DVL velocity, the windows' initial states, the pull toward the initial
-    model. One object, made once per fit (:func:`vehicle.sysid.identify.identify`) and handed
-    to every :class:`Problem` of it, the α fits (:mod:`vehicle.sysid.accel`) included.
+    model. :func:`vehicle.sysid.identify.identify` makes one per fit and hands it to the fit's
+    :class:`Problem` and to its α fits (:func:`vehicle.sysid.accel.initial_acceleration`).
 
     Attributes
     ----------
