@@ -133,7 +133,7 @@ class Stacked:
 
 
 def common_period(signals_list: list[dict[str, Signal]], windows: list) -> float:
-    """Median sample period (s, to 1 ms) of the plane's rate inside the windows (one a log)."""
+    """Median sample period (s, to 1 ms) of the plane's rate inside the windows (one per log)."""
     periods = []
     for sig, w in zip(signals_list, windows, strict=True):
         rate = sig[RATE_VAR[w.plane]]
