@@ -34,9 +34,6 @@ PACKAGES = ("apps", "bus", "vehicle")
 MAX_LINES = 450
 #: Longest import chain inside one second-level package (modules in the chain).
 MAX_DEPTH = 6
-#: Packages allowed a deeper chain for now. vehicle.sysid (10 deep on main) is being flattened on
-#: branch r24sysid (issue 24 item 5); remove it from here when that branch is merged.
-DEPTH_EXCEPTIONS = {"vehicle.sysid"}
 #: Top-level packages that hold no benchmark module (they live in apps/bench/).
 NO_BENCH = ("bus", "vehicle")
 
@@ -221,12 +218,11 @@ def deepest_chains(graph: dict[str, set[str]], root: Path) -> dict[str, list[str
     return out
 
 
-def deep_packages(graph: dict[str, set[str]], root: Path, limit: int = MAX_DEPTH,
-                  exceptions=frozenset()) -> list[str]:
+def deep_packages(graph: dict[str, set[str]], root: Path, limit: int = MAX_DEPTH) -> list[str]:
     """Packages whose longest inner import chain has more than ``limit`` modules, one line each."""
     return [f"{p}: {len(c)} modules deep (limit {limit}): {' -> '.join(c)}"
             for p, c in sorted(deepest_chains(graph, root).items())
-            if len(c) > limit and p not in exceptions]
+            if len(c) > limit]
 
 
 def bench_modules(root: Path, packages=NO_BENCH) -> list[str]:
@@ -257,13 +253,7 @@ def test_no_module_is_too_long():
 
 
 def test_no_package_imports_too_deep(graph):
-    assert deep_packages(graph, ROOT, exceptions=DEPTH_EXCEPTIONS) == []
-
-
-def test_the_depth_exceptions_are_still_needed(graph):
-    # an exception that is no longer deeper than the limit is removed from DEPTH_EXCEPTIONS
-    chains = deepest_chains(graph, ROOT)
-    assert all(len(chains[p]) > MAX_DEPTH for p in DEPTH_EXCEPTIONS)
+    assert deep_packages(graph, ROOT) == []
 
 
 def test_bus_and_vehicle_hold_no_benchmark():

@@ -23,10 +23,10 @@ import pytest
 
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
-from vehicle.sysid.derive import derivative, rate_kernel, with_derived_rates
+from vehicle.sysid.differentiate import derivative, rate_kernel, with_derived_rates
 from vehicle.sysid.extent import LinearRange, linear_until
-from vehicle.sysid.identify import Options, identify
-from vehicle.sysid.options import offset_choice
+from vehicle.sysid.identify import identify
+from vehicle.sysid.options import Options, offset_choice
 from vehicle.sysid.signals import Signal
 from vehicle.sysid.steps import from_signals
 from vehicle.sysid.synth import ELEVATOR_STEPS, RUDDER_STEPS, perturbed, simulate_mission
@@ -243,7 +243,7 @@ def test_heading_alone_gives_the_yaw_poles_within_10_percent(flights):
           f"{np.round(100 * zeros, 2)} %")
     assert np.all(poles < 0.10)
     assert "NAV_YAW_RATE differentiated from NAV_HEADING" in " ".join(ident.defaults)
-    assert ident.rate_noise == pytest.approx(ident.derivations["yaw"]["x"].noise)
+    assert ident.settings.rate_sigma == pytest.approx(ident.derivations["yaw"]["x"].noise)
 
 
 def test_a_measured_offset_in_the_vehicle_file_is_held():

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from vehicle.sysid.extent import ScreenLimits
 from vehicle.sysid.signals import Signal, hold_previous
 from vehicle.sysid.steps import parse_marker
 from vehicle.sysid.windows import (
-    ScreenLimits,
     find_windows,
     screen_windows,
     warnings,

@@ -47,7 +47,6 @@ from vehicle.sysid.signals import (
     interp,
     sample_period,
 )
-from vehicle.sysid.windows import Window
 
 __all__ = ["WindowData", "Stacked", "common_period", "prepare_window", "stack",
            "actuator_response", "noise_level", "noise_levels", "velocity_weight", "PRE_S",
@@ -64,7 +63,7 @@ class WindowData:
 
     Attributes
     ----------
-    window : Window
+    window : vehicle.sysid.windows.Window
     t : numpy.ndarray, shape (N,)
         Seconds since the window's start.
     rate : numpy.ndarray, shape (N,)
@@ -89,13 +88,13 @@ class WindowData:
         ``input="actual"``: the median of the logged angle minus the actuator model of the
         command (deg), taken off the logged angle; None without a command.
     rate_kernel : numpy.ndarray or None, shape (2m + 1,)
-        The rate was differentiated from an angle (:mod:`vehicle.sysid.derive`): the smoothing
-        it equals, which the model's rate goes through too.
+        The rate was differentiated from an angle (:mod:`vehicle.sysid.differentiate`): the
+        smoothing it equals, which the model's rate goes through too.
     rate_noise : float or None
         That derivative's noise (deg/s).
     """
 
-    window: Window
+    window: object
     t: np.ndarray
     rate: np.ndarray
     velocity: np.ndarray | None
@@ -135,8 +134,8 @@ class Stacked:
     rate_kernel: np.ndarray | None = None
 
 
-def common_period(signals_list: list[dict[str, Signal]], windows: list[Window]) -> float:
-    """Median sample period (s, to 1 ms) of the plane's rate inside the windows."""
+def common_period(signals_list: list[dict[str, Signal]], windows: list) -> float:
+    """Median sample period (s, to 1 ms) of the plane's rate inside the windows (one per log)."""
     periods = []
     for sig, w in zip(signals_list, windows, strict=True):
         rate = sig[RATE_VAR[w.plane]]
@@ -211,7 +210,7 @@ def _pre_value(sig: Signal | None, t0: float, pre_s: float, convert, default: fl
     return float(convert(interp(sig.times, sig.values.astype(float), np.array([t0]))[0]))
 
 
-def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: float,
+def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
                    warmup_s: float = 5.0, pre_s: float = PRE_S, input: str = "model",
                    derivation=None) -> WindowData:
     """Arrays of one accepted window (see the module docstring).
@@ -220,7 +219,7 @@ def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: floa
     ----------
     signals : dict of str to Signal
         The log the window came from.
-    window : Window
+    window : vehicle.sysid.windows.Window
     actuator : vehicle.model.params.ActuatorParams
     h : float
         Grid step, s.
@@ -230,7 +229,7 @@ def prepare_window(signals: dict[str, Signal], window: Window, actuator, h: floa
         Span before the step of the line fitted for the initial state, s.
     input : {"model", "actual"}
         Duct angle from the actuator model of the command, or the logged ``ACTUAL_*``.
-    derivation : vehicle.sysid.derive.Derivation, optional
+    derivation : vehicle.sysid.differentiate.Derivation, optional
         The plane's rate was differentiated from its angle.
     """
     plane = window.plane
