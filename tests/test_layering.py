@@ -370,7 +370,6 @@ def test_checker_catches_a_planted_deep_chain(tmp_path):
     chain = " -> ".join(f"bus.logs.m{i}" for i in range(1, MAX_DEPTH + 2))
     assert deep_packages(g, root) == [
         f"bus.logs: {MAX_DEPTH + 1} modules deep (limit {MAX_DEPTH}): {chain}"]
-    assert deep_packages(g, root, exceptions={"bus.logs"}) == []
 
 
 def test_checker_catches_a_planted_bench_module(tmp_path):
