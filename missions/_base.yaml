@@ -10,8 +10,9 @@ apps:
     start_depth_m: 4.0
     start_heading_deg: 280.0
     start_thrust_pct: 58.0
-    faults: field_faults            # −6° rudder zero offset (§9.2)
-    position_check: false           # the periodic −10° swing: -D apps.sim.position_check=true
+    # the vehicle file's field faults (§9.2): caribou_extended, the −6° rudder zero offset;
+    # caribou_field, also the periodic −10° swing (-D apps.sim.position_check=true|false)
+    faults: field_faults
     noise: {rate_deg_s: 0.1, angle_deg: 0.1, depth_m: 0.01, velocity_mps: 0.005}
   heading: {}
   pitch: {}

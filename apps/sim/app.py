@@ -53,6 +53,10 @@ class SimConfig(BaseConfig):
     rudder_offset_deg: float | None = field(default=None, metadata={"range": (-15.0, 15.0),
                                                                     "units": "deg"})
     position_check: bool | None = None
+    sensors: str = field(default="vehicle", metadata={
+        "choices": ("vehicle", "ideal"),
+        "help": "vehicle: the vehicle file's sensor model (rates, delay, duct angle); ideal: "
+                "every NAV value fresh each tick, rates measured, duct angles posted"})
     roll_compensation: bool = False
     seed: int = field(default=0, metadata={"range": (0, 2**32 - 1)})
     noise: NoiseConfig = field(default_factory=NoiseConfig)
@@ -147,7 +151,7 @@ class SimApp(App):
         self.plant = make_plant(
             self.vehicle, c.model, set_name=c.set or None, state0=state0, h=c.physics_step,
             preset=preset, rudder_offset_deg=c.rudder_offset_deg,
-            position_check=c.position_check,
+            position_check=c.position_check, sensors=c.sensors == "vehicle",
             noise=Noise(n.angle_deg, n.rate_deg_s, n.depth_m, n.velocity_mps, n.position_m),
             roll_compensation=c.roll_compensation, amplitudes_deg=c.bench_amplitudes_deg,
             periods_s=c.bench_periods_s, cycles=c.bench_cycles)

@@ -30,7 +30,7 @@ from vehicle.model.yamlfile import (
 
 __all__ = [
     "VehicleFileError", "Vehicle", "LinearSet", "YawParams", "PitchParams", "LinearMass",
-    "GainSet", "PIDGains", "COEFFICIENT_NAMES", "OPTIONAL_COEFFICIENTS",
+    "GainSet", "PIDGains", "Sensors", "COEFFICIENT_NAMES", "OPTIONAL_COEFFICIENTS",
 ]
 
 _INF = math.inf
@@ -213,6 +213,30 @@ class ModelOptions:
 
 
 @dataclass(frozen=True)
+class Sensors:
+    """Navigation data as the autopilot receives it (optional section; default: ideal).
+
+    ``rates``: ``measured`` (body-rate sensors) or ``differenced`` (the yaw and pitch rates
+    computed from successive heading and pitch samples, as the 2003 MOOS community did, §12).
+    ``sample_hz``: the attitude sample rate (0 = every simulator tick). ``delay_s``: the age of
+    every NAV value when it is posted (s). ``duct_angle``: ``measured`` (ACTUAL_RUDDER and
+    ACTUAL_ELEVATOR are posted) or ``inferred`` (not posted: the position follows from the
+    command, §12). See :mod:`vehicle.sim.sensors`.
+    """
+
+    rates: str = word("rates", ("measured", "differenced"), default="measured")
+    sample_hz: float = num("sample_hz", 0.0, 1000.0, default=0.0)
+    delay: float = num("delay_s", 0.0, 5.0, default=0.0)
+    duct_angle: str = word("duct_angle", ("measured", "inferred"), default="measured")
+
+    @property
+    def ideal(self) -> bool:
+        """True when the sensors change nothing (the simulator's published values as they are)."""
+        return (self.rates == "measured" and self.sample_hz == 0.0 and self.delay == 0.0
+                and self.duct_angle == "measured")
+
+
+@dataclass(frozen=True)
 class YawParams:
     """Yaw-plane linear coefficients (T9.3): kg/s, kg·m/s, kg·m²/s, N/rad, kg, kg·m²."""
 
@@ -304,6 +328,7 @@ class Vehicle:
     linear_sets: dict = table("linear_sets", LinearSet)
     linear_mass: LinearMass = sub("linear_mass", LinearMass)
     gain_sets: dict = table("gain_sets", GainSet)
+    sensors: Sensors = sub("sensors", Sensors, default=Sensors())
     path: str = dataclasses.field(default="", compare=False, metadata={"key": None})
 
     @property

@@ -30,6 +30,7 @@ from vehicle.model import frames
 from vehicle.model.dynamics import build_model
 from vehicle.model.integrate import make_stepper
 from vehicle.sim.actuator import Tailcone
+from vehicle.sim.sensors import make_sensors
 
 
 @dataclass(frozen=True)
@@ -104,7 +105,7 @@ class _Plant:
     """Shared part: the tailcone, the step, noise and the published values."""
 
     def __init__(self, vehicle, h: float, preset: str | None, rudder_offset_deg: float | None,
-                 position_check: bool | None, noise: Noise) -> None:
+                 position_check: bool | None, noise: Noise, sensors: bool = True) -> None:
         if not (0.0 < h <= 0.1):
             raise ValueError(f"physics step h must be in (0, 0.1] s, got {h}")
         self.vehicle = vehicle
@@ -113,6 +114,8 @@ class _Plant:
                                  rudder_zero_offset_deg=rudder_offset_deg,
                                  position_check=position_check)
         self.noise = noise
+        # the vehicle file's sensor model (vehicle.sim.sensors); sensors=False: ideal sensors
+        self.sensors = make_sensors(vehicle.sensors) if sensors else None
         self.thrust = 0.0
         self.t = 0.0
         self._last_dt, self._last_n = None, 0
@@ -133,7 +136,7 @@ class _Plant:
         out["ACTUAL_RUDDER"] = frames.rudder_to_bus(self.tailcone.rudder)
         out["ACTUAL_ELEVATOR"] = frames.elevator_to_bus(self.tailcone.elevator)
         out["ACTUAL_THRUST"] = 100.0 * self.thrust
-        return out
+        return out if self.sensors is None else self.sensors.publish(self.t, out)
 
 
 class NonlinearPlant(_Plant):
@@ -149,14 +152,17 @@ class NonlinearPlant(_Plant):
     preset, rudder_offset_deg, position_check :
         Tailcone fault options (see :class:`vehicle.actuator.Tailcone`).
     noise : Noise
+    sensors : bool
+        Fly the vehicle file's sensor model (:mod:`vehicle.sim.sensors`); False: ideal.
     roll_compensation : bool
         Apply eq. 3.40 to the commanded angles.
     """
 
     def __init__(self, vehicle, state0, h: float = 0.01, preset: str | None = None,
                  rudder_offset_deg: float | None = None, position_check: bool | None = None,
-                 noise: Noise = Noise(), roll_compensation: bool = False) -> None:
-        super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise)
+                 noise: Noise = Noise(), roll_compensation: bool = False,
+                 sensors: bool = True) -> None:
+        super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise, sensors)
         self.model, self._advance = _compiled(vehicle, h)
         self.state = np.array(state0, dtype=float)
         self.roll_compensation = roll_compensation
@@ -219,8 +225,9 @@ class LinearPlant(_Plant):
 
     def __init__(self, vehicle, set_name: str, state0, h: float = 0.01,
                  preset: str | None = None, rudder_offset_deg: float | None = None,
-                 position_check: bool | None = None, noise: Noise = Noise()) -> None:
-        super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise)
+                 position_check: bool | None = None, noise: Noise = Noise(),
+                 sensors: bool = True) -> None:
+        super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise, sensors)
         if set_name not in vehicle.linear_sets:
             known = ", ".join(vehicle.linear_sets)
             raise ValueError(f"unknown linear set {set_name!r} (known: {known})")
@@ -290,7 +297,7 @@ class BenchPlant(_Plant):
                  h: float = 0.01, preset: str | None = None,
                  rudder_offset_deg: float | None = None, position_check: bool | None = None,
                  noise: Noise = Noise()) -> None:
-        super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise)
+        super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise, False)
         s0 = np.asarray(state0, dtype=float).copy()
         s0[6:] = 0.0
         self._state0 = s0
@@ -336,6 +343,7 @@ def make_plant(vehicle, model: str = "nonlinear", set_name: str | None = None, *
     """A :class:`NonlinearPlant`, :class:`LinearPlant` or :class:`BenchPlant` by ``model``."""
     if model == "bench":
         kw.pop("roll_compensation", None)
+        kw.pop("sensors", None)  # the bench fakes heading and pitch itself: ideal sensors
         return BenchPlant(vehicle, **kw)
     for k in ("amplitudes_deg", "periods_s", "cycles"):
         kw.pop(k, None)

@@ -152,8 +152,10 @@ actuator:                  # §7
   # Skipped while the command is held constant.
   position_check: {enabled: false, swing_deg: -10.0, period_s: 10.0, duration_s: 1.0}
   presets:
-    # As flown (§9.2, §11.1): rudder true zero offset -6°, position check on, no elevator bias.
-    field_faults: {rudder_zero_offset_deg: -6.0, position_check: true}
+    # The missions' faults (§9.2): rudder true zero offset -6°, no elevator bias. The position
+    # check of §11.1 is off here (-D apps.sim.position_check=true turns it on); the vehicle as
+    # flown, with it on by default, is caribou_field.yaml.
+    field_faults: {rudder_zero_offset_deg: -6.0, position_check: false}
 
 # The published linear sets and gain sets below are the EXTENDED vehicle's (all field tests
 # used it); they are repeated here unchanged so that every vehicle file has the same schema and
