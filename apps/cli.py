@@ -33,6 +33,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("bridge", "apps.commands.bridge", "bridges to other buses: `auv bridge moos` (a MOOSDB)"),
     ("forward-design", "apps.commands.forward_design", "the whole design loop: steps, fit, tune, compare"),  # noqa: E501
     ("batch", "apps.commands.batch", "Monte Carlo batches of in-process missions on Dask"),
+    ("reproduce", "apps.commands.reproduce", "the thesis's field comparison (T11.1) on the field twin"),  # noqa: E501
 ]
 
 

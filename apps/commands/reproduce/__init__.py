@@ -1,0 +1,210 @@
+"""``auv reproduce t11``: the thesis's field comparison (T11.1) flown on the field twin.
+
+Flies the §11 closed-loop missions (``straight_run``, ``heading_change``, ``depth_change``) on
+``caribou_field`` (the Caribou as the field tests flew it: its faults and 2003 sensors, see
+``vehicle/model/vehicles/caribou_field.yaml``) with controller A1 and with controller B (T10.1),
+in this process (:func:`apps.launch.flights.fly`), and prints T11.1's figures beside the
+thesis's:
+
+- the **band** of a signal is half its peak-to-peak (T11.1's "held heading ±2.0°");
+- over the **controlled part** of a mission: each leg of the plan after its first ``--settle-s``
+  seconds (the transient of a goal change left out), the heading and depth as errors from the
+  leg's goal (:func:`apps.launch.summary.leg_summary`), the pitch as measured;
+- a mission's figure is its worst leg; the T11.1 figure is the worst of the three missions.
+
+Aims printed as checks: every figure within a factor 1.5 of the thesis's, and A1's pitch and
+depth bands at least three times B's ("improved performance about five times", abstract).
+``--png`` writes one figure per controller in the layout of Fig. 11.3/11.4 (thrust, rudder,
+elevator, depth×10; attitude; rates) of the straight run (:mod:`apps.commands.reproduce.figure`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+#: T11.1, field results: bands (±) held by controllers A1 and B (deg, deg, m).
+THESIS = {"A1": {"heading_deg": 2.5, "pitch_deg": 10.0, "depth_m": 0.50},  # T11.1
+          "B": {"heading_deg": 2.0, "pitch_deg": 2.5, "depth_m": 0.10}}    # T11.1
+MISSIONS = ("straight_run", "heading_change", "depth_change")  # §11
+FIGURES = ("heading_deg", "pitch_deg", "depth_m")
+#: The aims of the comparison: each figure within this factor of the thesis's ...
+FACTOR = 1.5
+#: ... and A1's pitch and depth bands at least this many times B's (T11.1: 4× and 5×).
+A1_OVER_B = 3.0
+#: What the flights record (the helm's markers, the controlled signals, the figure's panels).
+RECORD = ("HELM_LEG", "MISSION_DONE", "HEADING_CONTROL", "DEPTH_CONTROL", "PITCH_CONTROL",
+          "HELM_ALLSTOP", "NAV_HEADING", "NAV_DEPTH", "NAV_PITCH", "NAV_ROLL", "DESIRED_PITCH",
+          "NAV_YAW_RATE", "NAV_PITCH_RATE", "NAV_ROLL_RATE", "DESIRED_RUDDER",
+          "DESIRED_ELEVATOR", "DESIRED_THRUST", "ACTUAL_RUDDER", "ACTUAL_ELEVATOR")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("what", choices=("t11",), help="t11: T11.1, the field comparison of §11")
+    p.add_argument("--vehicle", default="caribou_field", metavar="NAME|PATH",
+                   help="the truth flown (default caribou_field, the field twin)")
+    p.add_argument("--gains", nargs="+", default=["A1", "B"], metavar="SET",
+                   help="gain sets of the vehicle file to compare (default A1 B; the thesis's "
+                        "numbers exist for A1 and B)")
+    p.add_argument("--seed", type=int, default=1, help="noise seed of every flight (default 1)")
+    p.add_argument("--settle-s", type=float, default=30.0, metavar="S",
+                   help="seconds left out at the start of each leg (default 30)")
+    p.add_argument("-D", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="extra mission override for every flight, e.g. apps.sim.sensors=ideal")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="run folders, t11.json and the PNGs (default runs/reproduce-t11-TIME)")
+    p.add_argument("--no-png", action="store_true", help="do not write the figures")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+def mission_bands(log, settle_s: float) -> dict[str, float]:
+    """T11.1's bands of one flown mission: the worst leg's half peak-to-peak after settling.
+
+    Parameters
+    ----------
+    log : bus.logs.types.Log
+        The flight's record (HELM_LEG markers, NAV_HEADING, NAV_DEPTH, NAV_PITCH, the loops'
+        *_CONTROL flags).
+    settle_s : float
+        Seconds left out at the start of each leg (at most half the leg).
+
+    Returns
+    -------
+    dict
+        ``heading_deg``, ``pitch_deg`` (deg) and ``depth_m`` (m); NaN where no leg had the loop on.
+    """
+    import numpy as np
+
+    from apps.launch.summary import leg_summary
+    from vehicle.design.performance import half_band, window
+
+    out = dict.fromkeys(FIGURES, math.nan)
+    pitch = log["NAV_PITCH"]
+
+    def worse(key: str, value: float) -> None:
+        out[key] = value if math.isnan(out[key]) else max(out[key], value)
+
+    for row in leg_summary(log, settle_s):
+        for key in ("heading_deg", "depth_m"):
+            if row.get(key):
+                worse(key, 0.5 * row[key]["band"])
+        if "pitch_deg" in row:  # the pitch loop was on (the leg's pitch error is there)
+            _, p = window(pitch.times, np.asarray(pitch.values, float), row["settled_from"],
+                          row["end"])
+            if p.size:
+                worse("pitch_deg", half_band(p))
+    return out
+
+
+def compare(table: dict) -> dict:
+    """The T11.1 figures (worst of the missions) against the thesis's, and the aims' checks.
+
+    ``table[gains][mission]`` holds :func:`mission_bands`; returns ``{"t11": {gains: {fig:
+    value}}, "ratio": {gains: {fig: twin/thesis}}, "a1_over_b": {fig: (thesis, twin)},
+    "checks": [(text, ok)]}``.
+    """
+    t11 = {g: {f: max(table[g][m][f] for m in table[g]) for f in FIGURES} for g in table}
+    ratio = {g: {f: t11[g][f] / THESIS[g][f] for f in FIGURES} for g in t11 if g in THESIS}
+    checks = []
+    for g, r in ratio.items():
+        for f, x in r.items():
+            checks.append((f"{g} {f}: twin/thesis = {x:.2f} (aim 1/{FACTOR:g} … {FACTOR:g})",
+                           1.0 / FACTOR <= x <= FACTOR))
+    a1b = {}
+    if "A1" in t11 and "B" in t11:
+        for f in FIGURES:
+            a1b[f] = (THESIS["A1"][f] / THESIS["B"][f], t11["A1"][f] / t11["B"][f])
+        for f in ("pitch_deg", "depth_m"):
+            checks.append((f"A1/B {f}: twin {a1b[f][1]:.2f}× (thesis {a1b[f][0]:.1f}×, aim ≥ "
+                           f"{A1_OVER_B:g}×)", a1b[f][1] >= A1_OVER_B))
+    return {"t11": t11, "ratio": ratio, "a1_over_b": a1b, "checks": checks}
+
+
+def format_report(doc: dict) -> str:
+    """The printed tables: per mission, then T11.1 beside the thesis, then the checks."""
+    table, cmp_ = doc["table"], doc["compare"]
+    lines = [f"T11.1 on {doc['vehicle']} (seed {doc['seed']}): bands = half the peak-to-peak "
+             f"over each leg after its first {doc['settle_s']:g} s, worst leg",
+             f"  {'mission':<16s}{'gains':<7s}{'heading ±deg':>13s}{'pitch ±deg':>12s}"
+             f"{'depth ±m':>10s}"]
+    for g, per in table.items():
+        for m, b in per.items():
+            lines.append(f"  {m:<16s}{g:<7s}{b['heading_deg']:13.2f}{b['pitch_deg']:12.2f}"
+                         f"{b['depth_m']:10.3f}")
+    lines.append("")
+    head = f"  {'T11.1 (worst mission)':<24s}"
+    cols = []
+    for g in cmp_["t11"]:
+        if g in THESIS:
+            cols += [f"thesis {g}", f"twin {g}", "ratio"]
+        else:
+            cols.append(f"twin {g}")
+    lines.append(head + "".join(f"{c:>11s}" for c in cols))
+    for f, label in zip(FIGURES, ("heading ±deg", "pitch ±deg", "depth ±m"), strict=True):
+        row = f"  {label:<24s}"
+        for g, fig in cmp_["t11"].items():
+            nd = 3 if f == "depth_m" else 2
+            if g in THESIS:
+                row += f"{THESIS[g][f]:11.{nd}f}{fig[f]:11.{nd}f}{cmp_['ratio'][g][f]:11.2f}"
+            else:
+                row += f"{fig[f]:11.{nd}f}"
+        lines.append(row)
+    if cmp_["a1_over_b"]:
+        lines.append("  A1/B: " + ", ".join(
+            f"{f} thesis {a:.1f}× twin {b:.2f}×" for f, (a, b) in cmp_["a1_over_b"].items()))
+    lines.append("")
+    lines += [f"  [{'ok' if ok else 'MISS'}] {text}" for text, ok in cmp_["checks"]]
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from apps.commands.vehicles import pick, resolve_vehicle
+    from apps.errors import UsageError
+    from apps.launch.flights import FlightError, fly
+    from apps.launch.mission import MissionError
+
+    veh = resolve_vehicle(args.vehicle)
+    for g in args.gains:
+        pick(veh.gain_sets, g, "gain set", veh)
+    if not 0.0 <= args.settle_s < 60.0:
+        raise UsageError(f"--settle-s {args.settle_s:g}: expected seconds in [0, 60) (the "
+                         f"step missions' legs are 120 s)")
+    out = Path(args.out or f"runs/reproduce-t11-{time.strftime('%Y%m%d-%H%M%S')}")
+    out.mkdir(parents=True, exist_ok=True)
+    say = (lambda _s: None) if args.json else (lambda s: print(s, flush=True))
+    table: dict = {}
+    logs: dict = {}
+    for g in args.gains:
+        table[g] = {}
+        for m in MISSIONS:
+            t0 = time.monotonic()
+            ov = [f"vehicle={args.vehicle}", f"gains={g}", f"seed={args.seed}", *args.overrides]
+            try:
+                _res, log = fly(m, ov, out / f"{m}-{g}", record=RECORD)
+            except (MissionError, FlightError) as exc:
+                raise UsageError(str(exc)) from None
+            table[g][m] = mission_bands(log, args.settle_s)
+            logs[(g, m)] = log
+            b = table[g][m]
+            say(f"reproduce: {m} with {g}: heading ±{b['heading_deg']:.2f}°, pitch "
+                f"±{b['pitch_deg']:.2f}°, depth ±{b['depth_m']:.3f} m "
+                f"({time.monotonic() - t0:.0f} s wall)")
+    doc = {"vehicle": veh.name, "seed": args.seed, "settle_s": args.settle_s,
+           "overrides": args.overrides, "table": table, "thesis": THESIS}
+    doc["compare"] = compare(table)
+    if not args.no_png:
+        from apps.commands.reproduce.figure import t11_png
+
+        doc["png"] = [str(t11_png(logs[(g, "straight_run")], out / f"t11_{g}.png",
+                                  f"{veh.name}, straight_run, gains {g} (cf. Fig. 11.3/11.4)"))
+                      for g in args.gains]
+    (out / "t11.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
+    if args.json:
+        print(json.dumps(doc, default=str))
+    else:
+        print(format_report(doc))
+        print(f"  written: {out / 't11.json'}" + "".join(f", {p}" for p in doc.get("png", [])))
+    return 0
