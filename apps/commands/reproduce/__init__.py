@@ -8,8 +8,11 @@ thesis's:
 
 - the **band** of a signal is half its peak-to-peak (T11.1's "held heading ±2.0°");
 - over the **controlled part** of a mission: each leg of the plan after its first ``--settle-s``
-  seconds (the transient of a goal change left out), the heading and depth as errors from the
-  leg's goal (:func:`apps.launch.summary.leg_summary`), the pitch as measured;
+  seconds (the transient of a goal change left out; the first leg after ``--startup-s``, at most
+  half of it: the missions start untrimmed, with the −6° rudder offset still to be taken up by
+  the integrators, where the field runs of §11 started from a vehicle already under control),
+  the heading and depth as errors from the leg's goal (:func:`apps.launch.summary.leg_summary`),
+  the pitch as measured;
 - a mission's figure is its worst leg; the T11.1 figure is the worst of the three missions.
 
 Aims printed as checks: every figure within a factor 1.5 of the thesis's, and A1's pitch and
@@ -52,6 +55,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=1, help="noise seed of every flight (default 1)")
     p.add_argument("--settle-s", type=float, default=30.0, metavar="S",
                    help="seconds left out at the start of each leg (default 30)")
+    p.add_argument("--startup-s", type=float, default=100.0, metavar="S",
+                   help="seconds left out at the start of the first leg, at most half of it "
+                        "(default 100: the integrators trim the rudder offset from a cold start)")
     p.add_argument("-D", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="extra mission override for every flight, e.g. apps.sim.sensors=ideal")
     p.add_argument("--out", default=None, metavar="DIR",
@@ -60,7 +66,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 
-def mission_bands(log, settle_s: float) -> dict[str, float]:
+def mission_bands(log, settle_s: float, startup_s: float | None = None) -> dict[str, float]:
     """T11.1's bands of one flown mission: the worst leg's half peak-to-peak after settling.
 
     Parameters
@@ -70,6 +76,8 @@ def mission_bands(log, settle_s: float) -> dict[str, float]:
         *_CONTROL flags).
     settle_s : float
         Seconds left out at the start of each leg (at most half the leg).
+    startup_s : float, optional
+        Seconds left out at the start of the first leg instead (at most half of it).
 
     Returns
     -------
@@ -87,7 +95,10 @@ def mission_bands(log, settle_s: float) -> dict[str, float]:
     def worse(key: str, value: float) -> None:
         out[key] = value if math.isnan(out[key]) else max(out[key], value)
 
-    for row in leg_summary(log, settle_s):
+    rows = leg_summary(log, settle_s)
+    if startup_s is not None and rows:
+        rows[0] = leg_summary(log, startup_s)[0]
+    for row in rows:
         for key in ("heading_deg", "depth_m"):
             if row.get(key):
                 worse(key, 0.5 * row[key]["band"])
@@ -127,7 +138,8 @@ def format_report(doc: dict) -> str:
     """The printed tables: per mission, then T11.1 beside the thesis, then the checks."""
     table, cmp_ = doc["table"], doc["compare"]
     lines = [f"T11.1 on {doc['vehicle']} (seed {doc['seed']}): bands = half the peak-to-peak "
-             f"over each leg after its first {doc['settle_s']:g} s, worst leg",
+             f"over each leg after its first {doc['settle_s']:g} s (the first leg after "
+             f"{doc['startup_s']:g} s, at most half), worst leg",
              f"  {'mission':<16s}{'gains':<7s}{'heading ±deg':>13s}{'pitch ±deg':>12s}"
              f"{'depth ±m':>10s}"]
     for g, per in table.items():
@@ -169,9 +181,10 @@ def run(args: argparse.Namespace) -> int:
     veh = resolve_vehicle(args.vehicle)
     for g in args.gains:
         pick(veh.gain_sets, g, "gain set", veh)
-    if not 0.0 <= args.settle_s < 60.0:
-        raise UsageError(f"--settle-s {args.settle_s:g}: expected seconds in [0, 60) (the "
-                         f"step missions' legs are 120 s)")
+    for opt, v in (("--settle-s", args.settle_s), ("--startup-s", args.startup_s)):
+        if not 0.0 <= v < 300.0:
+            raise UsageError(f"{opt} {v:g}: expected seconds in [0, 300) (the straight run "
+                             f"is 300 s; at most half of a leg is left out)")
     out = Path(args.out or f"runs/reproduce-t11-{time.strftime('%Y%m%d-%H%M%S')}")
     out.mkdir(parents=True, exist_ok=True)
     say = (lambda _s: None) if args.json else (lambda s: print(s, flush=True))
@@ -186,13 +199,14 @@ def run(args: argparse.Namespace) -> int:
                 _res, log = fly(m, ov, out / f"{m}-{g}", record=RECORD)
             except (MissionError, FlightError) as exc:
                 raise UsageError(str(exc)) from None
-            table[g][m] = mission_bands(log, args.settle_s)
+            table[g][m] = mission_bands(log, args.settle_s, args.startup_s)
             logs[(g, m)] = log
             b = table[g][m]
             say(f"reproduce: {m} with {g}: heading ±{b['heading_deg']:.2f}°, pitch "
                 f"±{b['pitch_deg']:.2f}°, depth ±{b['depth_m']:.3f} m "
                 f"({time.monotonic() - t0:.0f} s wall)")
     doc = {"vehicle": veh.name, "seed": args.seed, "settle_s": args.settle_s,
+           "startup_s": args.startup_s,
            "overrides": args.overrides, "table": table, "thesis": THESIS}
     doc["compare"] = compare(table)
     if not args.no_png:
