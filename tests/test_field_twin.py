@@ -5,6 +5,7 @@ straight run flown on it with A1 and B."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -197,3 +198,15 @@ def test_straight_run_flies_to_the_end_on_the_twin(gains, tmp_path):
     hv = np.asarray(h.values, float)
     diff = ((np.diff(hv) + 180.0) % 360.0 - 180.0) / np.diff(h.times)
     np.testing.assert_allclose(np.asarray(yr.values, float)[-100:], diff[-100:], atol=1e-3)
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["--gains", "A1", "Z9"], r"no gain set 'Z9' \(available: A1, A2, B\)"),
+    (["--settle-s", "400"], r"--settle-s 400: expected seconds in \[0, 300\)"),
+    (["--vehicle", "no_such_boat"], r"no such vehicle file"),
+])
+def test_reproduce_usage_errors(capsys, tmp_path, argv, msg):
+    from apps import cli
+
+    assert cli.main(["reproduce", "t11", "--out", str(tmp_path), *argv]) == 2
+    assert re.search(msg, capsys.readouterr().err)
