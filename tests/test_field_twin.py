@@ -52,6 +52,20 @@ def test_linearisation_gives_the_day2_sets_poles_and_zeros_within_10pct(name, pl
     assert max(errs) < 0.10, (name, plane, got.poles(), want.poles(), got.zeros(), want.zeros())
 
 
+def test_the_nonlinear_model_has_the_twins_coefficients():
+    # the build-up's non-crossflow parts are the slopes of the nonlinear model itself
+    # (`auv model linearize --numeric`): the changed coefficients act in the simulator
+    from vehicle.linear.numeric import numeric_coefficients
+
+    T, pct = lb.trim_thrust(TWIN, 1.5)
+    b = lb.analytic_buildup(lb.inputs_from_vehicle(TWIN), 1.5, T).totals(crossflow=False)
+    n = numeric_coefficients(TWIN, 1.5, pct)
+    for k, v in b.items():
+        np.testing.assert_allclose(n[k], v, rtol=0.005, err_msg=k)
+    # N_v without crossflow = (N_uv − x_R k) U, k = ½ ρ A_eff C_Lα ≈ 130.2 (§4.5)
+    np.testing.assert_allclose(b["Nv"], (-335.0 - (-1.79) * 130.2) * 1.5, rtol=0.01)
+
+
 def test_the_design_model_does_not_give_the_day2_sets():
     # the premise: caribou_extended (T4.4/T4.5, model A's vehicle) misses C1_5's pitch pair by
     # far more than 10 %, so the twin's changes are what brings it there
