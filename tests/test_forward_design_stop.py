@@ -43,8 +43,11 @@ def _args(**kw):
 
 def test_an_untrusted_fit_stops_before_the_tuning(logs, tmp_path):
     # 2 s of each step and no recovery: the poles are not pinned to ±25 %
+    # ... and says what to fly instead (issue 25 item 5): 2 s windows are too short
     with pytest.raises(PipelineError, match=r"yaw fit: yaw fit NOT TRUSTED \(exit 3\): .*these "
-                                            r"data pin the poles only to .*stopped before"):
+                                            r"data pin the poles only to .*stopped before.*"
+                                            r"to pin the yaw plane, fly rudder steps.*held "
+                                            r"\d+ s or more: .*windows are shorter than"):
         identify_planes(logs, VEH, VEH.linear_sets["A"], _args(yaw_window_s=2.0), tmp_path,
                         lambda line: None)
     doc = json.loads((tmp_path / "fit_yaw.json").read_text())

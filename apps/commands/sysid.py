@@ -266,6 +266,12 @@ def run(args: argparse.Namespace) -> int:
              "out": args.out, "name": args.name, "written_sets": written,
              "plots": [str(p) for p in plots]}
     status = 0 if trusted else EXIT_UNTRUSTED
+    advice = None
+    if not trusted:
+        from apps.commands.step_advice import refusal_advice
+
+        advice_obj, advice = refusal_advice(ident, veh.actuator.limit_deg)
+        extra["advice"] = {**advice_obj.as_dict(), "text": advice}
     if args.json:
         print(json.dumps(to_json(ident, extra), default=_jsonable))
         return status
@@ -277,6 +283,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{args.out} not written: the fit is not trusted")
     for p in plots:
         print(f"wrote {p}")
+    if advice:
+        print(advice)
     print(ident.verdict.line(args.plane))
     return status
 

@@ -74,6 +74,10 @@ class Window:
     note : str
         Why the window ends where it does (the default windows), e.g. ``"recovery to the
         next step"`` or ``"no recovery: speed 1.21 m/s, 15 % off …"``.
+    left_linear_s : float or None
+        Seconds into the step at which the record left the linear range while the step was
+        still held (:func:`vehicle.sysid.extent.linear_until`; the default windows), None if it
+        did not: what :mod:`vehicle.sysid.advice` sizes a usable step from.
     """
 
     plane: str
@@ -87,6 +91,7 @@ class Window:
     rejected: str = ""
     t_end: float | None = None
     note: str = ""
+    left_linear_s: float | None = None
 
     @property
     def end(self) -> float:
@@ -200,7 +205,7 @@ def find_windows(signals: dict[str, Signal], plane: str, window_s: float | None 
         t0 = float(s["start"])
         end = None if s["end"] is None else float(s["end"])
         nxt = [u - HELD_GRACE_S for u in starts if u > t0 + 1e-9]
-        t1, t_end, note = _extent(signals, plane, t0, end, window_s, after_s, last, nxt,
+        t1, t_end, note, left = _extent(signals, plane, t0, end, window_s, after_s, last, nxt,
                                   linear)
         defl = s["deflection_deg"]
         if defl is None and cmd is not None:
@@ -208,12 +213,22 @@ def find_windows(signals: dict[str, Signal], plane: str, window_s: float | None 
             if sel.any():
                 defl = float(np.median(cmd.values[sel].astype(float)))
         out.append(Window(plane, int(s["index"]), t0, t1, defl, s["duration_s"],
-                          s["origin"], log, t_end=t_end, note=note))
+                          s["origin"], log, t_end=t_end, note=note, left_linear_s=left))
     return out
 
 
 def _extent(signals, plane, t0, end, window_s, after_s, last, nxt, lin):
-    """``(t1, t_end, note)`` of a step starting at ``t0`` (see :func:`find_windows`)."""
+    """``(t1, t_end, note, left_linear_s)`` of a step starting at ``t0`` (see
+    :func:`find_windows`)."""
+    t1, t_end, note, stop, why = _extent_parts(signals, plane, t0, end, window_s, after_s,
+                                               last, nxt, lin)
+    step_end = end if end is not None else last
+    left = stop - t0 if why and stop < step_end - 1e-9 else None
+    return t1, t_end, note, left
+
+
+def _extent_parts(signals, plane, t0, end, window_s, after_s, last, nxt, lin):
+    """:func:`_extent`'s ``(t1, t_end, note)`` and the in-step linear check's ``(stop, why)``."""
     step_end = max(t0, min(end if end is not None else last, last))
     if window_s is None:
         stop, why = linear_until(signals, plane, t0, t0, step_end, lin, saturation=False)
@@ -222,25 +237,26 @@ def _extent(signals, plane, t0, end, window_s, after_s, last, nxt, lin):
         t1 = t0 + window_s if end is None else min(t0 + window_s, end)
         stop, why = (linear_until(signals, plane, t0, t0, t1, lin, saturation=False)
                      if after_s is None else (t1, ""))
+    first = (stop, why)
     if end is None or t1 < end - 1e-9:
         note = "the log ends inside the step" if end is None else \
             (f"step only to {t1:.1f} s: {why} at {stop:.1f} s" if why else "")
-        return t1, None, note
+        return (t1, None, note, *first)
     if after_s is not None:
         if after_s <= 0.0:
-            return t1, None, ""
+            return (t1, None, "", *first)
         stop = min([end + after_s, last] + nxt)
-        return t1, (stop if stop > t1 + 1e-9 else None), ""
+        return (t1, (stop if stop > t1 + 1e-9 else None), "", *first)
     if why:  # the step itself left the linear range: the step alone
-        return t1, None, f"no recovery: {why} at {stop:.1f} s, inside the step"
+        return (t1, None, f"no recovery: {why} at {stop:.1f} s, inside the step", *first)
     limits = [(end + AUTO_AFTER_S, f"{AUTO_AFTER_S:g} s of recovery"),
               (last, "recovery to the end of the record")]
     limits += [(u, "recovery to the next step") for u in nxt]
     cap, cap_why = min(limits, key=lambda c: c[0])
     stop, why = linear_until(signals, plane, t0, end, cap, lin)
     if stop <= t1 + 1e-9:
-        return t1, None, f"no recovery: {why}" if why else f"no recovery ({cap_why})"
-    return t1, stop, (f"recovery cut at {stop:.1f} s: {why}" if why else cap_why)
+        return (t1, None, f"no recovery: {why}" if why else f"no recovery ({cap_why})", *first)
+    return (t1, stop, f"recovery cut at {stop:.1f} s: {why}" if why else cap_why, *first)
 
 
 def _hand_window(signals, plane, index, a, b, log) -> Window:

@@ -1,0 +1,138 @@
+"""What to fly instead when a fit is refused: step sizes and lengths derived from what the data
+lacked.
+
+A refusal (:mod:`vehicle.sysid.verdict`) says *that* a record does not pin a plane; an
+engineer with a vehicle in the water needs to know what to fly next. :func:`advise` reads it
+off the record and the fit:
+
+- **length**: a step response shows a pole's gain only after a few of its time constants;
+  each window (step and usable recovery) should last ``3 τ`` (95 % of the slow mode's
+  response), ``τ = 1/|Re p|`` of the slowest stable pole of the initial and fitted models
+  (the slower taken: the refused fit may be wrong). Fewer than two windows that long: too
+  short;
+- **size**: a step that left the linear range while it was held (speed off by 10 % or more,
+  :mod:`vehicle.sysid.extent`) after ``t`` seconds at an effective deflection ``δ`` (the
+  command with the fit's zero offset) was too large. The turn's drag, and so the early loss of
+  speed, grows as ``δ²`` and about linearly in time, so a step of
+  ``δ √(t / T)`` stays in range for the needed length ``T``; the smallest over the windows is
+  the advice. A step asking for more than the fin's limit is saturated: at most the limit.
+
+The command layer (``auv sysid``) names the missions whose steps meet the advice.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["StepAdvice", "advise", "LENGTH_TAUS", "MIN_LONG_WINDOWS"]
+
+#: Window length, in time constants of the slowest pole, that shows its gain (95 %).
+LENGTH_TAUS = 3.0
+#: Windows at least that long needed for a fit.
+MIN_LONG_WINDOWS = 2
+_WORD = {"yaw": "rudder", "pitch": "elevator"}
+
+
+@dataclass(frozen=True)
+class StepAdvice:
+    """Steps that would pin a plane.
+
+    Attributes
+    ----------
+    plane : str
+    min_duration_s : float
+        Each step and its recovery at least this long (s).
+    max_step_deg : float or None
+        Largest effective deflection (command plus ``offset_deg``; deg), None: no bound seen.
+    offset_deg : float
+        Zero offset the effective deflection is taken with (deg, the fit's).
+    reasons : tuple of str
+        What the record lacked, one phrase each (empty: nothing found to change).
+    """
+
+    plane: str
+    min_duration_s: float
+    max_step_deg: float | None
+    offset_deg: float
+    reasons: tuple
+
+    def admits(self, command_deg: float, duration_s: float) -> bool:
+        """Whether a step of ``command_deg`` held ``duration_s`` meets the advice."""
+        size_ok = (self.max_step_deg is None
+                   or abs(command_deg + self.offset_deg) <= self.max_step_deg + 1e-9)
+        return size_ok and duration_s >= self.min_duration_s - 1e-9
+
+    def line(self) -> str:
+        """One sentence: what to fly and why."""
+        word = _WORD[self.plane]
+        size = "" if self.max_step_deg is None else (
+            f" of at most {self.max_step_deg:.0f}° (command with the {self.offset_deg:+.1f}° "
+            "zero offset)")
+        return (f"to pin the {self.plane} plane, fly {word} steps{size} held "
+                f"{self.min_duration_s:.0f} s or more: " + "; ".join(self.reasons))
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {"plane": self.plane, "min_duration_s": self.min_duration_s,
+                "max_step_deg": self.max_step_deg, "offset_deg": self.offset_deg,
+                "reasons": list(self.reasons)}
+
+
+def _slowest_tau(*pole_sets) -> tuple[float, complex] | None:
+    best = None
+    for poles in pole_sets:
+        for p in np.atleast_1d(np.asarray(poles, dtype=complex)):
+            if abs(p) > 1e-9 and p.real < 0.0 and (best is None or -p.real < -best.real):
+                best = p
+    return None if best is None else (1.0 / -best.real, best)
+
+
+def advise(ident, fin_limit_deg: float = 15.0) -> StepAdvice:
+    """:class:`StepAdvice` for an :class:`vehicle.sysid.identify.Identification`.
+
+    Parameters
+    ----------
+    ident : Identification
+        A fit (trusted or not); its windows, data, offset and plane summaries are read.
+    fin_limit_deg : float
+        The fin's deflection limit (deg, the vehicle file's actuator limit).
+    """
+    plane = ident.options.plane
+    offset = math.degrees(float(ident.result.offset))
+    reasons = []
+    slow = _slowest_tau(ident.summary_initial.tf.poles(), ident.summary_fitted.tf.poles())
+    tau = slow[0] if slow is not None else 0.0
+    need = max(5.0, 5.0 * math.ceil(LENGTH_TAUS * tau / 5.0))
+    used = [w for w in ident.windows if not w.rejected]
+    lengths = [float(w.end - w.t0) for w in used]
+    long_enough = sum(x >= need - 1e-9 for x in lengths)
+    if slow is not None and long_enough < MIN_LONG_WINDOWS:
+        p = slow[1]
+        pole = f"{p.real:.3g}" + ("" if abs(p.imag) < 1e-9 else f" ± {abs(p.imag):.3g}i")
+        reasons.append(
+            f"{len(lengths) - long_enough} of {len(lengths)} windows are shorter than "
+            f"{need:.0f} s (longest {max(lengths, default=0.0):.1f} s), {LENGTH_TAUS:g}× the "
+            f"time constant {tau:.1f} s of the slowest pole ({pole} rad/s), whose gain only "
+            "shows after that")
+    sizes = []
+    for w in used:
+        if w.deflection_deg is None:
+            continue
+        eff = abs(w.deflection_deg + offset)
+        if eff > fin_limit_deg + 0.05:
+            sizes.append(fin_limit_deg)
+            reasons.append(f"the {w.deflection_deg:+g}° step asks for {eff:.1f}° with the "
+                           f"zero offset, past the {fin_limit_deg:g}° limit (saturated)")
+        if w.left_linear_s is not None and w.left_linear_s > 0.0:
+            ok = eff * math.sqrt(min(1.0, w.left_linear_s / need))
+            sizes.append(ok)
+            reasons.append(f"the {w.deflection_deg:+g}° step ({eff:.1f}° with the offset) "
+                           f"left the linear range {w.left_linear_s:.1f} s in")
+    max_step = math.floor(min(sizes)) if sizes else None
+    if max_step is not None and max_step < 1.0:
+        max_step = 1.0
+    return StepAdvice(plane, need, None if max_step is None else float(max_step), offset,
+                      tuple(reasons))
