@@ -18,6 +18,14 @@ physical requirements that are not pole figures into numbers:
   in a stable loop leaves zero steady error to the constant disturbance; below it the loop
   sits ``(need − bound)/Kp`` off: A1's heading ``(8° − 0.57°)/0.65`` = 11° (6° bias: 8.4°,
   the "~9° off" of the field) and depth ``(0.0196 − 0.004)/0.13`` = 0.12 m.
+- :func:`trim_disturbance`: the constant actuator bias each integral must take up, and the
+  residual it must get within by ``trim_s`` (the trim-time goal). Bounding the integral's
+  *size* (the limit) and maximising ``Ki`` (the integrated error ``d/Ki``) does not bound how
+  *long* the trim takes: a PI zero ``−Ki/Kp`` well below the loop's bandwidth leaves a slow
+  closed-loop pole whose small tail still carries the error minutes later (the default design
+  once took 480 s to trim a 6.5° rudder bias to 0.1° on model A, and flew the straight run's
+  window still trimming). The goal: the error a bias switched on at t = 0 causes stays within
+  the residual after ``trim_s``.
 - :func:`deflection_noise`: the RMS deflection white sensor noise causes, bounded so that
   the rate limit does not turn the jitter into lag.
 - :func:`depth_saturation`: whether the §9 depth change saturates the desired pitch.
@@ -32,8 +40,8 @@ from vehicle.design import polys as tm
 from vehicle.design import trim
 
 __all__ = ["LOOP_ORDER", "BOUNDS", "OBJECTIVES", "DEFAULT_OBJECTIVE", "DEFAULT_OVERSHOOT",
-           "TuneGoals", "integral_limits", "deflection_noise", "depth_saturation",
-           "rate_filter_factor"]
+           "TuneGoals", "integral_limits", "trim_disturbance", "deflection_noise",
+           "depth_saturation", "rate_filter_factor"]
 
 LOOP_ORDER = ("heading", "pitch", "depth")
 #: Search ranges (radian gains as in T10.1): loop → ((gain, lo, hi), ...); Ki searched in
@@ -43,7 +51,7 @@ BOUNDS = {
     "pitch": (("kp", 0.1, 3.0), ("kd", 0.1, 4.0)),
     "depth": (("kp", 0.02, 0.5), ("ki", 1e-4, 0.05)),
 }
-OBJECTIVES = ("integral", "sigma")
+OBJECTIVES = ("trim", "integral", "sigma")
 DEFAULT_OBJECTIVE = {"heading": "integral", "pitch": "sigma", "depth": "integral"}
 DEFAULT_OVERSHOOT = {"heading": 0.07, "depth": 0.05}
 
@@ -108,11 +116,28 @@ class TuneGoals:
         Sensor noise of the simulator (missions/_base.yaml: 0.1°, 0.1°/s, 0.01 m), the depth
         app's period (s) and the bound on the RMS deflection noise (deg,
         :func:`deflection_noise`; A1 causes 1.0°).
+    heading_noise_deg : float
+        Bound on the rudder's RMS deflection from sensor noise (deg; :func:`deflection_noise`),
+        when it is to be held apart from the elevator's; 0 (default): ``deflection_noise_deg``
+        for both fins. The rudder's jitter is a sixth of the elevator's (A1: 0.16° vs 1.02°), so
+        one bound for both leaves the heading loop free to pass more noise than the gains it
+        replaces — and at the noise floor that is the straight run's heading band.
+    trim_s : float
+        Trim-time requirement (s) at the nominal set (the mission speed, where a mission
+        starts with its biases untrimmed): the heading and depth errors that the biases above
+        cause, switched on at t = 0, stay within the residual after this time
+        (:func:`trim_disturbance`). It outweighs the other goals
+        (:data:`vehicle.design.objective.TRIM_WEIGHT`): a slow trim is seen in every flown
+        figure of a mission's first minutes, a few % more overshoot only in its steps. 0
+        (default): no requirement.
     objective : dict
-        What each loop maximises: ``"integral"`` — the integral action, i.e. minimise the
-        integrated error of a constant input disturbance (heading: ``d/Ki``; depth:
-        ``d/(Kp_θ Ki_d)``), or ``"sigma"`` — the decay rate σ of the slowest closed-loop
-        mode at the nominal set. Pitch (no integral): ``"sigma"``.
+        What each loop maximises: ``"trim"`` — minimise the time
+        after which the error the loop's bias causes (switched on at t = 0) stays within the
+        residual of :func:`trim_disturbance`, at the nominal set; ``"integral"`` (heading and
+        depth default) — the integral action, i.e. minimise the integrated error of a constant input
+        disturbance (heading: ``d/Ki``; depth: ``d/(Kp_θ Ki_d)``), or ``"sigma"`` — the
+        decay rate σ of the slowest closed-loop mode at the nominal set.
+        Pitch (no integral): ``"sigma"``.
     """
 
     zeta_slow: float = 0.7
@@ -141,6 +166,8 @@ class TuneGoals:
     model_delay: bool = True
     desired_rate_tau_s: float = 0.0
     deflection_noise_deg: float = 1.0
+    heading_noise_deg: float = 0.0
+    trim_s: float = 0.0
     objective: dict = field(default_factory=lambda: dict(DEFAULT_OBJECTIVE))
 
     def __post_init__(self) -> None:
@@ -163,6 +190,8 @@ class TuneGoals:
                  self.deflection_noise_deg) > 0.0,
              "depth_step, max_pitch_deg, depth_tick, heading_step_deg, deflection_noise_deg "
              "must be positive"),
+            (self.heading_noise_deg >= 0.0, "heading_noise_deg must be >= 0 (0: none)"),
+            (0.0 <= self.trim_s <= 3600.0, "trim_s must be in [0, 3600] s (0: off)"),
             (0.0 <= self.desired_rate_tau_s <= 10.0,
              "desired_rate_tau_s must be in [0, 10] s"),
             (0.0 < self.tick <= self.depth_tick,
@@ -195,6 +224,28 @@ def integral_limits(goals: TuneGoals, pitch_kp: float, speeds) -> tuple[float, f
     need = trim.depth_integral_need(pitch_kp, math.radians(goals.elevator_trim_deg) * scale,
                                   math.radians(goals.pitch_trim_deg) * scale)
     return h, goals.integral_margin * need
+
+
+def trim_disturbance(name: str, gains, goals: TuneGoals, U: float) -> tuple[float, float]:
+    """``(d, residual)`` of the trim-time goal for loop ``name`` at speed ``U`` (m/s).
+
+    ``d`` is the constant bias after the actuator (rad) the loop's integral must take up:
+    heading, the rudder bias ``rudder_bias_deg`` (a zero offset: the same angle at every
+    speed); depth, the trim elevator and the trim pitch as one elevator bias
+    ``|δe_t| + |θ_t|`` (the pitch trim converted at a unit pitch gain, so that the figure does
+    not depend on the pitch gains being tuned), scaled as ``(trim_speed/U)²``. ``residual``
+    (output units: rad of heading, m of depth) is the sensor's noise (``noise_angle_deg``,
+    ``noise_depth``): a trim left below it cannot be told from the noise in any flown figure;
+    at least 5 % of the §8 band so that a noiseless simulator still has a finite goal.
+    """
+    if name == "heading":
+        d = math.radians(goals.rudder_bias_deg)
+        return d, math.radians(max(goals.noise_angle_deg, 0.05 * goals.heading_band_deg))
+    if name != "depth":
+        raise ValueError(f"trim of loop {name!r}: expected heading or depth")
+    scale = (goals.trim_speed / U) ** 2
+    d = (abs(math.radians(goals.elevator_trim_deg)) + abs(math.radians(goals.pitch_trim_deg)))
+    return d * scale, max(goals.noise_depth, 0.05 * goals.depth_band)
 
 
 def deflection_noise(name: str, gains, goals: TuneGoals) -> float:

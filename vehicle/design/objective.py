@@ -16,7 +16,10 @@ sets; default C1_0, C1_5, C2_0 and the nominal set carried to 1.0 and 2.0 m/s):
   nominal set. The pitch loop (no integral) always uses σ.
 - **penalty**: the sum over all sets of the normalised violations of: stable; damping
   ``ζ ≥ zeta_slow`` for oscillatory poles slower than ``slow_band`` and ``ζ ≥ zeta_all`` for
-  all; gain and phase margins; reference-step overshoot (heading, depth); and, once per gain
+  all; gain and phase margins; reference-step overshoot (heading, depth); the trim time of
+  the heading and depth loops' biases at the nominal set (``TuneGoals.trim_s``,
+  :func:`vehicle.design.goals.trim_disturbance`, weighted by :data:`TRIM_WEIGHT`); and, once
+  per gain
   set, the deflection noise bound and the no-saturation condition of the §9 depth step.
 - **cost** = merit + 100 · penalty. A design meeting every goal has penalty 0.
 
@@ -57,12 +60,13 @@ from vehicle.design.goals import (
     deflection_noise,
     depth_saturation,
     integral_limits,
+    trim_disturbance,
 )
 from vehicle.design.sampled import loop_delays, pade
 from vehicle.linear.plane import pitch_state_space, yaw_state_space
 
 __all__ = ["TuneGoals", "BOUNDS", "LOOP_ORDER", "plant_polys", "loop_polys", "SetFigures",
-           "goal_delays",
+           "goal_delays", "trim_time", "trim_violation", "TRIM_WEIGHT",
            "set_figures", "LoopScore", "loop_score", "merit", "integral_limits", "PENALTY"]
 
 #: Weight of the constraint violations in the cost.
@@ -179,6 +183,49 @@ def violations(f: SetFigures, goals: TuneGoals, os_max: float | None) -> dict[st
     return {k: max(0.0, x) for k, x in v.items()}
 
 
+#: Horizon of the trim-time response (s) when no ``trim_s`` requirement sets a longer one.
+TRIM_HORIZON_S = 600.0
+
+
+def trim_time(name: str, loop: tm.LoopPolys, gains, U: float, goals: TuneGoals) -> float:
+    """Time (s) after which the error of loop ``name``'s bias (switched on at t = 0,
+    :func:`vehicle.design.goals.trim_disturbance`) stays within its residual.
+
+    Interpolated between samples; past the horizon ``T`` (``max(600 s, 3 trim_s)``) the
+    error still left, ``e_T``, extends it as ``T (1 + ln(e_T/residual))`` so that the search
+    sees which of two late trims is closer. Heading and depth only.
+    """
+    d, residual = trim_disturbance(name, gains, goals, U)
+    t_end = max(TRIM_HORIZON_S, 3.0 * goals.trim_s)
+    num, char = responses.cancel_origin(loop.d_num, loop.char, "disturbance")
+    t, y = responses.step_response(num, char, t_end, 1024)
+    e = np.abs(d * y)
+    out = np.nonzero(e > residual)[0]
+    if out.size == 0:
+        return 0.0
+    k = int(out[-1])
+    if k == t.size - 1:
+        return t_end * (1.0 + math.log(e[-1] / residual))
+    # linear interpolation of the crossing between samples k and k + 1
+    frac = (e[k] - residual) / max(e[k] - e[k + 1], 1e-300)
+    return float(t[k] + min(max(frac, 0.0), 1.0) * (t[k + 1] - t[k]))
+
+
+#: Weight of the trim requirement's violation against the other goals' (each 1 per unit of
+#: normalised violation): ten times, so that a search that cannot meet both the trim time and
+#: the overshoot goal gives up overshoot (a few % in the steps) before trim time (every figure
+#: of a mission's first minutes).
+TRIM_WEIGHT = 10.0
+
+
+def trim_violation(trim: float, goals: TuneGoals) -> float:
+    """Weighted lateness ``TRIM_WEIGHT · max(0, t_trim/trim_s − 1)`` of a trim time (s)
+    against the ``trim_s`` requirement (0 = met or no requirement)."""
+    if goals.trim_s <= 0.0 or not math.isfinite(trim):
+        return 0.0
+    return TRIM_WEIGHT * max(0.0, trim / goals.trim_s - 1.0)
+
+
 #: Largest summed normalised violation still counted as every goal met: Nelder–Mead ends on
 #: a constraint's edge, a hair (~1e-10) to either side of it.
 FEASIBLE_TOL = 1e-9
@@ -201,6 +248,9 @@ class LoopScore:
     broken : tuple of str
         ``"<set index>:<goal>"`` for each violated goal (``"all:<goal>"`` for the per-gain-set
         ones).
+    trim_s : float
+        Trim time of the loop's bias at the nominal set (s, :func:`trim_time`; NaN for the
+        pitch loop or an unstable one).
     """
 
     sigma: float
@@ -208,6 +258,7 @@ class LoopScore:
     merit: float
     figures: tuple
     broken: tuple
+    trim_s: float = math.nan
 
     @property
     def cost(self) -> float:
@@ -237,12 +288,17 @@ def loop_score(name: str, gains, plants: list[dict], goals: TuneGoals) -> LoopSc
     os_max = goals.overshoot.get(name)
     figs, pen, broken = [], 0.0, []
     depth_delay = goal_delays(goals)[1]
+    trim_nominal = math.nan
     for i, pl in enumerate(plants):
         lp = loop_polys(name, pl, gains, goals.pitch_path, goals.ref_path, depth_delay,
                         goals.desired_rate_tau_s)
         f = set_figures(lp, goals, os_max is not None)
         figs.append(f)
-        for k, x in violations(f, goals, os_max).items():
+        v = violations(f, goals, os_max)
+        if i == 0 and f.stable and name in ("heading", "depth"):
+            trim_nominal = trim_time(name, lp, gains, pl["yaw"].U, goals)
+            v["trim"] = trim_violation(trim_nominal, goals)
+        for k, x in v.items():
             if x > 0.0:
                 pen += x
                 broken.append(f"{i}:{k}")
@@ -251,25 +307,38 @@ def loop_score(name: str, gains, plants: list[dict], goals: TuneGoals) -> LoopSc
         extra["saturation"] = max(0.0, depth_saturation(gains, goals) - 1.0)
     if name in ("heading", "depth"):
         extra["noise"] = max(0.0, deflection_noise(name, gains, goals)
-                             / goals.deflection_noise_deg - 1.0)
+                             / _noise_bound(name, goals) - 1.0)
     for k, x in extra.items():
         if x > 0.0:
             pen += x
             broken.append(f"all:{k}")
     sigma = figs[0].poles.sigma
-    return LoopScore(float(sigma), float(pen), merit(name, gains, sigma, goals), tuple(figs),
-                     tuple(broken))
+    return LoopScore(float(sigma), float(pen), merit(name, gains, sigma, goals, trim_nominal),
+                     tuple(figs), tuple(broken), float(trim_nominal))
 
 
-def merit(name: str, gains, sigma: float, goals: TuneGoals) -> float:
+def _noise_bound(name: str, goals: TuneGoals) -> float:
+    """The fin-jitter bound of loop ``name`` (deg): ``heading_noise_deg`` for the rudder when
+    set, else ``deflection_noise_deg``."""
+    if name == "heading" and goals.heading_noise_deg > 0.0:
+        return goals.heading_noise_deg
+    return goals.deflection_noise_deg
+
+
+def merit(name: str, gains, sigma: float, goals: TuneGoals, trim_s: float = math.nan
+          ) -> float:
     """The figure the tuner minimises for loop ``name`` (without the penalty).
 
-    ``"sigma"``: ``−ln σ`` (nominal set, rad/s). ``"integral"``: ``ln ∫e dt`` per unit
-    constant input disturbance: heading ``−ln Ki`` (the term ``Ki ∫e`` must reach d); depth
+    ``"trim"``: ``ln t_trim`` (s, :func:`trim_time` at the nominal set, given as ``trim_s``;
+    ``inf`` when unstable). ``"sigma"``: ``−ln σ`` (nominal set, rad/s). ``"integral"``:
+    ``ln ∫e dt`` per unit constant input disturbance: heading ``−ln Ki`` (the term
+    ``Ki ∫e`` must reach d); depth
     ``−ln(Kp_θ Ki_d)`` (the depth integral must reach the desired pitch ``d/Kp_θ`` at which
     the pitch PD commands the trim elevator), so softening the pitch loop earns nothing.
     ``inf`` where undefined (unstable, or no integral).
     """
+    if goals.objective[name] == "trim" and name != "pitch":
+        return math.log(max(trim_s, 1.0)) if math.isfinite(trim_s) else math.inf
     if goals.objective[name] == "integral" and name != "pitch":
         k = gains.heading.ki if name == "heading" else gains.depth.ki * gains.pitch.kp
         return -math.log(k) if k > 0.0 else math.inf

@@ -101,7 +101,7 @@ class StepFigures:
     settling_5pct: float
 
 
-def _cancel_origin(num: np.ndarray, den: np.ndarray, path: str) -> tuple[np.ndarray, np.ndarray]:
+def cancel_origin(num: np.ndarray, den: np.ndarray, path: str) -> tuple[np.ndarray, np.ndarray]:
     """num/den with the loop's structural roots at s = 0 cancelled (``path`` names num)."""
     char, k = strip_origin(den)
     num, kn = strip_origin(num)
@@ -112,7 +112,7 @@ def _cancel_origin(num: np.ndarray, den: np.ndarray, path: str) -> tuple[np.ndar
 
 def step_figures(loop: LoopPolys, t_end: float = 200.0, n: int = 1024) -> StepFigures:
     """Reference step through the flown path (``Kp s + Ki``, see the module docstring)."""
-    r, char = _cancel_origin(loop.r_num, loop.char, "reference")
+    r, char = cancel_origin(loop.r_num, loop.char, "reference")
     t, y = step_response(r, char, t_end, n)
     final = float(np.polyval(r, 0.0) / np.polyval(char, 0.0))
     os = max(0.0, float((np.max(y) - final) / abs(final))) if final != 0.0 else np.inf
@@ -143,7 +143,7 @@ class TrimFigures:
 def trim_figures(loop: LoopPolys, d: float, band: float, t_end: float = 400.0,
                  n: int = 2048) -> TrimFigures:
     """:class:`TrimFigures` for a disturbance of size ``d`` and an error band (output units)."""
-    num, char = _cancel_origin(loop.d_num, loop.char, "disturbance")
+    num, char = cancel_origin(loop.d_num, loop.char, "disturbance")
     t, y = step_response(num, char, t_end, n)
     final = float(np.polyval(num, 0.0) / np.polyval(char, 0.0))
     outside = np.nonzero(np.abs(d * y) > band)[0]

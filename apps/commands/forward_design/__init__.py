@@ -35,16 +35,17 @@ rudder zero offset — and sensor noise):
    (:class:`apps.launch.flights.StepCheck`: ticks, ±15° clip, 15°/s rate limit, the pitch
    app's desired-pitch difference) — a loop that overshoots there is searched again with a
    tighter polynomial bound;
-5. fly ``straight_run`` (400 s; figures over its last 150 s, after ``--settle-s`` 250 s in
-   which the integrators take up the trims: the new heading and depth integrals have time
-   constants of ~40–60 s, and their tail would otherwise show in bands that are at the
-   sensor-noise floor), ``heading_change`` and ``depth_change`` with A1 and with the new
-   gains and print the comparison (:mod:`vehicle.design.performance`). Straight-run bands at
-   the sensor-noise floor for both gain sets that differ by less than two seed-to-seed spreads
-   of the noise's own band are reported as ties (:func:`vehicle.design.performance.verdict`). The
-   designed overshoot (continuous, Padé, the step flown on the fitted set) is printed beside
-   the flown one, with the missions flown again on the fitted set: that column against the
-   flown one is the fitted model's own error.
+5. fly ``straight_run`` (400 s; figures over its last 150 s, after ``--settle-s`` 250 s in which
+   the integrators take up the trims: the tuner is asked (``--trim-s``, default 0.8 ×
+   ``--settle-s``) to trim the rudder bias and the depth trim to within the sensor noise by then,
+   since a tail still trimming shows in bands that are at the sensor-noise floor),
+   ``heading_change`` and ``depth_change`` with A1 and with the new gains and print the
+   comparison (:mod:`vehicle.design.performance`). Straight-run bands at the sensor-noise floor
+   for both gain sets that differ by less than two seed-to-seed spreads of the noise's own band
+   are reported as ties (:func:`vehicle.design.performance.verdict`). The designed overshoot
+   (continuous, Padé, the step flown on the fitted set) is printed beside the flown one, with the
+   missions flown again on the fitted set: that column against the flown one is the fitted
+   model's own error.
 
 Every mission flies with the apps in this process (``auv launch --inproc``: the logs the
 processes would write, in a fraction of the time).
@@ -127,6 +128,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="length of the straight run (default 400; the mission file has 300)")
     p.add_argument("--settle-s", type=float, default=250.0, metavar="S",
                    help="straight run: seconds left out before the figures (default 250)")
+    p.add_argument("--trim-s", type=float, default=None, metavar="S",
+                   help="the new gains must trim the rudder bias and the depth trim to within "
+                        "the sensor noise in S seconds at the mission speed (the tuner's "
+                        "trim_s; default 0.8 × --settle-s: trimmed before the straight run's "
+                        "figures start, with 20 %% to spare; 0: no requirement)")
     p.add_argument("--leg-s", type=float, default=None, metavar="S",
                    help="length of each leg of the heading and depth changes (default: the "
                         "mission files' 120 s)")
@@ -160,6 +166,8 @@ def _check_args(args) -> None:
             raise UsageError(f"--{name.replace('_', '-')} must be positive")
     if args.leg_s is not None and not args.leg_s > 0:
         raise UsageError("--leg-s must be positive")
+    if args.trim_s is not None and not 0.0 <= args.trim_s <= 3600.0:
+        raise UsageError(f"--trim-s {args.trim_s:g}: expected seconds in [0, 3600]")
     if not 0 <= args.settle_s < args.straight_s:
         raise UsageError(f"--settle-s {args.settle_s:g} must be in [0, --straight-s "
                          f"{args.straight_s:g})")

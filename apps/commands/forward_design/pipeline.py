@@ -106,9 +106,13 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
         except SysidError as exc:
             raise PipelineError(f"{plane} fit: {exc}") from None
         if ident.verdict is not None and not ident.verdict.ok:  # not trusted: no tuning on it
+            from apps.commands.step_advice import refusal_advice
+
             _write_json(out / f"fit_{plane}.json", to_json(ident))
+            _, advice = refusal_advice(ident, veh.actuator.limit_deg)
             raise PipelineError(f"{plane} fit: {ident.verdict.line(plane)}; stopped before "
-                                f"tuning (the fit's report: {out / f'fit_{plane}.json'})")
+                                f"tuning (the fit's report: {out / f'fit_{plane}.json'}). "
+                                f"{advice}")
         fitted = ident.fitted_set
         notes = list(ident.warnings)
         if window is not None:  # a fixed length, checked against the data: the other one
@@ -318,9 +322,14 @@ def pipeline(args, say) -> dict:
     g0 = TuneGoals(rudder_bias_deg=bias, elevator_trim_deg=elev, pitch_trim_deg=pitch,
                    trim_speed=U, overshoot=overshoot, depth_step=steps["depth"],
                    heading_step_deg=steps["heading"], **noise)
-    jitter0 = max(deflection_noise(loop, gains0, g0) for loop in ("heading", "depth"))
+    # per fin: the rudder's own bound (its jitter is a sixth of the elevator's)
+    jitter_h = deflection_noise("heading", gains0, g0)
+    jitter0 = max(jitter_h, deflection_noise("depth", gains0, g0))
+    # the biases a mission starts with must be trimmed out before the straight run's figures
+    trim_s = 0.8 * args.settle_s if args.trim_s is None else args.trim_s
     goals = dataclasses.replace(g0, deflection_noise_deg=args.noise_margin * jitter0,
-                                desired_rate_tau_s=args.desired_rate_tau_s)
+                                heading_noise_deg=args.noise_margin * jitter_h,
+                                desired_rate_tau_s=args.desired_rate_tau_s, trim_s=trim_s)
     if args.goal:
         try:
             goals = dataclasses.replace(goals, **args.goal)
@@ -328,8 +337,10 @@ def pipeline(args, say) -> dict:
             raise UsageError(f"--goal: {exc}") from None
     say("tune: overshoot at most " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in
                                                  goals.overshoot.items())
+        + f"; biases trimmed to the sensor noise within {goals.trim_s:g} s"
         + f"; fin jitter from sensor noise: {args.gains} {jitter0:.2f}° RMS, asking for at "
-        f"most {goals.deflection_noise_deg:.2f}°")
+        f"most {goals.deflection_noise_deg:.2f}° (rudder: {args.gains} {jitter_h:.2f}°, at most "
+        f"{goals.heading_noise_deg:.2f}°)")
     say(f"tune: {len(sets)} sets ({', '.join(f'{k} U {v.U:.2f}' for k, v in sets.items())})")
     # 4. tuning, then 5a. the A1 closed-loop missions (every mission flies in this process)
     table, details, cl_logs = {"A1": {}, "new": {}}, {"A1": {}, "new": {}}, {}
