@@ -15,7 +15,10 @@ off the record and the fit:
   command with the fit's zero offset) was too large. The turn's drag, and so the early loss of
   speed, grows as ``δ²`` and about linearly in time, so a step of
   ``δ √(t / T)`` stays in range for the needed length ``T``; the smallest over the windows is
-  the advice. A step asking for more than the fin's limit is saturated: at most the limit.
+  the advice. A step asking for more than the fin's limit is saturated: at most the limit;
+- **signal**: the rate's response to a step (its RMS about the window's mean, the noise taken
+  out in quadrature) should stand at least :data:`MIN_SNR` times above the rate noise; a
+  smaller one asks for steps larger in proportion (at least ``δ · MIN_SNR · noise/signal``).
 
 The command layer (``auv sysid``) names the missions whose steps meet the advice.
 """
@@ -27,12 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["StepAdvice", "advise", "LENGTH_TAUS", "MIN_LONG_WINDOWS"]
+__all__ = ["StepAdvice", "advise", "LENGTH_TAUS", "MIN_LONG_WINDOWS", "MIN_SNR"]
 
 #: Window length, in time constants of the slowest pole, that shows its gain (95 %).
 LENGTH_TAUS = 3.0
 #: Windows at least that long needed for a fit.
 MIN_LONG_WINDOWS = 2
+#: Least ratio of a step's rate response (RMS) to the rate noise.
+MIN_SNR = 3.0
 _WORD = {"yaw": "rudder", "pitch": "elevator"}
 
 
@@ -51,6 +56,9 @@ class StepAdvice:
         Zero offset the effective deflection is taken with (deg, the fit's).
     reasons : tuple of str
         What the record lacked, one phrase each (empty: nothing found to change).
+    min_step_deg : float or None
+        Smallest effective deflection (deg) whose response stands above the noise; None: no
+        bound seen.
     """
 
     plane: str
@@ -58,27 +66,33 @@ class StepAdvice:
     max_step_deg: float | None
     offset_deg: float
     reasons: tuple
+    min_step_deg: float | None = None
 
     def admits(self, command_deg: float, duration_s: float) -> bool:
         """Whether a step of ``command_deg`` held ``duration_s`` meets the advice."""
-        size_ok = (self.max_step_deg is None
-                   or abs(command_deg + self.offset_deg) <= self.max_step_deg + 1e-9)
+        eff = abs(command_deg + self.offset_deg)
+        size_ok = ((self.max_step_deg is None or eff <= self.max_step_deg + 1e-9)
+                   and (self.min_step_deg is None or eff >= self.min_step_deg - 1e-9))
         return size_ok and duration_s >= self.min_duration_s - 1e-9
 
     def line(self) -> str:
         """One sentence: what to fly and why."""
         word = _WORD[self.plane]
-        size = "" if self.max_step_deg is None else (
-            f" of at most {self.max_step_deg:.0f}° (command with the {self.offset_deg:+.1f}° "
-            "zero offset)")
+        lo = "" if self.min_step_deg is None else f"at least {self.min_step_deg:.0f}°"
+        hi = "" if self.max_step_deg is None else f"at most {self.max_step_deg:.0f}°"
+        size = "" if not (lo or hi) else (
+            f" of {' and '.join(x for x in (lo, hi) if x)} (command with the "
+            f"{self.offset_deg:+.1f}° zero offset)")
+        why = ("; ".join(self.reasons) if self.reasons else
+               "the steps' length, size and response look adequate — fly more of them")
         return (f"to pin the {self.plane} plane, fly {word} steps{size} held "
-                f"{self.min_duration_s:.0f} s or more: " + "; ".join(self.reasons))
+                f"{self.min_duration_s:.0f} s or more: {why}")
 
     def as_dict(self) -> dict:
         """JSON-ready."""
         return {"plane": self.plane, "min_duration_s": self.min_duration_s,
-                "max_step_deg": self.max_step_deg, "offset_deg": self.offset_deg,
-                "reasons": list(self.reasons)}
+                "max_step_deg": self.max_step_deg, "min_step_deg": self.min_step_deg,
+                "offset_deg": self.offset_deg, "reasons": list(self.reasons)}
 
 
 def _slowest_tau(*pole_sets) -> tuple[float, complex] | None:
@@ -131,8 +145,24 @@ def advise(ident, fin_limit_deg: float = 15.0) -> StepAdvice:
             sizes.append(ok)
             reasons.append(f"the {w.deflection_deg:+g}° step ({eff:.1f}° with the offset) "
                            f"left the linear range {w.left_linear_s:.1f} s in")
+    noise = float(getattr(ident, "rate_noise", 0.0) or 0.0)
+    weak = []
+    for d in getattr(ident, "data", ()):
+        w = d.window
+        if w.rejected or w.deflection_deg is None or d.rate.size < 3 or not noise > 0.0:
+            continue
+        signal = math.sqrt(max(0.0, float(np.var(d.rate)) - noise ** 2))
+        if signal < MIN_SNR * noise:
+            eff = abs(w.deflection_deg + offset)
+            weak.append(eff * MIN_SNR * noise / max(signal, 1e-3 * noise))
+            reasons.append(f"the {w.deflection_deg:+g}° step ({eff:.1f}° with the offset) moves "
+                           f"the rate by {signal:.2f} deg/s RMS against {noise:.2f} deg/s of "
+                           "noise")
+    min_step = float(math.ceil(max(weak))) if weak else None
     max_step = math.floor(min(sizes)) if sizes else None
     if max_step is not None and max_step < 1.0:
         max_step = 1.0
+    if min_step is not None:
+        min_step = min(min_step, fin_limit_deg)
     return StepAdvice(plane, need, None if max_step is None else float(max_step), offset,
-                      tuple(reasons))
+                      tuple(reasons), min_step)

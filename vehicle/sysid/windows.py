@@ -283,6 +283,26 @@ def _inside(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
     return sig.values[sel].astype(float) if sel.any() else None
 
 
+def _mean_1s(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
+    """The samples of ``sig`` in ``[t0, t1]`` after a 1 s moving mean: the other plane's
+    command is screened for the work its loop does (a fin held over seconds), not for the
+    tick-to-tick jitter sensor noise puts on it — with rates differenced from attitude (the
+    2003 MOOS sensors, §12) A1's elevator jitters over 15° peak to peak while the vehicle
+    flies level, and the tailcone's own dynamics filter that out of the deflection."""
+    if sig is None:
+        return None
+    sel = (sig.times >= t0) & (sig.times <= t1)
+    if not sel.any():
+        return None
+    t, v = sig.times[sel].astype(float), sig.values[sel].astype(float)
+    if v.size < 3:
+        return v
+    dt = float(np.median(np.diff(t)))
+    k = min(v.size, max(1, int(round(1.0 / dt)))) if dt > 0.0 else 1
+    box = np.ones(k)
+    return np.convolve(v, box, mode="valid") / k
+
+
 def screen_windows(signals: dict[str, Signal], windows: list[Window],
                    window_s: float | None = 10.0,
                    limits: ScreenLimits = ScreenLimits()) -> list[Window]:
@@ -337,7 +357,7 @@ def _reason(signals: dict[str, Signal], w: Window, window_s: float | None,
         if rms > lim.max_cross_rate_dps:
             return (f"disturbed in the {other} plane: {RATE_VAR[other]} RMS {rms:.2f} deg/s "
                     f"about its mean (limit {lim.max_cross_rate_dps:g})")
-    cross_cmd = _inside(signals.get(DESIRED_VAR[other]), w.t0, end)
+    cross_cmd = _mean_1s(signals.get(DESIRED_VAR[other]), w.t0, end)
     if cross_cmd is not None and cross_cmd.size > 1:
         span = float(np.ptp(cross_cmd))
         if span > lim.max_cross_deflection_deg:
