@@ -91,3 +91,10 @@ def test_sysid_refusal_on_rudder_steps_names_what_to_fly(tmp_path, capsys):
     assert "rudder_steps_long" in adv["text"]
     assert adv["max_step_deg"] is not None and adv["max_step_deg"] < 10.0  # §9.3: under 10°
     assert adv["min_duration_s"] > 10.0  # the 10 s steps were too short
+
+
+def test_when_no_step_size_does_both_the_advice_says_so():
+    a = StepAdvice("yaw", 15.0, 5.0, -6.0, ("r",), min_step_deg=15.0)
+    assert a.line().startswith("no single rudder step pins the yaw plane")
+    assert "fly many more steps of at most 5°" in a.line()
+    assert not a.admits(14.0, 30.0) and not a.admits(1.0, 30.0)

@@ -85,6 +85,14 @@ class StepAdvice:
             f"{self.offset_deg:+.1f}° zero offset)")
         why = ("; ".join(self.reasons) if self.reasons else
                "the steps' length, size and response look adequate — fly more of them")
+        if (self.min_step_deg is not None and self.max_step_deg is not None
+                and self.min_step_deg > self.max_step_deg):
+            return (f"no single {word} step pins the {self.plane} plane: one large enough to "
+                    f"stand above the rate noise (at least {self.min_step_deg:.0f}°) leaves "
+                    f"the linear range (at most {self.max_step_deg:.0f}°, command with the "
+                    f"{self.offset_deg:+.1f}° zero offset) — fly many more steps of at most "
+                    f"{self.max_step_deg:.0f}° held {self.min_duration_s:.0f} s or more, or log "
+                    f"a measured rate: {why}")
         return (f"to pin the {self.plane} plane, fly {word} steps{size} held "
                 f"{self.min_duration_s:.0f} s or more: {why}")
 
