@@ -128,7 +128,8 @@ class ScreenLimits:
     held_tolerance_deg : float
         Largest span of the plane's own command inside the window.
     max_cross_rate_dps : float
-        Largest RMS (about its mean) of the other plane's rate.
+        Largest RMS (about its mean) of the other plane's rate, after a 1 s mean (rates
+        differenced from attitude carry 1–2 deg/s of noise at 10 Hz).
     max_cross_deflection_deg : float
         Largest span of the other plane's command (the loops that stay on do work: the pitch
         loop moves the elevator ~5° while the vehicle turns at full rudder).
@@ -285,10 +286,11 @@ def _inside(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
 
 def _mean_1s(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
     """The samples of ``sig`` in ``[t0, t1]`` after a 1 s moving mean: the other plane's
-    command is screened for the work its loop does (a fin held over seconds), not for the
-    tick-to-tick jitter sensor noise puts on it — with rates differenced from attitude (the
-    2003 MOOS sensors, §12) A1's elevator jitters over 15° peak to peak while the vehicle
-    flies level, and the tailcone's own dynamics filter that out of the deflection."""
+    command and rate are screened for the work its loop does and the motion it makes (over
+    seconds), not for the tick-to-tick jitter sensor noise puts on them — with rates
+    differenced from attitude (the 2003 MOOS sensors, §12) A1's elevator jitters over 15° peak
+    to peak while the vehicle flies level, and the tailcone's own dynamics filter that out of
+    the deflection."""
     if sig is None:
         return None
     sel = (sig.times >= t0) & (sig.times <= t1)
@@ -351,7 +353,7 @@ def _reason(signals: dict[str, Signal], w: Window, window_s: float | None,
         return (f"{_PLANE_WORD[plane]} command not held: it moved {span:.2f}° "
                 f"(limit {lim.held_tolerance_deg:g}°)")
     end = w.end  # the other plane and the roll are screened over the recovery too
-    cross = _inside(signals.get(RATE_VAR[other]), w.t0, end)
+    cross = _mean_1s(signals.get(RATE_VAR[other]), w.t0, end)
     if cross is not None and cross.size > 1:
         rms = float(np.sqrt(np.mean((cross - cross.mean()) ** 2)))
         if rms > lim.max_cross_rate_dps:
