@@ -123,9 +123,12 @@ def test_screens_accept_a_clean_window_and_say_why_others_fail():
     lim = ScreenLimits()
     ok = screen_windows(_log(), find_windows(_log(), "yaw"))
     assert ok[0].accepted and ok[0].rejected == ""
+    swing = _log()
+    pr = swing["NAV_PITCH_RATE"]
+    swing["NAV_PITCH_RATE"] = Signal(pr.times, pr.values + 4.0 * np.sin(0.5 * pr.times))
     cases = [
         (_log(step_t1=23.0), "only 3.0 s"),
-        (_log(pitch_rate_noise=3.0), "disturbed in the pitch plane: NAV_PITCH_RATE RMS"),
+        (swing, "disturbed in the pitch plane: NAV_PITCH_RATE RMS"),
         (_log(elevator_kick=9.0), "disturbed in the pitch plane: DESIRED_ELEVATOR moved 9.0°"),
         (_log(roll=12.0), "rolled 12.0°"),
     ]
@@ -133,6 +136,10 @@ def test_screens_accept_a_clean_window_and_say_why_others_fail():
         w = screen_windows(sig, find_windows(sig, "yaw"), limits=lim)
         assert not w[0].accepted
         assert reason in w[0].rejected, w[0].rejected
+    # white noise on the other plane's rate is not a disturbance (rates differenced from
+    # attitude carry 1–2 deg/s at 10 Hz): the screens look at a 1 s mean
+    noisy = _log(pitch_rate_noise=3.0)
+    assert screen_windows(noisy, find_windows(noisy, "yaw"))[0].accepted
     sig = _log()
     rud = sig["DESIRED_RUDDER"]
     vals = rud.values.copy()
