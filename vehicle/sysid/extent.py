@@ -77,7 +77,8 @@ class ScreenLimits:
     held_tolerance_deg : float
         Largest span of the plane's own command inside the window.
     max_cross_rate_dps : float
-        Largest RMS (about its mean) of the other plane's rate.
+        Largest RMS (about its mean) of the other plane's rate, after a 1 s mean (rates
+        differenced from attitude carry 1–2 deg/s of noise at 10 Hz).
     max_cross_deflection_deg : float
         Largest span of the other plane's command (the loops that stay on do work: the pitch
         loop moves the elevator ~5° while the vehicle turns at full rudder).

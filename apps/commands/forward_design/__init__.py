@@ -84,6 +84,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="length of the straight run (default 400; the mission file has 300)")
     p.add_argument("--settle-s", type=float, default=250.0, metavar="S",
                    help="straight run: seconds left out before the figures (default 250)")
+    p.add_argument("--trim-s", type=float, default=None, metavar="S",
+                   help="the new gains must trim the rudder bias and the depth trim to within "
+                        "the sensor noise in S seconds at the mission speed (the tuner's "
+                        "trim_s; default 0.8 × --settle-s: trimmed before the straight run's "
+                        "figures start, with 20 %% to spare; 0: no requirement)")
     p.add_argument("--leg-s", type=float, default=None, metavar="S",
                    help="length of each leg of the heading and depth changes (default: the "
                         "mission files' 120 s)")
@@ -117,6 +122,8 @@ def _check_args(args) -> None:
             raise UsageError(f"--{name.replace('_', '-')} must be positive")
     if args.leg_s is not None and not args.leg_s > 0:
         raise UsageError("--leg-s must be positive")
+    if args.trim_s is not None and not 0.0 <= args.trim_s <= 3600.0:
+        raise UsageError(f"--trim-s {args.trim_s:g}: expected seconds in [0, 3600]")
     if not 0 <= args.settle_s < args.straight_s:
         raise UsageError(f"--settle-s {args.settle_s:g} must be in [0, --straight-s "
                          f"{args.straight_s:g})")
