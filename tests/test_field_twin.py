@@ -9,11 +9,11 @@ import re
 
 import numpy as np
 import pytest
+from vehicle.linear.equivalent import linear_mass_of
 
 from apps.commands.reproduce import THESIS, compare, mission_bands
 from apps.launch.mission import load_mission
 from vehicle.linear import buildup as lb
-from vehicle.linear.equivalent import linear_mass_of
 from vehicle.linear.plane import plane_tf
 from vehicle.model import frames
 from vehicle.model.files import load_vehicle
