@@ -50,20 +50,26 @@ def test_stale_or_missing_goals_all_stop_until_fresh():
     app, com = make_app(HelmApp, plan=PLAN)
     app.step(0.0, [msg("NAV_DEPTH", 4.0, 0.0)])
     app.step(1.0, [msg("NAV_DEPTH", 4.0, 1.0)])  # the external leg begins: no goals yet
-    assert com.last("HELM_STATE") == "ALLSTOP"
+    assert com.last("HELM_STATE") == "WAITING"  # for its first goals (wait_s): no all-stop
+    assert "HELM_ALLSTOP" not in com.names_since(0)
+    assert com.last("HEADING_CONTROL") == "true"
+    goals(app, 1.1)
+    app.step(1.2, [msg("NAV_DEPTH", 4.0, 1.2)])
+    assert com.last("HELM_STATE") == "DRIVE"
+    app.step(2.3, [msg("NAV_DEPTH", 4.0, 2.3)])  # goals 1.2 s old
     assert com.last("HELM_ALLSTOP") == ("goals stale: no DESIRED_HEADING from outside for "
                                         "more than 1 s")
     assert com.last("DESIRED_THRUST") == 0.0 and com.last("HEADING_CONTROL") == "false"
-    goals(app, 1.1)
-    app.step(1.2, [msg("NAV_DEPTH", 4.0, 1.2)])
+    goals(app, 2.3)
+    app.step(2.4, [msg("NAV_DEPTH", 4.0, 2.4)])
     assert com.last("HELM_ALLSTOP") == "cleared" and com.last("HELM_STATE") == "DRIVE"
-    app.on_goal(msg("DESIRED_HEADING", 300.0, 2.0))  # only the heading keeps coming
-    app.step(2.3, [msg("NAV_DEPTH", 4.0, 2.3)])
+    app.on_goal(msg("DESIRED_HEADING", 300.0, 3.2))  # only the heading keeps coming
+    app.step(3.5, [msg("NAV_DEPTH", 4.0, 3.5)])
     assert "no DESIRED_DEPTH from outside" in com.last("HELM_ALLSTOP")
     # the helm's own posts and strings are not goals
-    app.on_goal(msg("DESIRED_DEPTH", 5.0, 2.3, src="helm"))
-    app.on_goal(msg("DESIRED_THRUST", "fast", 2.3))
-    app.step(2.4, [msg("NAV_DEPTH", 4.0, 2.4)])
+    app.on_goal(msg("DESIRED_DEPTH", 5.0, 3.5, src="helm"))
+    app.on_goal(msg("DESIRED_THRUST", "fast", 3.5))
+    app.step(3.6, [msg("NAV_DEPTH", 4.0, 3.6)])
     assert com.last("HELM_STATE") == "ALLSTOP"
     assert com.stats["rejected_goal_type"] == 1
 

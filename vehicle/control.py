@@ -232,3 +232,45 @@ class DepthPI:
         self.integral = integrate_clamped(self.integral, g.ki, e, dt, g.ki_limit)
         out = g.kp * e - g.kd * depth_rate + self.integral
         return clamp_symmetric(out, self.max_pitch)
+
+
+class SpeedPI:
+    """Speed loop: thrust fraction from the desired and measured speed (not in the thesis).
+
+    ``f = f_ff(U_d) + Kp e + I``, ``e = U_d − U``, clamped to [0, 1]; the feed-forward
+    ``f_ff`` is the propeller model's steady thrust for ``U_d``
+    (:func:`vehicle.model.propulsion.thrust_for_speed`, §4.5.2), so the PI only trims what the
+    model misses (turns, pitch, a fouled propeller). The integral term is clamped to
+    ±``ki_limit`` (MOOS ScalarPID rule, :func:`integrate_clamped`), and it stops growing while
+    the output is saturated (no wind-up at full thrust or at 0).
+
+    Parameters
+    ----------
+    gains : SpeedGains-like
+        ``kp`` (fraction per m/s), ``ki`` (fraction per m), ``ki_limit`` (fraction).
+    feed_forward : callable
+        Desired speed (m/s) → thrust fraction.
+    """
+
+    def __init__(self, gains, feed_forward) -> None:
+        self.gains = gains
+        self.feed_forward = feed_forward
+        self.integral = 0.0
+
+    def reset(self) -> None:
+        """Forget the integral term."""
+        self.integral = 0.0
+
+    def update(self, speed_desired: float, speed: float, dt: float) -> float:
+        """Thrust fraction in [0, 1] for the desired and measured speed (m/s), ``dt`` in s."""
+        g = self.gains
+        e = speed_desired - speed
+        base = self.feed_forward(speed_desired) + g.kp * e
+        trial = integrate_clamped(self.integral, g.ki, e, dt, g.ki_limit)
+        out = base + trial
+        if 0.0 <= out <= 1.0 or abs(trial) < abs(self.integral):
+            self.integral = trial
+        if speed_desired <= 0.0:
+            self.integral = 0.0
+            return 0.0
+        return clamp(base + self.integral, 0.0, 1.0)

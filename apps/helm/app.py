@@ -20,11 +20,21 @@ app) or navigation is fresh. In ALLSTOP the helm posts thrust 0, every loop off,
 elevator 0 (the positive buoyancy brings the vehicle up) every tick; the reason is posted as
 HELM_ALLSTOP, and HELM_ALLSTOP = "cleared" when it ends.
 
+Speed: a leg may give ``speed_mps`` instead of ``thrust_pct``; the helm then posts
+DESIRED_SPEED and SPEED_CONTROL = "true" (the speed app, :mod:`apps.speed`, turns it into
+DESIRED_THRUST) and no thrust of its own. SPEED_CONTROL is posted only by plans that can use
+the speed loop (a speed leg or an external leg), so the other missions' logs stay as they were.
+
 In an ``external`` leg the goals come from someone else (a MOOS-IvP helm through the MOOS
-bridge): the helm posts no DESIRED_HEADING/DEPTH/THRUST, only the loop enables, and the
-controllers follow the goals on the bus. The safety stays the helm's: a goal from outside
-older than the leg's ``stale_s`` (or never received), or a DESIRED_DEPTH beyond
-``max_depth_m``, is an all-stop for as long as it lasts. While the helm is in ALLSTOP it
+bridge): the helm posts no goals, only the loop enables, and the controllers follow the goals
+on the bus: DESIRED_HEADING, DESIRED_DEPTH and one drive, DESIRED_SPEED (m/s: the speed loop
+is enabled) or DESIRED_THRUST (%). Both drives from outside at once is refused (the mission
+is aborted naming both). The leg waits up to its ``wait_s`` for the first goals (state
+WAITING, no all-stop); goals that never came by then abort the mission. After that the safety
+stays the helm's: a goal from outside older than the leg's ``stale_s``, a speed loop that
+answers no thrust, or a DESIRED_DEPTH beyond ``max_depth_m``, is an all-stop for as long as it
+lasts. A leg that spent most of its time in all-stop was not flown: the mission ends as
+aborted when it ends (:mod:`apps.helm.audit`). While the helm is in ALLSTOP it
 answers every DESIRED_THRUST from outside at once with 0, stamped just after it, so the
 simulator (which takes the newest command) stays stopped although the outside goes on
 posting. That answer is posted by a thread of its own in real time: a post from Zenoh's
@@ -38,7 +48,15 @@ import math
 import threading
 from dataclasses import dataclass, field
 
-from apps.helm.plan import EXTERNAL_GOALS, Command, External, Sequencer, parse_plan
+from apps.helm.audit import LegAudit
+from apps.helm.plan import (
+    EXTERNAL_DRIVES,
+    EXTERNAL_GOALS,
+    Command,
+    External,
+    Sequencer,
+    parse_plan,
+)
 from bus.app import App, BaseConfig, Interface, VarSpec
 
 
@@ -52,6 +70,9 @@ class HelmConfig(BaseConfig):
     nav_stale_s: float = field(default=2.0, metadata={"range": (0.05, 600.0), "units": "s"})
     required_apps: tuple[str, ...] = field(default=(), metadata={
         "help": "apps whose death is an all-stop (names on the bus)"})
+    speed_app: str = field(default="", metadata={
+        "help": "the speed loop's name on the bus (its DESIRED_THRUST is not a goal from "
+                "outside); set by the mission when it has a speed app"})
     app_tick: float = field(default=10.0, metadata={"range": (0.01, 1000.0), "units": "Hz"})
 
     def __post_init__(self) -> None:
@@ -79,6 +100,8 @@ class HelmApp(App):
                     "from outside, in external legs (checked for staleness)"),
             VarSpec("DESIRED_DEPTH", "double", "m", 5.0,
                     "from outside, in external legs (staleness, max depth)"),
+            VarSpec("DESIRED_SPEED", "double", "m/s", 1.5,
+                    "from outside, in external legs (or DESIRED_THRUST; staleness)"),
             VarSpec("DESIRED_THRUST", "double", "%", 58.0,
                     "from outside, in external legs (staleness; answered with 0 in ALLSTOP)"),
         ),
@@ -86,6 +109,9 @@ class HelmApp(App):
             VarSpec("DESIRED_HEADING", "double", "deg", 280.0, "heading goal"),
             VarSpec("DESIRED_DEPTH", "double", "m", 4.0, "depth goal"),
             VarSpec("DESIRED_THRUST", "double", "%", 58.0, "propeller command"),
+            VarSpec("DESIRED_SPEED", "double", "m/s", 1.5, "speed goal in speed_mps legs"),
+            VarSpec("SPEED_CONTROL", "string", "", "true",
+                    "speed loop enable (plans with speed or external legs)"),
             VarSpec("DESIRED_PITCH", "double", "deg", 20.0, "pitch goal in pitch_up legs"),
             VarSpec("DESIRED_RUDDER", "double", "deg", -10.0, "held rudder in rudder steps"),
             VarSpec("DESIRED_ELEVATOR", "double", "deg", 5.0, "held elevator in elevator steps"),
@@ -121,6 +147,14 @@ class HelmApp(App):
         #: external legs: the newest goal from outside, name -> (value, community time);
         #: written on the bus's thread (one dict store each), read in iterate
         self.outside: dict[str, tuple[float, float]] = {}
+        self.outside_src: dict[str, str] = {}
+        self.loop_thrust_t: float | None = None  # the speed loop's newest DESIRED_THRUST
+        self.speed_on_since: float | None = None  # the speed loop enabled since (None: off)
+        self.audit = LegAudit()
+        self.external_drive = ""
+        self._last_t: float | None = None
+        self.uses_speed = any(isinstance(leg, External) or leg.speed_mps is not None
+                              for leg in self.config.plan)
         self._post_lock = threading.Lock()  # the main thread and the answering thread post
         self._answer_at: float | None = None
         self._answer = threading.Event()
@@ -144,8 +178,12 @@ class HelmApp(App):
         if m.kind != "D":
             self.community.stats["rejected_goal_type"] += 1
             return
+        if m.name == "DESIRED_THRUST" and m.source == self.config.speed_app:
+            self.loop_thrust_t = m.time  # our speed loop's answer, not a goal from outside
+            return
         if m.time >= self.outside.get(m.name, (0.0, -math.inf))[1]:
             self.outside[m.name] = (float(m.value), m.time)
+            self.outside_src[m.name] = f"{m.source}:{m.aux}" if m.aux else m.source
         if m.name == "DESIRED_THRUST" and self.state == "ALLSTOP" and m.value != 0.0:
             t = math.nextafter(max(m.time, self.t), math.inf)
             if self.community.frame_mode:  # lockstep: into this tick's frame, no network
@@ -167,16 +205,51 @@ class HelmApp(App):
         with self._post_lock:  # never taken on Zenoh's thread: it cannot hang the app
             return super().notify(name, value, aux)
 
-    def _external_problem(self, t: float, leg: External) -> str | None:
-        """Why the goals from outside cannot be flown now (None: they can)."""
+    def _external_problem(self, t: float, leg: External) -> tuple[str | None, bool | None]:
+        """Why the goals from outside cannot be flown now: (reason, latch), where latch None
+        means "still waiting for the first goals"; (None, False) when they can be flown.
+
+        Sets ``self.external_drive`` to the drive in use (DESIRED_SPEED or DESIRED_THRUST).
+        """
         goals = dict(self.outside)
-        for name in EXTERNAL_GOALS:
-            if name not in goals or t - goals[name][1] > leg.stale_s:
-                return f"goals stale: no {name} from outside for more than {leg.stale_s:g} s"
+        where = f"leg {self.seq.index + 1} (external)"
+        fresh = [n for n in EXTERNAL_DRIVES if n in goals and t - goals[n][1] <= leg.stale_s]
+        if len(fresh) == 2:
+            a, b = (f"{n} ({u}, from {self.outside_src.get(n, '?')})"
+                    for n, u in zip(EXTERNAL_DRIVES, ("m/s", "%"), strict=True))
+            return (f"{where}: refused: both {a} and {b} come from outside; an external leg "
+                    "takes one drive (route DESIRED_SPEED for the speed loop, or "
+                    "DESIRED_THRUST)"), True
+        seen = [n for n in EXTERNAL_DRIVES if n in goals]
+        drive = fresh[0] if fresh else max(seen, key=lambda n: goals[n][1]) if seen else ""
+        self.external_drive = drive
+        needed = ["DESIRED_HEADING", "DESIRED_DEPTH"] + ([drive] if drive else [])
+        missing = [n for n in needed if n not in goals]
+        if not drive:
+            missing.append("DESIRED_SPEED or DESIRED_THRUST")
+        if missing:
+            if t - self.seq.leg_t0 < leg.wait_s:
+                return "waiting for the first goals", None
+            return (f"{where}: no {', '.join(missing)} from outside within wait_s "
+                    f"{leg.wait_s:g} s"), True
+        for name in needed:
+            if t - goals[name][1] > leg.stale_s:
+                return f"goals stale: no {name} from outside for more than {leg.stale_s:g} s", \
+                    False
+        if drive == "DESIRED_SPEED":
+            if not self.config.speed_app:
+                return ("DESIRED_SPEED from outside, but no speed loop here turns it into "
+                        "thrust (add apps: speed: {} to the mission)"), False
+            since = self.speed_on_since
+            if since is not None and t - since > leg.stale_s and (
+                    self.loop_thrust_t is None or t - self.loop_thrust_t > leg.stale_s):
+                return (f"speed loop {self.config.speed_app}: no DESIRED_THRUST for more than "
+                        f"{leg.stale_s:g} s"), False
         depth = goals["DESIRED_DEPTH"][0]
         if depth > self.config.max_depth_m:
-            return f"goal DESIRED_DEPTH {depth:g} m beyond max_depth_m {self.config.max_depth_m:g}"
-        return None
+            return (f"goal DESIRED_DEPTH {depth:g} m beyond max_depth_m "
+                    f"{self.config.max_depth_m:g}"), False
+        return None, False
 
     def _on_alive(self, app: str, alive: bool, _t: float) -> None:
         if app in self.config.required_apps:  # acted on in iterate (main thread)
@@ -222,14 +295,23 @@ class HelmApp(App):
         for e in cmd.events:
             self.notify("SYSID_STEP", e)
 
-    def _post(self, cmd: Command, goals: bool = True) -> None:
+    def _post(self, cmd: Command, goals: bool = True, speed_on: bool = False) -> None:
         if goals:
             if cmd.heading_deg is not None:
                 self.notify("DESIRED_HEADING", cmd.heading_deg)
             if cmd.depth_m is not None:
                 self.notify("DESIRED_DEPTH", cmd.depth_m)
-        if not cmd.external:
+            if cmd.speed_mps is not None:
+                self.notify("DESIRED_SPEED", cmd.speed_mps)
+                speed_on = True
+        if not cmd.external and (cmd.speed_mps is None or not goals):
             self.notify("DESIRED_THRUST", cmd.thrust_pct)
+        if self.uses_speed:
+            if speed_on and self.speed_on_since is None:
+                self.speed_on_since = self.t
+            elif not speed_on:
+                self.speed_on_since = None
+            self.notify("SPEED_CONTROL", _b(speed_on))
         self.notify("HEADING_CONTROL", _b(cmd.heading_control))
         self.notify("DEPTH_CONTROL", _b(cmd.depth_control))
         self.notify("PITCH_CONTROL", _b(cmd.pitch_control))
@@ -265,6 +347,7 @@ class HelmApp(App):
 
     def iterate(self, t: float) -> None:
         c = self.config
+        self.audit.tick(t, self.holding if self.state == "ALLSTOP" else None)
         if self.pending_updates:
             self._take_updates()
         if self.allstop is not None:
@@ -291,9 +374,22 @@ class HelmApp(App):
             self.notify("SYSID_STEP", e)
         if cmd.leg_started:
             self.notify("HELM_LEG", cmd.leg_started)
-        problem = self._external_problem(t, self.seq.leg) if cmd.external else None
+        if self.seq.index != self.audit.index:  # a leg ended: was it flown?
+            ended = self.audit.index
+            why = self.audit.verdict(t, self.seq.legs[ended].leg) if ended >= 0 else None
+            self.audit.start(self.seq.index, t)
+            if why:
+                self._all_stop(why, latch=True)
+                return
+        problem, latch = (self._external_problem(t, self.seq.leg) if cmd.external
+                          else (None, False))
+        if problem and latch is None:  # an external leg waiting for its first goals
+            self._clear()
+            self._set_state("WAITING")
+            self._post(cmd)
+            return
         if problem:
-            self._all_stop(problem, latch=False)
+            self._all_stop(problem, latch=latch)
             return
         self._clear()
         if cmd.done:
@@ -303,7 +399,7 @@ class HelmApp(App):
                 self.notify("MISSION_DONE", "true")
             return
         self._set_state("DRIVE")
-        self._post(cmd)
+        self._post(cmd, speed_on=cmd.external and self.external_drive == "DESIRED_SPEED")
 
     def status(self) -> dict:
         leg = self.seq.leg
@@ -311,5 +407,5 @@ class HelmApp(App):
         return {"state": self.state, "leg": f"{self.seq.index + 1}/{len(self.seq.legs)} "
                 f"{leg.leg if leg else ''}", "allstop": self.allstop or self.holding,
                 "goals": {"heading_deg": g.heading_deg, "depth_m": g.depth_m,
-                          "thrust_pct": g.thrust_pct},
+                          "thrust_pct": g.thrust_pct, "speed_mps": g.speed_mps},
                 "updates": dict(self.update_counts)}

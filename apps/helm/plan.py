@@ -3,22 +3,26 @@
 Legs (``leg:`` names the kind; goals left out keep the previous leg's):
 
 =============== ================================================================================
-``hold``        heading, depth and pitch loops on; ``heading_deg``, ``depth_m``, ``thrust_pct``;
+``hold``        heading, depth and pitch loops on; ``heading_deg``, ``depth_m``, ``thrust_pct``
+                (or ``speed_mps``: the speed loop, apps/speed, turns it into thrust);
                 for ``duration_s``, or ``until: settled`` (within ``tol_depth_m`` and
                 ``tol_heading_deg`` for ``settle_s``, at most ``timeout_s``), or
                 ``until: forever`` (until the mission is stopped: steered by HELM_UPDATE)
 ``rudder_step`` heading loop off, rudder held at ``rudder_deg`` for ``duration_s``; depth and
                 pitch loops on (rudder step identification, §9.3)
 ``elevator_step`` depth and pitch loops off, elevator held at ``elevator_deg``; heading on
-``thrust``      a new ``thrust_pct`` (for ``duration_s``, default 0: at once), loops as before
+``thrust``      a new ``thrust_pct`` or ``speed_mps`` (for ``duration_s``, default 0: at once)
 ``pitch_up``    depth loop off, pitch loop holds ``pitch_deg`` (nose up) for ``duration_s``
 ``surface``     thrust 0, depth and pitch loops off, elevator 0: the positive buoyancy brings
                 the vehicle up; until depth < ``until_depth_m`` (default 0.2) or ``duration_s``
 ``bench``       tailcone bench test (§7.1): heading and pitch loops on, pitch held at
                 ``pitch_deg``, depth loop off, for ``duration_s``
 ``external``    the goals come from someone else (a MOOS-IvP helm through the MOOS bridge): the
-                helm posts no DESIRED_HEADING/DEPTH/THRUST, the loops follow those on the bus,
-                for ``duration_s``; all-stop while any of the three is older than ``stale_s``
+                helm posts no goals, the loops follow DESIRED_HEADING, DESIRED_DEPTH and
+                either DESIRED_SPEED (m/s, through the speed loop) or DESIRED_THRUST (%) from the
+                bus, for ``duration_s``; it waits up to ``wait_s`` for the first goals (the
+                mission is aborted if they never come), then all-stops while any is older than
+                ``stale_s``; both DESIRED_SPEED and DESIRED_THRUST from outside is refused
 =============== ================================================================================
 
 :class:`Sequencer` turns (time, navigation) into a :class:`Command` for each helm tick, with the
@@ -46,6 +50,13 @@ class Goals:
     depth_m: float | None = field(default=None, metadata={"range": (0.0, 1000.0), "units": "m"})
     thrust_pct: float | None = field(default=None, metadata={"range": (0.0, 100.0),
                                                              "units": "%"})
+    speed_mps: float | None = field(default=None, metadata={
+        "range": (0.0, 5.0), "units": "m/s",
+        "help": "speed goal instead of thrust_pct (the speed app turns it into thrust)"})
+
+    def _one_drive(self) -> None:
+        if self.thrust_pct is not None and self.speed_mps is not None:
+            raise ValueError("give thrust_pct (%) or speed_mps (m/s), not both")
 
 
 @dataclass(frozen=True)
@@ -61,6 +72,7 @@ class Hold(Goals):
     timeout_s: float = field(default=300.0, metadata={"range": (0.0, 1e6), "units": "s"})
 
     def __post_init__(self) -> None:
+        self._one_drive()
         if self.until == "time" and self.duration_s is None:
             raise ValueError("hold needs duration_s (or until: settled, or until: forever)")
         if self.until == "forever" and self.duration_s is not None:
@@ -94,8 +106,9 @@ class Thrust(Goals):
     duration_s: float = field(default=0.0, metadata={"range": (0.0, 1e6), "units": "s"})
 
     def __post_init__(self) -> None:
-        if self.thrust_pct is None:
-            raise ValueError("thrust needs thrust_pct")
+        self._one_drive()
+        if self.thrust_pct is None and self.speed_mps is None:
+            raise ValueError("thrust needs thrust_pct (or speed_mps)")
 
 
 @dataclass(frozen=True)
@@ -135,17 +148,23 @@ class External(Goals):
     stale_s: float = field(default=2.0, metadata={
         "range": (0.05, 600.0), "units": "s",
         "help": "all-stop while a goal from outside is older than this"})
+    wait_s: float = field(default=10.0, metadata={
+        "range": (0.0, 600.0), "units": "s",
+        "help": "wait this long for the first goals before the stale rule applies (no goals "
+                "by then: the mission is aborted)"})
 
     def __post_init__(self) -> None:
-        given = [k for k in ("heading_deg", "depth_m", "thrust_pct")
+        given = [k for k in ("heading_deg", "depth_m", "thrust_pct", "speed_mps")
                  if getattr(self, k) is not None]
         if given:
             raise ValueError(f"external takes its goals from the bus; {', '.join(given)} "
                              "cannot be set here")
 
 
-#: The goals an ``external`` leg takes from the bus.
-EXTERNAL_GOALS = ("DESIRED_HEADING", "DESIRED_DEPTH", "DESIRED_THRUST")
+#: The goals an ``external`` leg takes from the bus: heading, depth, and speed or thrust.
+EXTERNAL_GOALS = ("DESIRED_HEADING", "DESIRED_DEPTH", "DESIRED_SPEED", "DESIRED_THRUST")
+#: Of those, the ones that drive the propeller (exactly one of them from outside).
+EXTERNAL_DRIVES = ("DESIRED_SPEED", "DESIRED_THRUST")
 
 LEG_KINDS: dict[str, type] = {"bench": Bench, "hold": Hold, "rudder_step": RudderStep,
                               "elevator_step": ElevatorStep, "thrust": Thrust,
@@ -166,7 +185,12 @@ def parse_plan(items: Any, source: str = "plan", path: tuple = ()) -> tuple:
         if kind not in LEG_KINDS:
             raise ConfigError(f"{where}: leg: unknown kind {kind!r} (known: "
                               f"{', '.join(LEG_KINDS)})", (*path, i, "leg"))
-        legs.append(from_mapping(LEG_KINDS[kind], item, where, (*path, i)))
+        leg = from_mapping(LEG_KINDS[kind], item, where, (*path, i))
+        try:
+            leg._one_drive()
+        except ValueError as exc:
+            raise ConfigError(f"{where}: {exc}", (*path, i, "speed_mps")) from None
+        legs.append(leg)
     return tuple(legs)
 
 
@@ -177,6 +201,8 @@ class Command:
     heading_deg: float | None = None
     depth_m: float | None = None
     thrust_pct: float = 0.0
+    #: A speed goal (m/s) instead of thrust: posted as DESIRED_SPEED for the speed loop.
+    speed_mps: float | None = None
     heading_control: bool = False
     depth_control: bool = False
     pitch_control: bool = False
@@ -235,14 +261,21 @@ class Sequencer:
             self.done = True
             return
         leg = self.legs[i]
-        over = {k: getattr(leg, k) for k in ("heading_deg", "depth_m", "thrust_pct")
+        over = {k: getattr(leg, k) for k in ("heading_deg", "depth_m", "thrust_pct", "speed_mps")
                 if getattr(leg, k) is not None}
+        if "speed_mps" in over:  # one drive at a time: a speed goal replaces the thrust
+            over["thrust_pct"] = None
+        elif "thrust_pct" in over:
+            over["speed_mps"] = None
         self.goals = replace(self.goals, **over)
         g = self.goals
         cmd.leg_started = (f"index={i + 1},leg={leg.leg},heading_deg={g.heading_deg},"
                            f"depth_m={g.depth_m},thrust_pct={g.thrust_pct}")
+        if g.speed_mps is not None:
+            cmd.leg_started += f",speed_mps={g.speed_mps:g}"
         if isinstance(leg, External):
-            cmd.leg_started = f"index={i + 1},leg=external,goals=bus,stale_s={leg.stale_s:g}"
+            cmd.leg_started = (f"index={i + 1},leg=external,goals=bus,stale_s={leg.stale_s:g},"
+                               f"wait_s={leg.wait_s:g}")
         if isinstance(leg, (RudderStep, ElevatorStep)):
             plane = "yaw" if isinstance(leg, RudderStep) else "pitch"
             self.step_count[plane] += 1
@@ -290,7 +323,9 @@ class Sequencer:
         g = self.goals
         cmd.heading_deg, cmd.depth_m = g.heading_deg, g.depth_m
         cmd.thrust_pct = g.thrust_pct or 0.0
+        cmd.speed_mps = g.speed_mps
         if self.done:
+            cmd.speed_mps = None
             cmd.done = True
             cmd.thrust_pct = 0.0
             cmd.rudder_deg = cmd.elevator_deg = 0.0
@@ -309,8 +344,9 @@ class Sequencer:
         elif isinstance(leg, Surface):
             cmd.depth_control = cmd.pitch_control = False
             cmd.thrust_pct = 0.0
+            cmd.speed_mps = None
             cmd.elevator_deg = 0.0
         elif isinstance(leg, External):
             cmd.external = True
-            cmd.heading_deg = cmd.depth_m = None
+            cmd.heading_deg = cmd.depth_m = cmd.speed_mps = None
         return cmd

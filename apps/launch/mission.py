@@ -5,6 +5,8 @@ A mission names the vehicle, the clock, the apps with their configuration and th
     name: rudder_steps
     vehicle: caribou_extended        # given to every app that has a `vehicle` key
     gains: A1                        # given to the heading, pitch and depth apps
+    lat_origin: 42.358456            # datum of NAV_X/NAV_Y (LatOrigin/LongOrigin), given to
+    long_origin: -71.087589          #   the MOOS bridge (NAV_LAT/NAV_LONG)
     seed: 1                          # given to the simulator
     clock: {mode: lockstep, tick: 0.1}
     timeout_s: 900                   # community seconds
@@ -41,6 +43,7 @@ APP_KINDS = {
     "depth": "apps.depth.app:DepthApp",
     "logger": "apps.logger.app:LoggerApp",
     "moosbridge": "apps.moosbridge.app:MoosBridgeApp",
+    "speed": "apps.speed.app:SpeedApp",
 }
 CONTROLLERS = ("heading", "pitch", "depth")
 MISSIONS_DIR = Path(__file__).resolve().parents[2] / "missions"
@@ -108,6 +111,11 @@ class _Top:
     vehicle: str = "caribou_extended"
     gains: str = ""
     seed: int = field(default=0, metadata={"range": (0, 2**32 - 1)})
+    lat_origin: float | None = field(default=None, metadata={
+        "range": (-80.0, 84.0), "units": "deg", "help": "datum of NAV_X/NAV_Y (a .moos "
+                                                        "file's LatOrigin)"})
+    long_origin: float | None = field(default=None, metadata={
+        "range": (-180.0, 180.0), "units": "deg", "help": "datum (LongOrigin)"})
     clock: Clock = field(default_factory=Clock)
     timeout_s: float = field(default=3600.0, metadata={"range": (1.0, 1e7), "units": "s"})
     apps: dict = field(default_factory=dict)
@@ -308,6 +316,9 @@ def load_mission(name_or_path: str, overrides: list[str] = ()) -> Mission:
             raw.setdefault("gains", top.gains)
         if kind == "sim":
             raw.setdefault("seed", top.seed)
+        for k in ("lat_origin", "long_origin"):  # the datum: the bridge's NAV_LAT/NAV_LONG
+            if k in keys and getattr(top, k) is not None:
+                raw.setdefault(k, getattr(top, k))
         clocks = getattr(cls, "CLOCKS", ("lockstep", "real"))
         if top.clock.mode not in clocks:  # e.g. the MOOS bridge: a MOOSDB has no lockstep
             why = getattr(importlib.import_module(cls.__module__), "LOCKSTEP_REFUSAL", "")
@@ -322,5 +333,8 @@ def load_mission(name_or_path: str, overrides: list[str] = ()) -> Mission:
         except ValueError as exc:
             raise fail(ConfigError(f"apps.{name}: {exc}", at)) from None
         entries.append(AppEntry(name, kind, restart, cfg))
+    from apps.launch.crosscheck import cross_check
+
+    entries = list(cross_check(tuple(entries), fail))
     return Mission(top.name or path.stem, str(path), top.description, top.vehicle, top.clock,
                    top.timeout_s, top.seed, tuple(entries), data, top.security.enabled)

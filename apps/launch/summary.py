@@ -9,8 +9,13 @@ half the leg) are left out, then:
 - heading error angle180(NAV_HEADING − goal) (deg), when the heading loop was on;
 - pitch error NAV_PITCH − DESIRED_PITCH (deg), when the pitch loop was on;
 
+- speed error NAV_SPEED − goal (m/s), in legs flown on a speed goal (``speed_mps``, or
+  DESIRED_SPEED in an external leg);
+
 each as RMS and maximum absolute value, plus the band (max − min, the thesis's ± figures of
-T11.1 are half of it).
+T11.1 are half of it). In an ``external`` leg the goals are the ones that arrived on the bus
+(DESIRED_HEADING, DESIRED_DEPTH, DESIRED_SPEED as logged, each sample against the newest goal
+before it); a leg whose goals never arrived shows "-".
 """
 
 from __future__ import annotations
@@ -79,6 +84,22 @@ def _stats(err: np.ndarray) -> dict[str, float] | None:
             "band": float(np.max(err) - np.min(err)), "mean": float(np.mean(err))}
 
 
+def _against(log: Log, nav: str, goal: str, t0: float, t1: float, a: float):
+    """Samples of ``nav`` in [a, t1) minus the newest ``goal`` posted since ``t0`` before each
+    (an empty array when no goal arrived)."""
+    tn, v = _window(log, nav, a, t1)
+    tg, g = _window(log, goal, t0, t1)
+    if not tg.size:
+        return np.array([])
+    idx = np.searchsorted(tg, tn, side="right") - 1
+    keep = idx >= 0
+    return v[keep] - g[idx[keep]]
+
+
+def _wrap180(x: np.ndarray) -> np.ndarray:
+    return (x + 180.0) % 360.0 - 180.0
+
+
 def leg_summary(log: Log, settle_s: float = 20.0) -> list[dict]:
     """One dict per leg: index, leg kind, start, end, goals and the error statistics."""
     out = []
@@ -89,12 +110,24 @@ def leg_summary(log: Log, settle_s: float = 20.0) -> list[dict]:
         if kv.get("update"):  # the rest of a leg after a live goal change (HELM_UPDATE)
             row["update"] = int(_num(kv["update"]) or 0)
         depth_goal, heading_goal = _num(kv.get("depth_m")), _num(kv.get("heading_deg"))
+        speed_goal = _num(kv.get("speed_mps"))
+        if kv.get("leg") == "external":  # against the goals that arrived
+            for key, nav, goal, wrap in (("depth_m", "NAV_DEPTH", "DESIRED_DEPTH", False),
+                                         ("heading_deg", "NAV_HEADING", "DESIRED_HEADING", True),
+                                         ("speed_mps", "NAV_SPEED", "DESIRED_SPEED", False)):
+                err = _against(log, nav, goal, t0, t1, a)
+                if err.size:
+                    row[key] = _stats(_wrap180(err) if wrap else err)
+            depth_goal = heading_goal = speed_goal = None
+        if speed_goal is not None:
+            _, u = _window(log, "NAV_SPEED", a, t1)
+            row["speed_mps"] = _stats(u - speed_goal)
         if depth_goal is not None and _flag(log, "DEPTH_CONTROL", a, t1):
             _, d = _window(log, "NAV_DEPTH", a, t1)
             row["depth_m"] = _stats(d - depth_goal)
         if heading_goal is not None and _flag(log, "HEADING_CONTROL", a, t1):
             _, h = _window(log, "NAV_HEADING", a, t1)
-            row["heading_deg"] = _stats((h - heading_goal + 180.0) % 360.0 - 180.0)
+            row["heading_deg"] = _stats(_wrap180(h - heading_goal))
         if _flag(log, "PITCH_CONTROL", a, t1):
             tp, p = _window(log, "NAV_PITCH", a, t1)
             td, dp = _window(log, "DESIRED_PITCH", t0 - 5.0, t1)
@@ -109,6 +142,9 @@ def format_summary(rows: list[dict]) -> str:
     """The summary as a table (m and deg)."""
     head = (f"{'#':>2} {'leg':<14} {'start s':>8} {'end s':>8}  {'depth RMS/max m':>16}  "
             f"{'heading RMS/max deg':>20}  {'pitch RMS/max deg':>18}")
+    speed = any(r.get("speed_mps") for r in rows)
+    if speed:
+        head += f"  {'speed RMS/max m/s':>18}"
     lines = [head]
 
     def cell(st, w):
@@ -118,5 +154,6 @@ def format_summary(rows: list[dict]) -> str:
         leg = f"{r['leg']} (upd {r['update']})" if r.get("update") else r["leg"]
         lines.append(f"{r['index']:>2} {leg:<14} {r['start']:>8.1f} {r['end']:>8.1f}  "
                      f"{cell(r.get('depth_m'), 16)}  {cell(r.get('heading_deg'), 20)}  "
-                     f"{cell(r.get('pitch_deg'), 18)}")
+                     f"{cell(r.get('pitch_deg'), 18)}"
+                     + (f"  {cell(r.get('speed_mps'), 18)}" if speed else ""))
     return "\n".join(lines)

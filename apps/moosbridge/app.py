@@ -22,6 +22,17 @@ not at the app's tick: a bridge that waited for ``iterate`` would add up to a ti
 to every message. Posts to MOOS go through the client's outbox (:mod:`bus.moos.outbox`), so a
 MOOSDB that stops reading never stalls Zenoh's thread, where they arrive. ``iterate`` only
 keeps the link warning. A MOOSDB has no lockstep clock, so the bridge refuses to run in one.
+
+At the border: a route between two names of different units (``DESIRED_SPEED->DESIRED_THRUST``:
+m/s to %) is refused at start, naming it (units from the apps' interfaces,
+:func:`apps.moosbridge.routes.unit_conflicts`). One writer per actuator: a variable one of the
+mission's own apps writes (``local_outputs``, filled in by the mission,
+:mod:`apps.launch.crosscheck`) is not imported from MOOS unless ``moos_owns`` names it; one
+line at start (or at the first such message of a wildcard route) and a count in APPCAST
+(``refused_owned``). Positions: with ``NAV_X``/``NAV_Y`` relayed, the bridge also posts
+``NAV_LAT``/``NAV_LONG`` to the MOOSDB, from the mission's datum (``lat_origin``,
+``long_origin``) by MOOS-IvP's projection (:mod:`apps.moosbridge.geodesy`), for pNodeReporter
+and pMarineViewer.
 """
 
 from __future__ import annotations
@@ -32,7 +43,8 @@ import sys
 import threading
 from dataclasses import dataclass, field
 
-from apps.moosbridge.routes import Route, Router, TimeMap, parse_route
+from apps.moosbridge.geodesy import DEFAULT_ORIGIN
+from apps.moosbridge.routes import Route, Router, TimeMap, parse_route, unit_conflicts
 from bus.app import App, BaseConfig, Interface, VarSpec
 from bus.config import ConfigError
 from bus.moos.client import MoosClient
@@ -81,6 +93,17 @@ class MoosBridgeConfig(BaseConfig):
         "help": "post the newest to_moos values again on every (re)connection"})
     app_tick: float = field(default=4.0, metadata={"range": (0.1, 100.0), "units": "Hz",
                                                    "help": "link checks (relaying is at once)"})
+    moos_owns: tuple[str, ...] = field(default=(), metadata={
+        "help": "bus variables the MOOS side writes although an app here declares them as "
+                "output (e.g. DESIRED_THRUST from pMarinePIDV22)"})
+    local_outputs: tuple[str, ...] = field(default=(), metadata={
+        "help": "VAR=app+app: what the community's own apps write (set by the mission)"})
+    lat_origin: float = field(default=DEFAULT_ORIGIN[0], metadata={
+        "range": (-80.0, 84.0), "units": "deg", "help": "datum of NAV_X/NAV_Y (LatOrigin)"})
+    long_origin: float = field(default=DEFAULT_ORIGIN[1], metadata={
+        "range": (-180.0, 180.0), "units": "deg", "help": "datum of NAV_X/NAV_Y (LongOrigin)"})
+    geodesy: bool = field(default=True, metadata={
+        "help": "post NAV_LAT/NAV_LONG to MOOS with NAV_X/NAV_Y (MOOS-IvP's UTM projection)"})
 
     def __post_init__(self) -> None:
         parse_server(self.server)
@@ -89,6 +112,15 @@ class MoosBridgeConfig(BaseConfig):
         for side in ("to_moos", "from_moos"):
             for text in getattr(self, side):
                 parse_route(text, side)
+
+    def owners(self) -> dict[str, str]:
+        """Variable → the apps here that write it (``local_outputs``), minus ``moos_owns``."""
+        out = {}
+        for text in self.local_outputs:
+            var, _, apps = text.partition("=")
+            if var.strip() not in self.moos_owns:
+                out[var.strip()] = apps.replace("+", ", ")
+        return out
 
     def routes(self, side: str) -> tuple[Route, ...]:
         """The parsed routes of ``to_moos`` or ``from_moos``."""
@@ -115,6 +147,17 @@ class MoosBridgeApp(App):
         ),
     )
 
+    @classmethod
+    def check_config(cls, config) -> None:
+        """Refuse routes that join names of different units (named, one per line)."""
+        from apps.launch.crosscheck import variable_units
+
+        units = variable_units()
+        bad = [f"{side}: {p}" for side in ("to_moos", "from_moos")
+               for p in unit_conflicts(config.routes(side), units)]
+        if bad:
+            raise ValueError("; ".join(bad))
+
     def on_start_up(self) -> None:
         if self.community.frame_mode:
             raise ConfigError(f"{self.name}: {LOCKSTEP_REFUSAL}")
@@ -127,6 +170,19 @@ class MoosBridgeApp(App):
         self._post_lock = threading.Lock()
         #: to_moos: MOOS name -> the newest (value, community time, aux) relayed
         self.newest: dict[str, tuple[float | str | bytes, float, str]] = {}
+        self.owners = c.owners()
+        self.refused_owned: collections.Counter[str] = collections.Counter()
+        for r in self.from_routes.routes:
+            name = r.target or r.pattern
+            if not r.wildcard and name in self.owners:
+                self._say_refused(r.text, name)
+        self.geodesy = None
+        if c.geodesy and {"NAV_X", "NAV_Y"} <= {self.to_routes.target(n) for n in
+                                                 ("NAV_X", "NAV_Y")}:
+            from apps.moosbridge.geodesy import Geodesy
+
+            self.geodesy = Geodesy(c.lat_origin, c.long_origin)
+            self._xy: dict[str, float] = {}
         host, port = parse_server(c.server)
         self.moos = MoosClient(host, port, self.moos_name, on_mail=self.from_moos,
                                on_connect=self._on_connect, on_link=self._on_link,
@@ -157,6 +213,12 @@ class MoosBridgeApp(App):
             name = self.from_routes.target(m.key)
             if name is None:
                 self.counts["unrouted_from_moos"] += 1
+                continue
+            if name in self.owners:
+                if not self.refused_owned[name]:
+                    self._say_refused(m.key, name)
+                self.refused_owned[name] += 1
+                self.counts["refused_owned"] += 1
                 continue
             value = m.value
             if m.data_type == "D":
@@ -195,6 +257,25 @@ class MoosBridgeApp(App):
             self.counts["to_moos"] += 1
         else:
             self.counts["dropped_link_down"] += 1
+        if self.geodesy is not None and m.name in ("NAV_X", "NAV_Y") and m.kind == "D":
+            self._lat_long(m)
+
+    def _lat_long(self, m: Message) -> None:
+        """NAV_LAT/NAV_LONG to MOOS once both NAV_X and NAV_Y have come since the last pair."""
+        self._xy[m.name] = float(m.value)
+        if len(self._xy) < 2:
+            return
+        lat, lon = self.geodesy.to_lat_long(self._xy.pop("NAV_X"), self._xy.pop("NAV_Y"))
+        t = self._times().to_moos(m.time)
+        for key, v in (("NAV_LAT", lat), ("NAV_LONG", lon)):
+            self.newest[key] = (v, m.time, "geodesy")
+            if self.moos.notify(key, v, t, "geodesy"):
+                self.counts["lat_long_to_moos"] += 1
+
+    def _say_refused(self, route: str, name: str) -> None:
+        print(f"{self.name}: not importing {name} from MOOS (route {route!r}): written here "
+              f"by {self.owners[name]}; one writer per actuator (moos_owns: [{name}] gives it "
+              "to the MOOS side)", file=sys.stderr, flush=True)
 
     def _on_connect(self) -> None:
         if self.config.repost_on_connect and self.newest:
@@ -224,5 +305,6 @@ class MoosBridgeApp(App):
     def status(self) -> dict:
         return {"link": "up" if self.link["up"] else "down", "link_text": self.link["text"],
                 "moos": self.moos.status(), "relayed": dict(self.counts),
+                "refused_owned": dict(self.refused_owned),
                 "to_moos_routes": [r.text for r in self.to_routes.routes],
                 "from_moos_routes": [r.text for r in self.from_routes.routes]}

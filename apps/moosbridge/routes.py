@@ -162,3 +162,36 @@ class TimeMap:
     def to_moos(self, t: float) -> float:
         """MOOS time of community time ``t``."""
         return (t / self.warp + self.origin) * self.moos_warp + self.skew
+
+
+#: Units of MOOS-IvP variables that none of this project's apps declare (MOOS-IvP's
+#: conventions: uSimMarine, pMarinePID, pHelmIvP); the rest come from the apps' interfaces.
+MOOS_UNITS = {"NAV_YAW": "rad", "NAV_LAT": "deg", "NAV_LONG": "deg", "NAV_ALTITUDE": "m",
+              "NAV_HEADING_OVER_GROUND": "deg", "NAV_SPEED_OVER_GROUND": "m/s"}
+
+
+def unit_conflicts(routes: tuple[Route, ...], units: dict[str, str]) -> list[str]:
+    """Routes that join two names of different units, each as one sentence naming the route.
+
+    ``units`` maps variable names to their units (:data:`MOOS_UNITS` fills the gaps). A
+    renaming wildcard route is checked for every known name it matches.
+    """
+    known = {**MOOS_UNITS, **units}
+    out = []
+    for r in routes:
+        if not r.target:
+            continue
+        rx = r.regex()
+        names = [n for n in known if rx.match(n)] if r.wildcard else [r.pattern]
+        for n in names:
+            m = rx.match(n)
+            if m is None:
+                continue
+            t = r.rename(n, m)
+            if n in known and t in known and known[n] != known[t]:
+                out.append(f"route {r.text!r} joins {n} ({known[n]}) and {t} ({known[t]}): "
+                           "different units, and the bridge does not convert"
+                           + (" (a speed goal becomes thrust through the speed app: route "
+                              "DESIRED_SPEED and add `speed: {}` to apps)"
+                              if {known[n], known[t]} == {"m/s", "%"} else ""))
+    return out

@@ -30,7 +30,7 @@ from vehicle.model.yamlfile import (
 
 __all__ = [
     "VehicleFileError", "Vehicle", "LinearSet", "YawParams", "PitchParams", "LinearMass",
-    "GainSet", "PIDGains", "COEFFICIENT_NAMES", "OPTIONAL_COEFFICIENTS",
+    "GainSet", "PIDGains", "SpeedGains", "COEFFICIENT_NAMES", "OPTIONAL_COEFFICIENTS",
 ]
 
 _INF = math.inf
@@ -286,6 +286,17 @@ class GainSet:
 
 
 @dataclass(frozen=True)
+class SpeedGains:
+    """Speed loop (``DESIRED_SPEED`` → thrust): a PI on the speed error beside the propeller
+    model's feed-forward; thrust as a fraction of full (0-1) per m/s, per m, and a bound on the
+    integral (fraction). Not in the thesis (the field vehicle flew fixed thrust, T9.3)."""
+
+    kp: float = num("kp", 0.0, 10.0, default=0.3)
+    ki: float = num("ki", 0.0, 10.0, default=0.02)
+    ki_limit: float = num("ki_limit", 0.0, 1.0, default=0.1)
+
+
+@dataclass(frozen=True)
 class Vehicle:
     """A whole vehicle file. ``path`` is where it was read from (not a YAML key)."""
 
@@ -304,6 +315,7 @@ class Vehicle:
     linear_sets: dict = table("linear_sets", LinearSet)
     linear_mass: LinearMass = sub("linear_mass", LinearMass)
     gain_sets: dict = table("gain_sets", GainSet)
+    speed_loop: SpeedGains = sub("speed_loop", SpeedGains, default=SpeedGains())
     path: str = dataclasses.field(default="", compare=False, metadata={"key": None})
 
     @property

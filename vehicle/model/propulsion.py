@@ -53,7 +53,8 @@ import numpy as np
 __all__ = [
     "thrust_terms", "propeller_thrust", "duct_direction", "duct_forces", "roll_compensate",
     "gimbal_commands",
-    "surge_drag_coefficient", "steady_speed", "rise_time", "calibrate_propeller",
+    "surge_drag_coefficient", "steady_speed", "thrust_for_speed", "rise_time",
+    "calibrate_propeller",
 ]
 
 
@@ -177,6 +178,22 @@ def steady_speed(thrust: float, vehicle) -> float:
     a, b = thrust_terms(thrust, vehicle)
     c = surge_drag_coefficient(vehicle)
     return (-b + math.sqrt(b * b + 4.0 * a * c)) / (2.0 * c)
+
+
+def thrust_for_speed(speed: float, vehicle) -> float:
+    """Thrust fraction whose steady straight-line speed is ``speed`` (m/s): the inverse of
+    :func:`steady_speed`.
+
+    With a_T = k₁ f², b_T = k₂ f (f the thrust fraction, :func:`thrust_terms`), the steady
+    balance k₁ f² − k₂ f U − c U² = 0 has the root f = U (k₂ + √(k₂² + 4 k₁ c)) / (2 k₁):
+    proportional to U. Not clipped (a speed beyond full thrust gives a fraction above 1);
+    ``speed`` ≤ 0 gives 0.
+    """
+    if speed <= 0.0:
+        return 0.0
+    k1, k2 = thrust_terms(1.0, vehicle)
+    c = surge_drag_coefficient(vehicle)
+    return speed * (k2 + math.sqrt(k2 * k2 + 4.0 * k1 * c)) / (2.0 * k1)
 
 
 def _rise(U: float, U2: float, c: float, mass: float, lo: float = 0.1, hi: float = 0.9) -> float:

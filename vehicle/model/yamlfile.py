@@ -44,9 +44,9 @@ def num(key: str, lo: float = -math.inf, hi: float = math.inf, default: Any = da
     return dataclasses.field(default=default, metadata=meta)
 
 
-def sub(key: str, cls: type) -> Any:
-    """Field: a nested mapping built into dataclass ``cls``."""
-    return dataclasses.field(metadata={"key": key, "kind": "sub", "cls": cls})
+def sub(key: str, cls: type, default: Any = dataclasses.MISSING) -> Any:
+    """Field: a nested mapping built into dataclass ``cls`` (optional when a default is given)."""
+    return dataclasses.field(default=default, metadata={"key": key, "kind": "sub", "cls": cls})
 
 
 def table(key: str, cls: type) -> Any:

@@ -191,3 +191,7 @@ gain_sets:                 # T10.1 (gains in radians; depth loop rad of pitch pe
   A1: {heading: {kp: 0.65, kd: 1.5, ki: 0.001, ki_limit: 0.01}, pitch: {kp: 0.8, kd: 1.9, ki: 0.0}, depth: {kp: 0.13, kd: 0.0, ki: 0.001, ki_limit: 0.004}}
   A2: {heading: {kp: 0.65, kd: 1.5, ki: 0.001, ki_limit: 0.01}, pitch: {kp: 1.3, kd: 1.9, ki: 0.0}, depth: {kp: 0.09, kd: 0.0, ki: 0.001, ki_limit: 0.004}}
   B:  {heading: {kp: 0.55, kd: 1.35, ki: 0.01, ki_limit: 0.1}, pitch: {kp: 0.55, kd: 1.2, ki: 0.0}, depth: {kp: 0.12, kd: 0.0, ki: 0.004, ki_limit: 0.05}}
+
+# Speed loop (DESIRED_SPEED m/s -> thrust): PI on NAV_SPEED beside the propeller model of
+# §4.5.2 as feed-forward; thrust fraction (0-1) per m/s, per m, integral bound (fraction).
+speed_loop: {kp: 0.3, ki: 0.02, ki_limit: 0.1}
