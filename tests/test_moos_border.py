@@ -1,0 +1,88 @@
+"""At the MOOS border: units of routes, one writer per actuator, speed support, geodesy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from apps.launch.mission import MissionError, load_mission
+from apps.moosbridge.app import MoosBridgeApp, MoosBridgeConfig
+from apps.moosbridge.geodesy import DEFAULT_ORIGIN, Geodesy, utm_zone
+from bus.config import from_mapping
+
+
+def bridge_config(**kw):
+    cfg = from_mapping(MoosBridgeConfig, kw, "test")
+    MoosBridgeApp.check_config(cfg)
+    return cfg
+
+
+@pytest.mark.parametrize("route, side, names", [
+    ("DESIRED_SPEED->DESIRED_THRUST", "from_moos", "DESIRED_SPEED (m/s) and DESIRED_THRUST (%)"),
+    ("NAV_HEADING->NAV_YAW", "to_moos", "NAV_HEADING (deg) and NAV_YAW (rad)"),
+    ("NAV_*->NAV_YA*", "to_moos", "NAV_W (m/s) and NAV_YAW (rad)"),
+])
+def test_a_route_between_units_is_refused_naming_it(route, side, names):
+    with pytest.raises(ValueError, match=rf"{side}: route '{route.replace('*', '[*]')}' joins "
+                                         rf"{names.replace('(', '[(]').replace(')', '[)]')}"):
+        bridge_config(**{side: [route]})
+
+
+def test_routes_of_one_unit_pass():
+    bridge_config(from_moos=["DESIRED_SPEED", "DESIRED_HEADING->DESIRED_HEADING"],
+                  to_moos=["NAV_*", "NAV_DEPTH->NAV_ALTITUDE"])  # m and m: passes
+
+
+def test_mission_refuses_the_unit_crossing_route_before_any_process():
+    with pytest.raises(MissionError, match=r"apps.moosbridge: from_moos: route "
+                                           r"'DESIRED_SPEED->DESIRED_THRUST' joins"):
+        load_mission("moos_heading_change",
+                     ["apps.moosbridge.from_moos=[DESIRED_HEADING, DESIRED_DEPTH, "
+                      "DESIRED_SPEED->DESIRED_THRUST]"])
+
+
+def test_the_mission_tells_the_bridge_who_writes_what():
+    m = load_mission("moos_heading_change", ["apps.moosbridge.from_moos=[DESIRED_*]"])
+    bridge = next(a for a in m.apps if a.kind == "moosbridge").config
+    owners = bridge.owners()
+    assert owners["DESIRED_RUDDER"] == "heading, helm"
+    assert owners["DESIRED_ELEVATOR"] == "pitch, helm"
+    # the external leg leaves its goals to the outside: the helm does not own them
+    assert not {"DESIRED_HEADING", "DESIRED_DEPTH", "DESIRED_THRUST"} & set(owners)
+    m = load_mission("moos_heading_change", ["apps.moosbridge.moos_owns=[DESIRED_RUDDER]"])
+    bridge = next(a for a in m.apps if a.kind == "moosbridge").config
+    assert "DESIRED_RUDDER" not in bridge.owners()
+
+
+def test_speed_needs_a_speed_loop():
+    with pytest.raises(MissionError, match=r"DESIRED_SPEED \(m/s\) is imported, but no app "
+                                           r"here turns a speed into thrust: add `speed: \{\}`"):
+        load_mission("moos_heading_change",
+                     ["apps.moosbridge.from_moos=[DESIRED_HEADING, DESIRED_DEPTH, "
+                      "DESIRED_SPEED]"])
+    with pytest.raises(MissionError, match=r"plan\[0\]: speed_mps needs a speed loop"):
+        load_mission("heading_change", ["apps.helm.plan.0.speed_mps=1.2",
+                                        "apps.helm.plan.0.thrust_pct=null"])
+    m = load_mission("heading_change", ["apps.helm.plan.0.speed_mps=1.2",
+                                        "apps.helm.plan.0.thrust_pct=null", "apps.speed={}"])
+    helm = next(a for a in m.apps if a.kind == "helm").config
+    assert helm.speed_app == "speed"
+    # a speed app owns DESIRED_THRUST: the bridge would not import MOOS's
+    m = load_mission("moos_heading_change", ["apps.speed={}"])
+    assert next(a for a in m.apps if a.kind == "moosbridge").config.owners()[
+        "DESIRED_THRUST"] == "speed"
+
+
+def test_geodesy_is_utm_about_the_origin():
+    g = Geodesy(*DEFAULT_ORIGIN)
+    assert g.zone == 19
+    np.testing.assert_allclose(g.to_lat_long(0.0, 0.0), DEFAULT_ORIGIN, atol=1e-9)
+    rng = np.random.default_rng(27)
+    for x, y in rng.uniform(-5000, 5000, (20, 2)):
+        np.testing.assert_allclose(g.to_local(*g.to_lat_long(x, y)), (x, y), atol=1e-6)
+    lat, lon = g.to_lat_long(0.0, 1000.0)  # 1 km north: about 1/111.1 of a degree
+    np.testing.assert_allclose(lat - DEFAULT_ORIGIN[0], 1000.0 / 111_080.0, rtol=3e-3)
+    # CMOOSGeodesy::LLtoUTM's zone rules (Norway, Svalbard), and the southern hemisphere
+    assert (utm_zone(60.0, 5.0), utm_zone(78.0, 10.0), utm_zone(0.0, -179.9)) == (32, 33, 1)
+    south = Geodesy(-33.9, 18.4)
+    np.testing.assert_allclose(south.to_lat_long(0.0, 0.0), (-33.9, 18.4), atol=1e-9)
