@@ -86,3 +86,33 @@ def test_geodesy_is_utm_about_the_origin():
     assert (utm_zone(60.0, 5.0), utm_zone(78.0, 10.0), utm_zone(0.0, -179.9)) == (32, 33, 1)
     south = Geodesy(-33.9, 18.4)
     np.testing.assert_allclose(south.to_lat_long(0.0, 0.0), (-33.9, 18.4), atol=1e-9)
+
+
+def test_alog_starts_at_logstart_in_moos_time(tmp_path):
+    from fakebus import FakeCommunity
+
+    from apps.logger.app import LoggerApp
+    from bus.logs import load_log
+    from bus.wire import Message
+
+    cfg = from_mapping(LoggerApp.Config, {"out_dir": str(tmp_path), "stem": "w", "rrd": False},
+                       "test")
+    com = FakeCommunity()
+    com.frame_mode = True  # the logger's clock is its tick
+    app = LoggerApp(cfg, com)
+    app.time_origin, app.warp = 1_700_000_000.25, 5.0
+    app.on_start_up()
+    app.t = 2.0
+    early = Message("DESIRED_THRUST", 40.0, "D", -25.9, "moosbridge", "pMarinePIDV22")
+    late = Message("NAV_DEPTH", 4.0, "D", 1.5, "sim")
+    app.on_new_mail([early, late])
+    app.after_tick()
+    app.on_shutdown()
+    log = load_log(tmp_path / "w.alog")
+    # pLogger: LOGSTART is MOOS time (epoch x warp); it prints 12 significant digits
+    np.testing.assert_allclose(log.logstart, 1_700_000_000.25 * 5.0, atol=0.01)
+    thrust = log["DESIRED_THRUST"]
+    assert list(thrust.times) == [2.0]  # when it reached the logger, not before LOGSTART
+    assert list(thrust.sources) == ["moosbridge:pMarinePIDV22;t=-25.900"]
+    assert list(log["NAV_DEPTH"].times) == [1.5]
+    assert app.status()["before_t0"] == 1

@@ -4,11 +4,21 @@ The ``.alog`` is written in whole lines straight to the kernel, each tick's mail
 (a killed logger leaves whole lines only, up to its last line); the ``.rrd`` is streamed in the
 layout of :mod:`apps.logger.recording` (a clean stop writes its footer). On SIGTERM/SIGINT the
 logger first takes every message still queued, writes it to both files, then closes them.
+
+MOOS time, as pLogger: the ``.alog``'s ``LOGSTART`` is the MOOS time of community time 0, the
+epoch of time 0 times the warp (MOOS time is wall time × ``MOOSTimeWarp``), so a pLogger log of
+the same run lines up with ours by it (lockstep runs have no wall clock: the epoch of the run's
+start). Nothing in the ``.alog`` is before ``LOGSTART`` (MOOS-IvP's readers drop such lines): a
+message stamped before time 0 (a MOOS value relayed with its MOOS time, posted before the
+mission began) is written at the time it reached the logger (0 at the earliest) with its own
+time kept in the source's aux, ``src:aux;t=-25.900``; APPCAST counts them (``before_t0``). The
+``.rrd`` keeps every message at its own time.
 """
 
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -70,7 +80,7 @@ class LoggerApp(App):
         out = Path(c.out_dir)
         out.mkdir(parents=True, exist_ok=True)
         self.alog_path = out / f"{c.stem}.alog"
-        self.alog = AlogWriter(self.alog_path, logstart=self.time_origin)
+        self.alog = AlogWriter(self.alog_path, logstart=self.time_origin * self.warp)
         run_id = f"{self.community.community}-{c.stem}"
         self.rec = recording.open(out / f"{c.stem}.rrd", run_id=run_id,
                                   buffer_s=c.rrd_flush_s) if c.rrd else None
@@ -79,7 +89,9 @@ class LoggerApp(App):
             if c.viewer_url else None
         self._viewer_warning()
         self.logged = 0
+        self.before_t0 = 0
         self._pending: list = []  # this tick's mail, written by after_tick
+        self._early: dict[int, float] = {}  # id of a message stamped before 0 -> arrival time
         for p in c.patterns:
             self.register(p, allow_nonfinite=True)
         self.notify("LOGGER_DIRECTORY", str(out))
@@ -87,11 +99,24 @@ class LoggerApp(App):
     def on_new_mail(self, msgs) -> None:
         self._pending.extend(msgs)
         self.logged += len(msgs)
+        for m in msgs:
+            if m.time < 0.0:
+                now = self.t if self.community.frame_mode else \
+                    (time.time() - self.time_origin) * self.warp
+                self._early[id(m)] = max(0.0, now)
+
+    def _alog_item(self, m) -> tuple:
+        if m.time >= 0.0:
+            return (m.name, m.time, m.value, m.source, m.aux or None)
+        t = self._early.pop(id(m), 0.0)
+        aux = f"{m.aux};t={m.time:.3f}" if m.aux else f"t={m.time:.3f}"
+        self.before_t0 += 1
+        return (m.name, t, m.value, m.source, aux)
 
     def after_tick(self) -> None:
         """Write the tick's mail to both files (after the tick: off the lockstep's path)."""
         msgs, self._pending = self._pending, []
-        self.alog.write_many((m.name, m.time, m.value, m.source, m.aux or None) for m in msgs)
+        self.alog.write_many(self._alog_item(m) for m in msgs)
         if self.rec is None and self.view is None:
             return
         items = [(m.name, m.time, m.value, f"{m.source}:{m.aux}" if m.aux else m.source)
@@ -116,4 +141,7 @@ class LoggerApp(App):
             self.view.close()
 
     def status(self) -> dict:
-        return {"logged": self.logged, "alog": os.fspath(self.alog_path)}
+        out = {"logged": self.logged, "alog": os.fspath(self.alog_path)}
+        if self.before_t0:
+            out["before_t0"] = self.before_t0
+        return out
