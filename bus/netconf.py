@@ -192,9 +192,11 @@ def _security_entries(sec: Security) -> dict[str, object]:
 
 
 #: Who may write the variables that steer (issue 8): the helm its goals, the controllers
-#: their deflections (and the helm too, for the open-loop identification steps).
+#: their deflections (and the helm too, for the open-loop identification steps), the speed loop
+#: the thrust. A MOOS bridge gets the goals its routes import (the launcher adds it).
 STEERING_WRITERS: dict[str, tuple[str, ...]] = {
-    "DESIRED_HEADING": ("helm",), "DESIRED_DEPTH": ("helm",), "DESIRED_THRUST": ("helm",),
+    "DESIRED_HEADING": ("helm",), "DESIRED_DEPTH": ("helm",),
+    "DESIRED_THRUST": ("helm", "speed"), "DESIRED_SPEED": ("helm",),
     "DESIRED_RUDDER": ("heading", "helm"), "DESIRED_ELEVATOR": ("pitch", "helm"),
     "DESIRED_PITCH": ("depth", "helm"),
 }

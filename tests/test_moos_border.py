@@ -116,3 +116,20 @@ def test_alog_starts_at_logstart_in_moos_time(tmp_path):
     assert list(thrust.sources) == ["moosbridge:pMarinePIDV22;t=-25.900"]
     assert list(log["NAV_DEPTH"].times) == [1.5]
     assert app.status()["before_t0"] == 1
+
+
+def test_a_secure_bridge_may_write_the_goals_it_imports_and_nothing_more():
+    from apps.launch.crosscheck import steering_writers
+
+    m = load_mission("moos_heading_change", ["security.enabled=true"])
+    w = steering_writers(m.apps)
+    assert w["DESIRED_HEADING"] == w["DESIRED_DEPTH"] == ("helm", "moosbridge")
+    assert w["DESIRED_THRUST"] == ("helm", "moosbridge")
+    assert w["DESIRED_RUDDER"] == ("heading", "helm") and w["DESIRED_SPEED"] == ("helm",)
+    # DESIRED_* from MOOS: still only the goals; the fins stay the controllers'
+    m = load_mission("moos_heading_change", ["apps.moosbridge.from_moos=[DESIRED_*]",
+                                             "apps.speed={}"])
+    w = steering_writers(m.apps)
+    assert w["DESIRED_SPEED"] == ("helm", "moosbridge")
+    assert w["DESIRED_THRUST"] == ("helm", "speed")  # the speed loop owns it
+    assert "moosbridge" not in w["DESIRED_RUDDER"] + w["DESIRED_ELEVATOR"] + w["DESIRED_PITCH"]

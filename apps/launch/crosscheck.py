@@ -8,6 +8,9 @@
   not the helm's in such a plan, so a bridge may bring them (a speed app still owns the thrust).
 - **Speed**: a plan that gives ``speed_mps`` or a bridge that imports DESIRED_SPEED needs a
   speed app (``apps: speed: {}``); the helm is told its name (``speed_app``).
+- **Rights** (:func:`steering_writers`): in a secure mission, who may write each variable that
+  steers: the apps of :data:`bus.netconf.STEERING_WRITERS`' kinds, and a MOOS bridge for the
+  goals its ``from_moos`` routes import (and that no app here owns), nothing more.
 - **Units** (:func:`variable_units`): every variable's units as the apps' interfaces declare
   them; the bridge refuses a route between two names of different units.
 """
@@ -81,3 +84,38 @@ def cross_check(entries: tuple, fail: Callable[[ConfigError], Exception]) -> tup
                 f"{k}={'+'.join(v)}" for k, v in sorted(writers.items())))
         out.append(dataclasses.replace(a, config=cfg) if cfg is not a.config else a)
     return tuple(out)
+
+
+def bridge_imports(config, names) -> set[str]:
+    """Of ``names`` (bus variables), the ones a bridge's ``from_moos`` routes bring and that
+    the community's own apps do not own (``local_outputs`` less ``moos_owns``)."""
+    owners = config.owners()
+    out = set()
+    for r in config.routes("from_moos"):
+        rx = r.regex()
+        for n in names:
+            if n in owners:
+                continue
+            if r.target and "*" not in r.target:
+                hit = n == r.target
+            elif r.target:  # PATTERN*->NEW*: n is a NEW* name
+                pre, _, post = r.target.partition("*")
+                hit = n.startswith(pre) and n.endswith(post) and len(n) >= len(pre + post)
+            else:
+                hit = rx.match(n) is not None
+            if hit:
+                out.add(n)
+    return out
+
+
+def steering_writers(entries) -> dict[str, tuple[str, ...]]:
+    """Variable that steers → the app names that may write it (secure missions)."""
+    from bus.netconf import STEERING_WRITERS
+
+    out = {var: [a.name for a in entries if a.kind in kinds]
+           for var, kinds in STEERING_WRITERS.items()}
+    for a in entries:
+        if a.kind == "moosbridge":
+            for var in bridge_imports(a.config, tuple(STEERING_WRITERS)):
+                out[var].append(a.name)
+    return {k: tuple(v) for k, v in out.items()}

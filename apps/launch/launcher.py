@@ -30,7 +30,7 @@ from apps.launch.mission import Mission
 from bus.clock_master import LockstepMaster
 from bus.community import Community
 from bus.config import plain
-from bus.netconf import STEERING_WRITERS, NetConfig, security_from_file
+from bus.netconf import NetConfig, security_from_file
 
 #: Wall seconds between the launch and community time 0 in real-time runs.
 STARTUP_ALLOWANCE_S = 4.0
@@ -204,10 +204,10 @@ def _secure_files(mission: Mission, run_dir: Path) -> dict[str, Path]:
 
     Returns app name -> path of its JSON for ``--secure``.
     """
+    from apps.launch.crosscheck import steering_writers
+
     names = [a.name for a in mission.apps] + ["launch"]
-    kinds = {a.name: a.kind for a in mission.apps}
-    writers = {var: tuple(n for n in names if kinds.get(n) in allowed)
-               for var, allowed in STEERING_WRITERS.items()}
+    writers = steering_writers(mission.apps)
     pw = {n: secrets.token_urlsafe(18) for n in names}
 
     def private(path: Path, text: str) -> Path:
