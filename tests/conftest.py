@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 from moosdb import moos_bin, moosdb  # noqa: F401  (fixtures of the tests marked moos)
+from moosivp import moosivp_bin  # noqa: F401  (fixture of the tests marked moosivp)
 
 from bus.children import terminate
 
