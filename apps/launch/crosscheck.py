@@ -26,24 +26,22 @@ from bus.config import ConfigError
 _NOT_VARIABLES = ("*", "APPCAST")
 
 
-def variable_units() -> dict[str, str]:
-    """Variable name → units, from the interfaces of every app kind (names without units and
+def variable_units(classes) -> dict[str, str]:
+    """Variable name → units, from the interfaces of the app classes (names without units and
     names two apps declare with different units are left out)."""
-    from apps.launch.mission import APP_KINDS, app_class
-
     seen: dict[str, set[str]] = {}
-    for kind in APP_KINDS:
-        iface = app_class(kind).INTERFACE
+    for cls in classes:
+        iface = cls.INTERFACE
         for v in (*iface.subscribes, *iface.publishes):
             if v.name not in _NOT_VARIABLES and v.units:
                 seen.setdefault(v.name, set()).add(v.units)
     return {n: next(iter(u)) for n, u in seen.items() if len(u) == 1}
 
 
-def local_writers(entries) -> dict[str, tuple[str, ...]]:
-    """Variable → the mission's own apps (not bridges) that write it (see the module doc)."""
+def local_writers(entries, app_class) -> dict[str, tuple[str, ...]]:
+    """Variable → the mission's own apps (not bridges) that write it (see the module doc);
+    ``app_class`` gives the App class of an app kind."""
     from apps.helm.plan import EXTERNAL_GOALS, External
-    from apps.launch.mission import app_class
 
     out: dict[str, list[str]] = {}
     for a in entries:
@@ -57,7 +55,7 @@ def local_writers(entries) -> dict[str, tuple[str, ...]]:
     return {k: tuple(v) for k, v in out.items()}
 
 
-def cross_check(entries: tuple, fail: Callable[[ConfigError], Exception]) -> tuple:
+def cross_check(entries: tuple, fail: Callable[[ConfigError], Exception], app_class) -> tuple:
     """The entries with the settings that depend on the others filled in; raises
     ``fail(ConfigError)`` for a mission whose apps do not fit together."""
     speed = [a.name for a in entries if a.kind == "speed"]
@@ -79,7 +77,7 @@ def cross_check(entries: tuple, fail: Callable[[ConfigError], Exception]) -> tup
                     f"apps.{a.name}.from_moos: DESIRED_SPEED (m/s) is imported, but no app "
                     "here turns a speed into thrust: add `speed: {}` to apps",
                     ("apps", a.name, "from_moos")))
-            writers = local_writers(entries)
+            writers = local_writers(entries, app_class)
             cfg = dataclasses.replace(cfg, local_outputs=tuple(
                 f"{k}={'+'.join(v)}" for k, v in sorted(writers.items())))
         out.append(dataclasses.replace(a, config=cfg) if cfg is not a.config else a)

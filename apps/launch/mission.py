@@ -335,6 +335,6 @@ def load_mission(name_or_path: str, overrides: list[str] = ()) -> Mission:
         entries.append(AppEntry(name, kind, restart, cfg))
     from apps.launch.crosscheck import cross_check
 
-    entries = list(cross_check(tuple(entries), fail))
+    entries = list(cross_check(tuple(entries), fail, app_class))
     return Mission(top.name or path.stem, str(path), top.description, top.vehicle, top.clock,
                    top.timeout_s, top.seed, tuple(entries), data, top.security.enabled)

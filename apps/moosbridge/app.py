@@ -151,8 +151,9 @@ class MoosBridgeApp(App):
     def check_config(cls, config) -> None:
         """Refuse routes that join names of different units (named, one per line)."""
         from apps.launch.crosscheck import variable_units
+        from apps.launch.mission import APP_KINDS, app_class
 
-        units = variable_units()
+        units = variable_units(app_class(k) for k in APP_KINDS)
         bad = [f"{side}: {p}" for side in ("to_moos", "from_moos")
                for p in unit_conflicts(config.routes(side), units)]
         if bad:
