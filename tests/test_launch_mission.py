@@ -24,7 +24,9 @@ def test_the_thesis_missions_are_all_there():
 def test_every_mission_validates(name):
     m = load_mission(name)
     kinds = {a.kind for a in m.apps}
-    assert kinds - {"moosbridge"} == {"sim", "helm", "heading", "pitch", "depth", "logger"}
+    assert kinds - {"moosbridge", "speed"} == {"sim", "helm", "heading", "pitch", "depth",
+                                                "logger"}
+    assert "speed" not in kinds or "moosbridge" in kinds  # moos_ivp_helm: pHelmIvP's speed
     assert ("moosbridge" in kinds) == (m.clock.mode == "real")  # moos_heading_change
     helm = next(a for a in m.apps if a.kind == "helm")
     assert len(helm.config.plan) >= 1
