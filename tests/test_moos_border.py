@@ -133,3 +133,20 @@ def test_a_secure_bridge_may_write_the_goals_it_imports_and_nothing_more():
     assert w["DESIRED_SPEED"] == ("helm", "moosbridge")
     assert w["DESIRED_THRUST"] == ("helm", "speed")  # the speed loop owns it
     assert "moosbridge" not in w["DESIRED_RUDDER"] + w["DESIRED_ELEVATOR"] + w["DESIRED_PITCH"]
+
+
+def test_launch_refuses_a_unit_crossing_route_before_starting_anything(tmp_path):
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "apps.cli", "launch", "moos_heading_change",
+                        "--out", str(out), "-D", "apps.moosbridge.from_moos=[DESIRED_HEADING, "
+                        "DESIRED_DEPTH, DESIRED_SPEED->DESIRED_THRUST]"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert ("route 'DESIRED_SPEED->DESIRED_THRUST' joins DESIRED_SPEED (m/s) and "
+            "DESIRED_THRUST (%)") in r.stderr
+    assert not out.exists()  # refused before any process
