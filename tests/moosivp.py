@@ -48,15 +48,17 @@ class MoosIvp:
         (tmp / "caribou.bhv").write_text((DOCS / "caribou.bhv").read_text())
         self.procs: list[subprocess.Popen] = []
 
-    def start(self, *apps: str) -> MoosIvp:
-        """Start the MOOSDB, then each app by name (its output in ``<app>.out``)."""
+    def start(self, *apps: str | tuple[str, str]) -> MoosIvp:
+        """Start the MOOSDB, then each app by name, or (name, alias) for a second instance
+        under its own ProcessConfig (output in ``<alias>.out``)."""
         self.db.start()
         env = {**os.environ, "PATH": f"{self.bin}:{os.environ.get('PATH', '')}"}
         for app in apps:
-            with open(self.tmp / f"{app}.out", "w") as out:
-                self.procs.append(subprocess.Popen([app, self.moos.name], cwd=self.tmp,
-                                                   stdout=out, stderr=subprocess.STDOUT,
-                                                   env=env))
+            name, alias = app if isinstance(app, tuple) else (app, app)
+            argv = [name, self.moos.name] + ([f"--alias={alias}"] if alias != name else [])
+            with open(self.tmp / f"{alias}.out", "w") as out:
+                self.procs.append(subprocess.Popen(argv, cwd=self.tmp, stdout=out,
+                                                   stderr=subprocess.STDOUT, env=env))
         return self
 
     def stop(self) -> None:

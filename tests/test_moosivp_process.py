@@ -75,12 +75,26 @@ def window(s, t0, t1):
     return s.times[m], s.values[m]
 
 
+#: A second pNodeReporter that computes LAT/LON itself from X/Y with MOOSGeodesy (crossfill
+#: policy "local"), to check the bridge's projection against MOOS-IvP's own.
+GEO_REPORTER = """
+ProcessConfig = pNodeReporterGeo
+{
+  AppTick = 4
+  platform_type = UUV
+  crossfill_policy = local
+  node_report_output = NODE_REPORT_GEO
+}
+"""
+
+
 def test_phelmivp_flies_the_caribou_with_our_speed_loop(moos, tmp_path):
-    m = moos("pHelmIvP", "pNodeReporter", "pLogger")
+    m = moos("pHelmIvP", "pNodeReporter", ("pNodeReporter", "pNodeReporterGeo"), "pLogger",
+             extra=GEO_REPORTER)
     out = tmp_path / "run"
     code, summary = launch("moos_ivp_helm", m, out,
                            "apps.moosbridge.from_moos=[DESIRED_HEADING, DESIRED_DEPTH, "
-                           "DESIRED_SPEED, NODE_REPORT_LOCAL]")
+                           "DESIRED_SPEED, NODE_REPORT_LOCAL, NODE_REPORT_GEO]")
     assert code == 0 and summary["ok"] and summary["ended"] == "true", summary
     log = load_log(out / "moos_ivp_helm.alog")
     # the goals are pHelmIvP's, the thrust our speed loop's (no MOOS-side controller)
@@ -106,16 +120,19 @@ def test_phelmivp_flies_the_caribou_with_our_speed_loop(moos, tmp_path):
     sim = json.loads((out / "mission.json").read_text())["apps"]["sim"]["config"]
     assert (sim["start_heading_deg"], sim["start_depth_m"]) == (280.0, 4.0)
 
-    # pNodeReporter: LAT/LON in NODE_REPORT_LOCAL, at MOOSGeodesy's UTM place of X/Y
+    # pNodeReporter: LAT/LON in NODE_REPORT_LOCAL (the bridge's NAV_LAT/NAV_LONG), at the
+    # place MOOSGeodesy itself gives X/Y (the second reporter's own UTM2LatLong); a flat-earth
+    # projection would be ~5 m (4e-5 deg) off at 200 m from the origin
     geo = Geodesy(42.358456, -71.087589)
-    reps = [report(v) for v in log["NODE_REPORT_LOCAL"].values]
-    reps = [r for r in reps if "LAT" in r and "X" in r]
-    assert len(reps) > 50
-    xy = np.array([[float(r["X"]), float(r["Y"])] for r in reps])
-    ll = np.array([[float(r["LAT"]), float(r["LON"])] for r in reps])
-    want = np.array([geo.to_lat_long(x, y) for x, y in xy])
-    np.testing.assert_allclose(ll, want, atol=2e-6)  # pNodeReporter prints 6-8 digits
-    assert np.ptp(xy, axis=0).max() > 100.0  # ... and they follow the vehicle
+    for var in ("NODE_REPORT_LOCAL", "NODE_REPORT_GEO"):
+        reps = [report(v) for v in log[var].values]
+        reps = [r for r in reps if "LAT" in r and "X" in r]
+        assert len(reps) > 50, var
+        xy = np.array([[float(r["X"]), float(r["Y"])] for r in reps])
+        ll = np.array([[float(r["LAT"]), float(r["LON"])] for r in reps])
+        want = np.array([geo.to_lat_long(x, y) for x, y in xy])
+        np.testing.assert_allclose(ll, want, atol=1e-6, err_msg=var)  # 0.1 m
+        assert np.ptp(xy, axis=0).max() > 100.0  # ... and they follow the vehicle
 
     # alogscan reads our .alog with the counts of `auv log info`
     scan = ANSI.sub("", m.tool("alogscan", str(out / "moos_ivp_helm.alog"), "--nocolors"))
