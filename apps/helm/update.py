@@ -96,6 +96,8 @@ def apply_update(seq, goals: dict[str, float]) -> str:
         raise ValueError(f"{SOURCE}: {state}")
     if leg.leg in FOREIGN_GOAL_LEGS:
         raise ValueError(f"{SOURCE}: the goals of an {leg.leg} leg come from the bus")
+    if "thrust_pct" in goals:  # a thrust replaces a speed goal (one drive at a time)
+        goals = {**goals, "speed_mps": None}
     seq.goals = replace(seq.goals, **goals)
     seq.settled_since = None  # "until: settled" starts over on the new goals
     seq.updates += 1
