@@ -407,5 +407,6 @@ class HelmApp(App):
         return {"state": self.state, "leg": f"{self.seq.index + 1}/{len(self.seq.legs)} "
                 f"{leg.leg if leg else ''}", "allstop": self.allstop or self.holding,
                 "goals": {"heading_deg": g.heading_deg, "depth_m": g.depth_m,
-                          "thrust_pct": g.thrust_pct, "speed_mps": g.speed_mps},
+                          "thrust_pct": g.thrust_pct,
+                          **({"speed_mps": g.speed_mps} if g.speed_mps is not None else {})},
                 "updates": dict(self.update_counts)}
