@@ -150,3 +150,30 @@ def test_launch_refuses_a_unit_crossing_route_before_starting_anything(tmp_path)
     assert ("route 'DESIRED_SPEED->DESIRED_THRUST' joins DESIRED_SPEED (m/s) and "
             "DESIRED_THRUST (%)") in r.stderr
     assert not out.exists()  # refused before any process
+
+
+def test_lat_long_feed_projects_pairs_from_many_threads():
+    import threading
+
+    from conftest import wait_for
+
+    from apps.moosbridge.geodesy import LatLongFeed
+
+    got = []
+    feed = LatLongFeed(*DEFAULT_ORIGIN, lambda lat, lon, t: got.append((lat, lon, t)))
+
+    def writer(k):  # as Zenoh's callback threads: NAV_X and NAV_Y from several at once
+        for i in range(300):
+            feed.put("NAV_X" if (i + k) % 2 else "NAV_Y", 100.0, float(i))
+
+    threads = [threading.Thread(target=writer, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    feed.put("NAV_X", 0.0, 1000.0)
+    feed.put("NAV_Y", 1000.0, 1000.0)
+    wait_for(lambda: got and got[-1][2] == 1000.0, 10)
+    feed.close()
+    np.testing.assert_allclose(got[-1][:2], Geodesy(*DEFAULT_ORIGIN).to_lat_long(0.0, 1000.0))
+    assert all(np.isfinite(g[:2]).all() for g in got)

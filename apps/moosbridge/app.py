@@ -177,13 +177,12 @@ class MoosBridgeApp(App):
             name = r.target or r.pattern
             if not r.wildcard and name in self.owners:
                 self._say_refused(r.text, name)
-        self.geodesy = None
+        self.lat_long = None
         if c.geodesy and {"NAV_X", "NAV_Y"} <= {self.to_routes.target(n) for n in
                                                  ("NAV_X", "NAV_Y")}:
-            from apps.moosbridge.geodesy import Geodesy
+            from apps.moosbridge.geodesy import LatLongFeed
 
-            self.geodesy = Geodesy(c.lat_origin, c.long_origin)
-            self._xy: dict[str, float] = {}
+            self.lat_long = LatLongFeed(c.lat_origin, c.long_origin, self._post_lat_long)
         host, port = parse_server(c.server)
         self.moos = MoosClient(host, port, self.moos_name, on_mail=self.from_moos,
                                on_connect=self._on_connect, on_link=self._on_link,
@@ -258,19 +257,15 @@ class MoosBridgeApp(App):
             self.counts["to_moos"] += 1
         else:
             self.counts["dropped_link_down"] += 1
-        if self.geodesy is not None and m.name in ("NAV_X", "NAV_Y") and m.kind == "D":
-            self._lat_long(m)
+        if self.lat_long is not None and m.name in ("NAV_X", "NAV_Y") and m.kind == "D":
+            self.lat_long.put(m.name, float(m.value), m.time)
 
-    def _lat_long(self, m: Message) -> None:
-        """NAV_LAT/NAV_LONG to MOOS once both NAV_X and NAV_Y have come since the last pair."""
-        self._xy[m.name] = float(m.value)
-        if len(self._xy) < 2:
-            return
-        lat, lon = self.geodesy.to_lat_long(self._xy.pop("NAV_X"), self._xy.pop("NAV_Y"))
-        t = self._times().to_moos(m.time)
+    def _post_lat_long(self, lat: float, lon: float, t: float) -> None:
+        """NAV_LAT/NAV_LONG to MOOS (on the feed's thread), stamped as the NAV_X/NAV_Y pair."""
+        tm = self._times().to_moos(t)
         for key, v in (("NAV_LAT", lat), ("NAV_LONG", lon)):
-            self.newest[key] = (v, m.time, "geodesy")
-            if self.moos.notify(key, v, t, "geodesy"):
+            self.newest[key] = (v, t, "geodesy")
+            if self.moos.notify(key, v, tm, "geodesy"):
                 self.counts["lat_long_to_moos"] += 1
 
     def _say_refused(self, route: str, name: str) -> None:
@@ -301,6 +296,8 @@ class MoosBridgeApp(App):
             self.run_warning("MOOS_LINK", f"MOOSDB {self.config.server}: {link['text']}")
 
     def on_shutdown(self) -> None:
+        if self.lat_long is not None:
+            self.lat_long.close()
         self.moos.close()
 
     def status(self) -> dict:

@@ -57,3 +57,58 @@ class Geodesy:
         """(x, y) in m east/north of the origin of a point (deg)."""
         e, n = self._to_utm.transform(lon, lat)
         return e - self.e0, n - self.n0
+
+
+class LatLongFeed:
+    """NAV_X/NAV_Y in, (lat, lon, t) out, on a thread of its own.
+
+    PROJ is called from this one Python thread only: a pyproj ``Transformer`` used from Zenoh's
+    callback threads (where NAV_X/NAV_Y arrive, several at once) crashed the process. The
+    newest pair waits in a one-slot mailbox, so a slow projection never queues positions.
+
+    Parameters
+    ----------
+    lat_origin, long_origin:
+        The datum (deg).
+    post:
+        Called on the feed's thread with (lat deg, lon deg, time of the pair's later value).
+    """
+
+    def __init__(self, lat_origin: float, long_origin: float, post) -> None:
+        import threading
+
+        self._post = post
+        self._lock = threading.Lock()
+        self._xy: dict[str, float] = {}
+        self._pair: tuple[float, float, float] | None = None
+        self._ready = threading.Event()
+        self._closed = False
+        self.geodesy = Geodesy(lat_origin, long_origin)  # checks the origin here, at start
+        self._thread = threading.Thread(target=self._run, args=(lat_origin, long_origin),
+                                        name="lat-long", daemon=True)
+        self._thread.start()
+
+    def put(self, name: str, value: float, t: float) -> None:
+        """A NAV_X or NAV_Y value; once both have come since the last pair, it is projected."""
+        with self._lock:
+            self._xy[name] = value
+            if len(self._xy) < 2:
+                return
+            self._pair = (self._xy.pop("NAV_X"), self._xy.pop("NAV_Y"), t)
+        self._ready.set()
+
+    def _run(self, lat0: float, lon0: float) -> None:
+        geo = Geodesy(lat0, lon0)  # its own Transformer, made and used on this thread
+        while not self._closed:
+            self._ready.wait()
+            self._ready.clear()
+            with self._lock:
+                pair, self._pair = self._pair, None
+            if pair is not None and not self._closed:
+                lat, lon = geo.to_lat_long(pair[0], pair[1])
+                self._post(lat, lon, pair[2])
+
+    def close(self) -> None:
+        """Stop the thread (it ends at its next wake-up)."""
+        self._closed = True
+        self._ready.set()
