@@ -114,8 +114,9 @@ def test_phelmivp_flies_the_caribou_with_our_speed_loop(moos, tmp_path):
     assert np.abs(u - GOALS["speed"]).max() < 0.1
     # the per-leg summary measures the external leg against the goals that arrived
     leg = summary["legs"][0]
-    assert leg["leg"] == "external" and leg["speed_mps"]["max"] < 0.2
-    assert leg["heading_deg"] and leg["depth_m"]
+    assert leg["leg"] == "external"
+    for key, bound in (("speed_mps", 0.3), ("heading_deg", 10.0), ("depth_m", 0.5)):
+        assert 0.0 < leg[key]["rms"] < bound, (key, leg[key])  # from 20 s in: the transient
     # it really moved there: the simulator started at 280 deg and 4 m
     sim = json.loads((out / "mission.json").read_text())["apps"]["sim"]["config"]
     assert (sim["start_heading_deg"], sim["start_depth_m"]) == (280.0, 4.0)
