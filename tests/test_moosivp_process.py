@@ -168,7 +168,8 @@ def test_the_helm_alone_without_speed_support_is_not_a_success(moos, tmp_path):
     out = tmp_path / "run"
     code, summary = launch("moos_heading_change", m, out, duration=60.0)
     assert code != 0 and not summary["ok"], summary
-    assert summary["ended"] == ("aborted: leg 1 (external): no DESIRED_THRUST from outside "
+    assert summary["ended"] == ("aborted: leg 1 (external): no DESIRED_SPEED or DESIRED_THRUST "
+                                "from outside "
                                 "within wait_s 10 s")
     log = load_log(out / "moos_heading_change.alog")
     assert set(log["DESIRED_HEADING"].sources) == {"moosbridge:pHelmIvP"}
