@@ -36,7 +36,8 @@ def moosivp_bin() -> Path:
 class MoosIvp:
     """A MOOSDB and MOOS-IvP apps run from one .moos file in a test's folder."""
 
-    def __init__(self, bin_dir: Path, tmp: Path, warp: float, extra: str = "") -> None:
+    def __init__(self, bin_dir: Path, tmp: Path, warp: float, extra: str = "",
+                 bhv: str | None = None) -> None:
         self.bin, self.tmp, self.warp = bin_dir, tmp, warp
         self.db = MoosDB(bin_dir, tmp, warp=warp)
         text = (DOCS / "caribou.moos").read_text()
@@ -45,7 +46,7 @@ class MoosIvp:
         text = re.sub(r"(?m)^MOOSTimeWarp\s*=.*$", f"MOOSTimeWarp = {warp:g}", text)
         self.moos = tmp / "caribou.moos"
         self.moos.write_text(text + extra)
-        (tmp / "caribou.bhv").write_text((DOCS / "caribou.bhv").read_text())
+        (tmp / "caribou.bhv").write_text(bhv or (DOCS / "caribou.bhv").read_text())
         self.procs: list[subprocess.Popen] = []
 
     def start(self, *apps: str | tuple[str, str]) -> MoosIvp:

@@ -40,8 +40,8 @@ ANSI = re.compile(r"\x1b\[[0-9;]*m")
 def moos(moosivp_bin, tmp_path):
     made: list[MoosIvp] = []
 
-    def make(*apps: str, extra: str = "") -> MoosIvp:
-        m = MoosIvp(moosivp_bin, tmp_path, WARP, extra).start(*apps)
+    def make(*apps, extra: str = "", bhv: str | None = None) -> MoosIvp:
+        m = MoosIvp(moosivp_bin, tmp_path, WARP, extra, bhv).start(*apps)
         made.append(m)
         return m
 
@@ -223,3 +223,48 @@ ProcessConfig = pMarinePIDV22
     assert min(refused.get(f, 0) for f in ("DESIRED_RUDDER", "DESIRED_ELEVATOR",
                                            "DESIRED_THRUST")) > 20
     assert set(log["DESIRED_SPEED"].sources) == {"moosbridge:pHelmIvP"}
+
+
+WAYPOINTS = [(-80.0, 20.0), (-80.0, -60.0)]  # m east/north of the start (heading 280 deg)
+WAYPOINT_BHV = """
+initialize DEPLOY = true
+initialize MOOS_MANUAL_OVERRIDE = false
+
+Behavior = BHV_ConstantDepth
+{
+  name      = depth
+  pwt       = 100
+  condition = DEPLOY = true
+  depth     = 5
+  duration  = no-time-limit
+}
+
+Behavior = BHV_Waypoint
+{
+  name      = waypt
+  pwt       = 100
+  condition = DEPLOY = true
+  speed     = 1.5
+  capture_radius = 5
+  slip_radius = 12
+  points    = POINTS
+}
+""".replace("POINTS", ":".join(f"{x:g},{y:g}" for x, y in WAYPOINTS))
+
+
+def test_a_bhv_waypoint_leg_passes_its_points(moos, tmp_path):
+    m = moos("pHelmIvP", bhv=WAYPOINT_BHV)
+    out = tmp_path / "run"
+    code, summary = launch("moos_ivp_helm", m, out, duration=200.0)
+    assert code == 0 and summary["ok"], summary
+    log = load_log(out / "moos_ivp_helm.alog")
+    assert set(log["DESIRED_SPEED"].sources) == {"moosbridge:pHelmIvP"}
+    x, y = log["NAV_X"], log["NAV_Y"]
+    n = min(len(x), len(y))
+    track = np.column_stack([x.values[:n], y.values[:n]])
+    passed = []
+    for px, py in WAYPOINTS:
+        d = np.hypot(track[:, 0] - px, track[:, 1] - py)
+        passed.append((float(d.min()), float(x.times[int(np.argmin(d))])))
+    assert all(d < 5.0 for d, _ in passed), passed  # within the capture radius
+    assert passed[0][1] < passed[1][1]  # in order
