@@ -49,8 +49,8 @@ import threading
 from dataclasses import dataclass, field
 
 from apps.helm.audit import LegAudit
+from apps.helm.external import external_problem
 from apps.helm.plan import (
-    EXTERNAL_DRIVES,
     EXTERNAL_GOALS,
     Command,
     External,
@@ -206,50 +206,12 @@ class HelmApp(App):
             return super().notify(name, value, aux)
 
     def _external_problem(self, t: float, leg: External) -> tuple[str | None, bool | None]:
-        """Why the goals from outside cannot be flown now: (reason, latch), where latch None
-        means "still waiting for the first goals"; (None, False) when they can be flown.
-
-        Sets ``self.external_drive`` to the drive in use (DESIRED_SPEED or DESIRED_THRUST).
-        """
-        goals = dict(self.outside)
-        where = f"leg {self.seq.index + 1} (external)"
-        fresh = [n for n in EXTERNAL_DRIVES if n in goals and t - goals[n][1] <= leg.stale_s]
-        if len(fresh) == 2:
-            a, b = (f"{n} ({u}, from {self.outside_src.get(n, '?')})"
-                    for n, u in zip(EXTERNAL_DRIVES, ("m/s", "%"), strict=True))
-            return (f"{where}: refused: both {a} and {b} come from outside; an external leg "
-                    "takes one drive (route DESIRED_SPEED for the speed loop, or "
-                    "DESIRED_THRUST)"), True
-        seen = [n for n in EXTERNAL_DRIVES if n in goals]
-        drive = fresh[0] if fresh else max(seen, key=lambda n: goals[n][1]) if seen else ""
-        self.external_drive = drive
-        needed = ["DESIRED_HEADING", "DESIRED_DEPTH"] + ([drive] if drive else [])
-        missing = [n for n in needed if n not in goals]
-        if not drive:
-            missing.append("DESIRED_SPEED or DESIRED_THRUST")
-        if missing:
-            if t - self.seq.leg_t0 < leg.wait_s:
-                return "waiting for the first goals", None
-            return (f"{where}: no {', '.join(missing)} from outside within wait_s "
-                    f"{leg.wait_s:g} s"), True
-        for name in needed:
-            if t - goals[name][1] > leg.stale_s:
-                return f"goals stale: no {name} from outside for more than {leg.stale_s:g} s", \
-                    False
-        if drive == "DESIRED_SPEED":
-            if not self.config.speed_app:
-                return ("DESIRED_SPEED from outside, but no speed loop here turns it into "
-                        "thrust (add apps: speed: {} to the mission)"), False
-            since = self.speed_on_since
-            if since is not None and t - since > leg.stale_s and (
-                    self.loop_thrust_t is None or t - self.loop_thrust_t > leg.stale_s):
-                return (f"speed loop {self.config.speed_app}: no DESIRED_THRUST for more than "
-                        f"{leg.stale_s:g} s"), False
-        depth = goals["DESIRED_DEPTH"][0]
-        if depth > self.config.max_depth_m:
-            return (f"goal DESIRED_DEPTH {depth:g} m beyond max_depth_m "
-                    f"{self.config.max_depth_m:g}"), False
-        return None, False
+        """(reason, latch) of :func:`apps.helm.external.external_problem`; keeps the drive."""
+        v = external_problem(t, leg, self.seq.index, self.seq.leg_t0, dict(self.outside),
+                             self.outside_src, self.config.speed_app, self.speed_on_since,
+                             self.loop_thrust_t, self.config.max_depth_m)
+        self.external_drive = v.drive
+        return v.problem, v.latch
 
     def _on_alive(self, app: str, alive: bool, _t: float) -> None:
         if app in self.config.required_apps:  # acted on in iterate (main thread)
