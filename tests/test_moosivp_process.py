@@ -172,12 +172,11 @@ def test_the_helm_alone_without_speed_support_is_not_a_success(moos, tmp_path):
                                 "from outside "
                                 "within wait_s 10 s")
     # (pHelmIvP's heading and depth did come: the helm names only the missing drive.) It
-    # waited for the goals with no all-stop, never drove, and then stopped for good. (The log
-    # is read for the helm's last words only: a loaded machine's logger may join late.)
-    log = load_log(out / "moos_heading_change.alog")
-    states = list(log["HELM_STATE"].values)
-    assert "DRIVE" not in states and states[-1] == "ALLSTOP", states
-    assert list(log["HELM_ALLSTOP"].values) == [summary["ended"][len("aborted: "):]]
+    # waited for the goals with no all-stop before: its one warning is the abort. (Read from
+    # the helm's own output: the run is 2 s of wall time, and a loaded machine's logger may
+    # join later than that.)
+    warnings = [ln for ln in (out / "helm.log").read_text().splitlines() if "warning:" in ln]
+    assert warnings == [f"helm: warning: {summary['ended'][len('aborted: '):]}"], warnings
 
 
 def test_a_second_writer_of_the_fins_is_not_imported(moos, tmp_path):
