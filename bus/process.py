@@ -18,6 +18,7 @@ import threading
 from typing import Any
 
 from bus.app import App
+from bus.argtypes import PORT, number
 from bus.clock import LockstepFollower, RealClock
 from bus.community import Community
 from bus.config import ConfigError, describe, example, from_mapping, plain
@@ -34,7 +35,7 @@ def network_arguments(p: argparse.ArgumentParser) -> None:
     """``--community``, ``--port``, ``--connect``, ``--listen``, ``--zenoh-config``: how a
     process (an app or a tool such as ``auv poke``) joins a community."""
     p.add_argument("--community", default="default", help="community name (key prefix)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT,
+    p.add_argument("--port", type=PORT, default=DEFAULT_PORT,
                    help=f"loopback rendezvous port (default {DEFAULT_PORT})")
     p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
                    help="Zenoh endpoint to connect to, e.g. tcp/10.0.0.1:7447 (a router)")
@@ -47,7 +48,8 @@ def common_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments every app process takes."""
     network_arguments(p)
     p.add_argument("--name", default=None, help="app name on the bus (default: the app's NAME)")
-    p.add_argument("--lease-ms", type=int, default=2000, help="link lease (ms): hang detection")
+    p.add_argument("--lease-ms", type=number(1, 10**7, integer=True, units='ms'),
+                   default=2000, help="link lease (ms): hang detection")
     p.add_argument("--mode", choices=("peer", "client"), default="peer",
                    help="Zenoh mode: peer (mesh) or client (only through a router)")
     p.add_argument("--secure", default=None, metavar="FILE",
@@ -57,10 +59,12 @@ def common_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config-json", default=None, metavar="JSON",
                    help="the configuration mapping as JSON text")
     p.add_argument("--clock", choices=("real", "lockstep"), default="real")
-    p.add_argument("--warp", type=float, default=1.0, help="time warp (real clock)")
-    p.add_argument("--time-origin", type=float, default=None,
+    p.add_argument("--warp", type=number(0, 1000, above=True),
+                   default=1.0, help="time warp (real clock)")
+    p.add_argument("--time-origin", type=number(), default=None,
                    help="wall-clock epoch of community time 0 (real clock)")
-    p.add_argument("--tick", type=float, default=0.1, help="lockstep tick (s)")
+    p.add_argument("--tick", type=number(0.001, 10.0, units='s'),
+                   default=0.1, help="lockstep tick (s)")
     p.add_argument("--interface", action="store_true", help="print the interface and exit")
     p.add_argument("--example", action="store_true", help="print an example config and exit")
     p.add_argument("--json", action="store_true", help="with --interface/--example: JSON")

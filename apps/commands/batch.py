@@ -21,14 +21,16 @@ from __future__ import annotations
 
 import argparse
 
+from bus.argtypes import COUNT, SEED
+
 NAME = "batch"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``auv batch``."""
     p.add_argument("mission", help="mission file, or a name in missions/ (straight_run)")
-    p.add_argument("--runs", type=int, required=True, help="number of runs (seeds)")
-    p.add_argument("--seed-start", type=int, default=1, help="seed of run 0 (default 1)")
+    p.add_argument("--runs", type=COUNT, required=True, help="number of runs (seeds)")
+    p.add_argument("--seed-start", type=SEED, default=1, help="seed of run 0 (default 1)")
     p.add_argument("--vary", action="append", default=[], metavar="KEY=DIST",
                    help="a value drawn per run: vehicle.<file key> or a mission key, "
                         "normal:MEAN:SD, uniform:LO:HI (numbers or %% of the nominal), "

@@ -17,6 +17,7 @@ import argparse
 import json
 
 from apps.errors import UsageError
+from bus.argtypes import number
 
 NAME = "bridge"
 
@@ -39,7 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="MOOSDB -> bus: PATTERN[->NAME][@PERIOD_S] (default "
                         "DESIRED_HEADING DESIRED_DEPTH DESIRED_THRUST)")
     m.add_argument("--moos-name", default=None, help="client name at the MOOSDB")
-    m.add_argument("--moos-warp", type=float, default=None,
+    m.add_argument("--moos-warp", type=number(0, 1000, above=True), default=None,
                    help="the MOOS community's time warp (default: read off the MOOSDB)")
 
 

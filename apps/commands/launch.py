@@ -17,6 +17,7 @@ import json
 import sys
 
 from apps.errors import UsageError
+from bus.argtypes import PORT, SEED, number
 
 NAME = "launch"
 
@@ -26,20 +27,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("mission", help="mission file, or a name in missions/ (rudder_steps)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--lockstep", action="store_true", help="deterministic, as fast as possible")
-    g.add_argument("--warp", type=float, default=None, help="real time × N")
+    g.add_argument("--warp", type=number(0.01, 1000.0), default=None, help="real time × N")
     g.add_argument("--inproc", action="store_true",
                    help="every app in this process on an in-memory bus, lockstep (the same "
                         "logs as --lockstep, no Zenoh)")
     p.add_argument("--no-rrd", action="store_true",
                    help="the logger writes the .alog only (no Rerun recording)")
-    p.add_argument("--tick", type=float, default=None, help="lockstep tick (s)")
-    p.add_argument("--seed", type=int, default=None, help="simulator noise seed")
+    p.add_argument("--tick", type=number(0.001, 10.0, units='s'),
+                   default=None, help="lockstep tick (s)")
+    p.add_argument("--seed", type=SEED, default=None, help="simulator noise seed")
     p.add_argument("--out", default=None, help="run folder (default runs/<mission>-<time>)")
     p.add_argument("-D", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a mission value, e.g. -D apps.sim.model=linear")
-    p.add_argument("--port", type=int, default=None,
+    p.add_argument("--port", type=PORT, default=None,
                    help="rendezvous port on 127.0.0.1 (default: a free one; see mission.json)")
-    p.add_argument("--timeout", type=float, default=None, help="mission time limit (s)")
+    p.add_argument("--timeout", type=number(1.0, 1e7, units='s'),
+                   default=None, help="mission time limit (s)")
     p.add_argument("--secure", action="store_true",
                    help="Zenoh authentication and write access control (mission security:)")
     v = p.add_mutually_exclusive_group()
@@ -51,6 +54,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     v.add_argument("--view-url", metavar="URL", default=None,
                    help="stream live to a Rerun viewer already running, e.g. "
                         "rerun+http://127.0.0.1:9876/proxy")
+    p.add_argument("--check", action="store_true",
+                   help="validate the mission (file, -D overrides, every app's settings, the "
+                        "vehicle) and exit: 0 when it can be flown, 2 naming file, line and key")
     p.add_argument("--quiet", action="store_true", help="only the summary")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
@@ -109,6 +115,10 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     if args.port is not None:
         check_port(args.port)
+    if args.check:
+        apps = ", ".join(a.name for a in mission.apps)
+        print(f"{mission.path}: mission {mission.name!r} can be flown ({apps})")
+        return 0
 
     def say(text: str) -> None:
         if not args.quiet:

@@ -21,6 +21,7 @@ import time
 
 from apps.commands.netargs import add_community_arguments, net_from_args, resolve_run, where
 from apps.errors import UsageError
+from bus.argtypes import number
 
 NAME = "poke"
 
@@ -30,9 +31,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_community_arguments(p)
     p.add_argument("assignments", nargs="+", metavar="NAME=VALUE",
                    help="NAME=12.5 (double), NAME=text or NAME:=12.5 (string)")
-    p.add_argument("--time", type=float, default=None, help="community time to stamp (s)")
+    p.add_argument("--time", type=number(), default=None, help="community time to stamp (s)")
     p.add_argument("--source", default="poke", help="source name on the bus")
-    p.add_argument("--wait", type=float, default=10.0,
+    p.add_argument("--wait", type=number(0, 3600, units='s'), default=10.0,
                    help="seconds to wait for a member of the community (default 10)")
 
 

@@ -41,6 +41,7 @@ from apps.commands.viewer import (
     wait_listening,
 )
 from apps.errors import UsageError
+from bus.argtypes import PORT_OR_ANY, number
 
 NAME = "replay"
 
@@ -50,10 +51,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("log", metavar="LOG", help=".alog or .rrd file")
     p.add_argument("--web", action="store_true", help=f"serve the web viewer on {HOST}")
     p.add_argument("--save", metavar="OUT.rrd", help="write the .rrd and open nothing")
-    p.add_argument("--web-port", type=int, default=0, help="web viewer port (default: a free one)")
-    p.add_argument("--data-port", type=int, default=0,
+    p.add_argument("--web-port", type=PORT_OR_ANY,
+                   default=0, help="web viewer port (default: a free one)")
+    p.add_argument("--data-port", type=PORT_OR_ANY, default=0,
                    help="port serving the recording to the web viewer (default: a free one)")
-    p.add_argument("--startup-timeout", type=float, default=30.0,
+    p.add_argument("--startup-timeout", type=number(0, 3600, above=True, units='s'), default=30.0,
                    help="seconds to wait for the web viewer to listen")
 
 

@@ -18,6 +18,7 @@ import threading
 import time
 
 from apps.commands.netargs import add_community_arguments, net_from_args, resolve_run, where
+from bus.argtypes import number
 
 NAME = "scope"
 
@@ -27,9 +28,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_community_arguments(p)
     p.add_argument("pattern", nargs="*", default=["*"], help="names or patterns (NAV_*)")
     p.add_argument("--once", action="store_true", help="print one table after --wait s and exit")
-    p.add_argument("--wait", type=float, default=1.0, help="seconds to gather before --once")
-    p.add_argument("--interval", type=float, default=1.0, help="refresh period (s)")
-    p.add_argument("--width", type=int, default=40, help="longest value shown (characters)")
+    p.add_argument("--wait", type=number(0, 3600, units='s'),
+                   default=1.0, help="seconds to gather before --once")
+    p.add_argument("--interval", type=number(0, 3600, above=True, units='s'),
+                   default=1.0, help="refresh period (s)")
+    p.add_argument("--width", type=number(1, 1000, integer=True),
+                   default=40, help="longest value shown (characters)")
 
 
 def format_table(latest: dict, counts: dict, width: int = 40) -> str:

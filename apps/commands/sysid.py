@@ -34,6 +34,7 @@ from pathlib import Path
 
 from apps.errors import UsageError
 from apps.jsonutil import jsonable as _jsonable
+from bus.argtypes import COUNT, number
 
 NAME = "sysid"
 
@@ -49,7 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="write a copy of the vehicle file with the fitted set added")
     p.add_argument("--name", default="fit", help="name of the fitted set (default fit)")
     off = p.add_mutually_exclusive_group()
-    off.add_argument("--offset-deg", type=float, default=None, metavar="X",
+    off.add_argument("--offset-deg", type=number(-45, 45, units='deg'), default=None, metavar="X",
                      help="hold the deflection zero offset at X degrees (the duct's true zero "
                           "relative to the command; the field's rudder was -6). Default: "
                           "estimated, unless the vehicle file marks it measured")
@@ -58,7 +59,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--window", action="append", default=[], metavar="T0:T1",
                    help="a window by hand, seconds of log time (repeatable; replaces the "
                         "step rules)")
-    p.add_argument("--window-s", type=float, default=None, metavar="S",
+    p.add_argument("--window-s", type=float,
+                   default=None, metavar="S",
                    help="seconds of each step to use (default: the whole step; its first "
                         "10 s and the rest while the record stays linear)")
     p.add_argument("--after-s", type=float, default=None, metavar="S",
@@ -73,7 +75,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                      help="fit the input latency too")
     p.add_argument("--method", choices=("lsq", "nelder-mead"), default="lsq",
                    help="least squares with the Jacobian (default) or the thesis's simplex")
-    p.add_argument("--max-iter", type=int, default=None, metavar="N",
+    p.add_argument("--max-iter", type=COUNT, default=None, metavar="N",
                    help="iteration limit (lsq: evaluations, default 200; simplex: 3000)")
     vel = p.add_mutually_exclusive_group()
     vel.add_argument("--use-velocity", action="store_true", default=None,
@@ -81,7 +83,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                           "when logged and the fitted model explains it)")
     vel.add_argument("--no-velocity", dest="use_velocity", action="store_false",
                      help="fit the rate alone")
-    p.add_argument("--velocity-weight", type=float, default=None, metavar="W",
+    p.add_argument("--velocity-weight", type=number(0, 1e6), default=None, metavar="W",
                    help="weight of the velocity error, deg/s per m/s (default: the ratio of "
                         "the rate and velocity noise levels seen in the data)")
     p.add_argument("--free", nargs="+", default=[], metavar="NAME",
@@ -91,11 +93,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--prior-weight", type=float, default=0.3, metavar="W",
                    help="pull toward the initial model: a 100%% change of every parameter "
                         "costs W times the rate noise of RMS error (default 0.3; 0 = none)")
-    p.add_argument("--speeds", type=float, nargs="+", default=[], metavar="U",
+    p.add_argument("--speeds", type=number(0, 20, above=True, units='m/s'),
+                   nargs="+", default=[], metavar="U",
                    help="also write the fitted set carried to these speeds (m/s)")
     p.add_argument("--speed-law", choices=("thesis", "buildup"), default="thesis",
                    help="speed dependence for carrying sets (default: T9.3's)")
-    p.add_argument("--fit-speed", type=float, default=None, metavar="U",
+    p.add_argument("--fit-speed", type=number(0, 20, above=True, units='m/s'),
+                   default=None, metavar="U",
                    help="U of the fit (default: mean logged forward speed)")
     p.add_argument("--no-carry", action="store_true",
                    help="use the initial set's values as they are at the fit speed")

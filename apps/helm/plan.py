@@ -163,7 +163,7 @@ def parse_plan(items: Any, source: str = "plan", path: tuple = ()) -> tuple:
             raise ConfigError(f"{where}: expected a mapping with 'leg: KIND' "
                               f"({', '.join(LEG_KINDS)})", (*path, i))
         kind = item["leg"]
-        if kind not in LEG_KINDS:
+        if not isinstance(kind, str) or kind not in LEG_KINDS:
             raise ConfigError(f"{where}: leg: unknown kind {kind!r} (known: "
                               f"{', '.join(LEG_KINDS)})", (*path, i, "leg"))
         legs.append(from_mapping(LEG_KINDS[kind], item, where, (*path, i)))

@@ -264,6 +264,22 @@ def _anchor_vehicle_paths(data: dict, where: dict) -> None:
                 node[keys[-1]] = str(candidate)
 
 
+def _check_apps_shape(data: dict) -> None:
+    """``apps:`` is a mapping of app name → mapping (or empty), before anything walks it."""
+    apps = data.get("apps")
+    if apps is None:
+        return
+    if not isinstance(apps, dict):
+        raise ConfigError(f"mission: apps: expected a mapping of app name -> settings, got "
+                          f"{type(apps).__name__} {apps!r}", ("apps",))
+    for name, raw in apps.items():
+        if not isinstance(name, str):
+            raise ConfigError(f"mission: apps: app names are text, got {name!r}", ("apps",))
+        if raw is not None and not isinstance(raw, dict):
+            raise ConfigError(f"apps.{name}: expected a mapping of settings (or nothing), got "
+                              f"{type(raw).__name__} {raw!r}", ("apps", name))
+
+
 def load_mission(name_or_path: str, overrides: list[str] = ()) -> Mission:
     """Read, merge, override and validate a mission (raises :class:`MissionError`)."""
     path = resolve(name_or_path)
@@ -271,7 +287,6 @@ def load_mission(name_or_path: str, overrides: list[str] = ()) -> Mission:
     for text in overrides:
         keys, value = parse_override(text)
         where[_apply(data, keys, value)] = ("-D", 0)
-    _anchor_vehicle_paths(data, where)
 
     def fail(exc: ConfigError) -> MissionError:
         p = tuple(exc.path)
@@ -281,6 +296,11 @@ def load_mission(name_or_path: str, overrides: list[str] = ()) -> Mission:
         loc = f"-D {'.'.join(map(str, exc.path))}" if f == "-D" else f"{f}:{ln}"
         return MissionError(f"{loc}: {exc}")
 
+    try:
+        _check_apps_shape(data)
+    except ConfigError as exc:
+        raise fail(exc) from None
+    _anchor_vehicle_paths(data, where)
     try:
         top = from_mapping(_Top, data, "mission")
     except ConfigError as exc:

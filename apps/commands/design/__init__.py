@@ -27,6 +27,7 @@ from apps.commands.design.plots import root_locus_pngs
 from apps.commands.design.robust import run_robustness
 from apps.commands.design.tune import run_tune
 from apps.commands.vehicles import DEFAULT_VEHICLE, fmt_root, pick, resolve_vehicle
+from bus.argtypes import SEED, number
 
 NAME = "design"
 #: Speed sets the tuner checks its goals at, besides the nominal one.
@@ -68,16 +69,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="--tune: max heading step overshoot (default 0.07)")
     p.add_argument("--overshoot-depth", type=float, default=None, metavar="FRAC",
                    help="--tune: max depth step overshoot (default 0.05)")
-    p.add_argument("--rudder-bias-deg", type=float, default=None,
+    p.add_argument("--rudder-bias-deg", type=number(-45, 45, units='deg'), default=None,
                    help="--tune: rudder bias the heading integral must trim (default 8)")
-    p.add_argument("--elevator-trim-deg", type=float, default=None,
+    p.add_argument("--elevator-trim-deg", type=number(-45, 45, units='deg'), default=None,
                    help="--tune: trim elevator at 1.5 m/s the depth integral must hold "
                         "(default 0.9)")
     p.add_argument("--no-sampled-check", action="store_true",
                    help="--tune: skip the check of the overshoot goals on the §9 steps flown "
                         "by the apps in this process (0.1 s ticks, ±15° clip, 15°/s rate "
                         "limit)")
-    p.add_argument("--seed", type=int, default=0, help="--tune: search seed (default 0)")
+    p.add_argument("--seed", type=SEED, default=0, help="--tune: search seed (default 0)")
     p.add_argument("--maxiter", type=int, default=30,
                    help="--tune: generations per stage (default 30)")
     p.add_argument("--popsize", type=int, default=8,

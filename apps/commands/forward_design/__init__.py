@@ -69,6 +69,7 @@ import sys
 from apps.commands.forward_design.missions import PipelineError, Say
 from apps.errors import UsageError
 from apps.jsonutil import jsonable as _jsonable
+from bus.argtypes import SEED, number
 
 NAME = "forward-design"
 
@@ -86,20 +87,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", default=None,
                    help="report folder (default runs/forward_design-<time>)")
     p.add_argument("--json", action="store_true", help="print the final table as JSON")
-    p.add_argument("--seed", type=int, default=1, help="noise seed of every mission (default 1)")
+    p.add_argument("--seed", type=SEED, default=1, help="noise seed of every mission (default 1)")
     p.add_argument("--position-check", action="store_true",
                    help="also the stepper's periodic −10° rudder swing (the other field fault)")
     off = p.add_mutually_exclusive_group()
-    off.add_argument("--offset-deg", type=float, default=-6.0, metavar="X",
+    off.add_argument("--offset-deg", type=number(-45, 45, units='deg'), default=-6.0, metavar="X",
                      help="rudder zero offset held in the yaw fit (default −6, §9.2)")
     off.add_argument("--estimate-offset", action="store_true",
                      help="fit the rudder zero offset too")
-    p.add_argument("--yaw-window-s", type=float, default=None, metavar="S",
+    p.add_argument("--yaw-window-s", type=float,
+                   default=None, metavar="S",
                    help="seconds of each rudder step fitted (default: auv sysid's windows, "
                         "each step and its recovery while the record stays linear)")
-    p.add_argument("--pitch-window-s", type=float, default=None, metavar="S",
+    p.add_argument("--pitch-window-s", type=float,
+                   default=None, metavar="S",
                    help="seconds of each elevator step fitted (default: auv sysid's windows)")
-    p.add_argument("--tune-speeds", type=float, nargs="*", default=[1.0, 2.0], metavar="U",
+    p.add_argument("--tune-speeds", type=float,
+                   nargs="*", default=[1.0, 2.0], metavar="U",
                    help="speeds (m/s) the design must also hold at, besides the mission and "
                         "fit speeds (default 1.0 2.0)")
     p.add_argument("--no-start-plane", action="store_true",
@@ -108,7 +112,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise-margin", type=float, default=0.8, metavar="F",
                    help="the new gains may pass at most F times the start gains' sensor-noise "
                         "fin jitter (default 0.8)")
-    p.add_argument("--desired-rate-tau-s", type=float, default=0.6, metavar="S",
+    p.add_argument("--desired-rate-tau-s", type=float,
+                   default=0.6, metavar="S",
                    help="the new gains fly with the pitch app's low-pass of this time constant "
                         "on the desired-pitch rate (0: none, as A1; default 0.6 = three depth "
                         "ticks, corner 1.7 rad/s: at the pitch loop's bandwidth, above the "
@@ -123,7 +128,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="generations of the tuner's search per stage (default 30)")
     p.add_argument("--tune-popsize", type=int, default=8, metavar="N",
                    help="population factor of the tuner's search (default 8)")
-    p.add_argument("--straight-s", type=float, default=400.0, metavar="S",
+    p.add_argument("--straight-s", type=number(0, 1e6, above=True, units='s'),
+                   default=400.0, metavar="S",
                    help="length of the straight run (default 400; the mission file has 300)")
     p.add_argument("--settle-s", type=float, default=250.0, metavar="S",
                    help="straight run: seconds left out before the figures (default 250)")
