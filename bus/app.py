@@ -8,8 +8,10 @@ An app subclasses :class:`App`, sets ``NAME``, ``Config`` (a frozen dataclass, s
 - ``iterate(t)``: compute (pure code elsewhere) and ``notify``.
 
 Every ``appcast_interval`` seconds the app posts ``APPCAST`` (JSON text): iterations, mail and
-rejection counts, config and run warnings (MOOS AppCast style). Running an app as its own process
-(the command line, signals, the real-time and lockstep loops) is :mod:`bus.process`.
+rejection counts, config and run warnings (MOOS AppCast style), and with the real-time clock
+how it keeps its ticks (``ticks``: late and skipped ticks, the worst lateness; :mod:`bus.ticks`).
+Running an app as its own process (the command line, signals, the real-time and lockstep loops)
+is :mod:`bus.process`.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
 from bus.member import Member
+from bus.ticks import TickTiming
 from bus.wire import Message
 
 
@@ -85,6 +88,9 @@ class App:
         self.time_origin = time.time()
         #: The real-time clock's warp (community s per wall s; set by :func:`run_app`).
         self.warp = 1.0
+        #: Real time: how the app keeps its ticks (set by the real-time loop; None in
+        #: lockstep, where the clock waits for the app).
+        self.tick_timing: TickTiming | None = None
 
     # -- hooks ---------------------------------------------------------------------------
     @classmethod
@@ -151,6 +157,7 @@ class App:
             "rejected": {k[9:]: v for k, v in st.items() if k.startswith("rejected_")},
             "config_warnings": list(self.config_warnings),
             "run_warnings": dict(self.run_warnings),
+            **({"ticks": self.tick_timing.as_dict()} if self.tick_timing else {}),
             **self.status(),
         }
 

@@ -23,6 +23,7 @@ from bus.clock import LockstepFollower, RealClock
 from bus.community import Community
 from bus.config import ConfigError, describe, example, from_mapping, plain
 from bus.netconf import DEFAULT_PORT, NetConfig, security_from_file
+from bus.ticks import TickTiming
 
 #: Seconds an app may take to close its Zenoh session after ``on_shutdown`` (then it exits 1).
 CLOSE_TIMEOUT_S = 1.0
@@ -189,7 +190,8 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
                 st = com.stats
                 print(f"{name}: stopped at t={app.t:.3f} after {app.iterations} iterations; "
                       f"posted {st.get('sent', 0)}, received {st.get('received', 0)}, rejected "
-                      f"{ {k[9:]: v for k, v in st.items() if k.startswith('rejected_')} }",
+                      f"{ {k[9:]: v for k, v in st.items() if k.startswith('rejected_')} }"
+                      + (f"; {app.tick_timing.line()}" if app.tick_timing else ""),
                       file=sys.stderr, flush=True)
                 # Last resort against a hang in closing the session (a stuck Zenoh call would
                 # keep the process past its SIGTERM budget): faulthandler's own thread needs
@@ -204,17 +206,19 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
 
 def _loop_real(app: App, com: Community, clock: RealClock, rate: float,
                stop: threading.Event) -> None:
-    period = 1.0 / rate
+    timing = app.tick_timing = TickTiming(1.0 / rate)
     if clock.now() < 0.0 and clock.sleep_until(0.0, stop):  # the run starts at time 0
         return
     t_next = clock.now()
     while not stop.is_set():
-        app.step(clock.now(), com.fetch_mail())
-        app.after_tick()
-        t_next += period
         now = clock.now()
-        if t_next < now - 5 * period:  # fell far behind: do not try to catch up
-            t_next = now
+        if timing.started(now, t_next) and "late_ticks" not in app.run_warnings:
+            app.run_warning("late_ticks", f"a tick started {now - t_next:.3f} s late (period "
+                            f"{timing.period:g} s): this machine cannot keep the app's rate; "
+                            "counts in APPCAST ticks")
+        app.step(now, com.fetch_mail())
+        app.after_tick()
+        t_next = timing.next_due(t_next, clock.now())  # far behind: skip, do not catch up
         if clock.sleep_until(t_next, stop):
             break
 

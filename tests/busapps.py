@@ -2,7 +2,7 @@
 
 - ``pinger``: posts ``PING_N`` (double, its iteration count), ``PING_S`` (text with spaces and
   commas) and ``PING_B`` (bytes) every iteration; with ``echo: true`` it instead answers every
-  ``PING_N`` it receives with ``PONG_N``.
+  ``PING_N`` it receives with ``PONG_N``; ``sleep_s`` makes each iteration take that long.
 - ``recorder``: registers for ``patterns`` and appends every message it gets to ``out`` as
   JSON lines (time, name, value, source), flushing each line.
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,6 +28,8 @@ class PingerConfig(BaseConfig):
     count: int = field(default=0, metadata={"range": (0, 10**9), "help": "stop posting after"})
     prefix: str = "PING"
     listen_to: str = ""
+    sleep_s: float = field(default=0.0, metadata={"range": (0.0, 10.0), "units": "s",
+                                                  "help": "wall seconds each iterate takes"})
 
 
 class Pinger(App):
@@ -45,6 +48,8 @@ class Pinger(App):
         self.got += len(msgs)
 
     def iterate(self, t: float) -> None:
+        if self.config.sleep_s:  # a deliberately slow app: its ticks fall behind
+            time.sleep(self.config.sleep_s)
         n = self.iterations + 1
         if self.config.count and n > self.config.count:
             return

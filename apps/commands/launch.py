@@ -190,8 +190,14 @@ def _report(args: argparse.Namespace, mission, res) -> int:
                "tick_ms": res.tick_ms, "failures": res.failures, "restarts": res.restarts,
                "events": res.events,
                "exit_codes": res.exit_codes,
+               **({"ticks": res.ticks} if res.ticks else {}),
                "legs": rows}
     (res.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    late = {a: t for a, t in res.ticks.items() if t["late"] or t["skipped"]}
+    if late:
+        print("launch: warning: late ticks (the machine could not keep the rate): " + ", ".join(
+            f"{a} {t['late']} late, {t['skipped']} skipped, worst {t['worst_late_s']:g} s of "
+            f"{t['period_s']:g} s" for a, t in late.items()), file=sys.stderr)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:

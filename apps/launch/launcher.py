@@ -31,6 +31,7 @@ from bus.clock_master import LockstepMaster
 from bus.community import Community
 from bus.config import plain
 from bus.netconf import STEERING_WRITERS, NetConfig, security_from_file
+from bus.ticks import TickTiming
 
 #: Wall seconds between the launch and community time 0 in real-time runs.
 STARTUP_ALLOWANCE_S = 4.0
@@ -68,6 +69,9 @@ class RunResult:
     run_cpu: dict[str, float] = field(default_factory=dict)
     #: In-process runs asked to record variables: them, as posted (a ``bus.logs.Log``).
     recorded: object = None
+    #: Real time: how each app kept its ticks (:meth:`bus.ticks.TickTiming.as_dict`), read
+    #: from its log's last line; empty in lockstep, where the clock waits for every app.
+    ticks: dict[str, dict] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -192,6 +196,8 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
         for s, h in prev.items():
             signal.signal(s, h)
         _stop_all(procs, res)
+    if clock.mode == "real":
+        res.ticks = _tick_timing(procs)
     res.wall_time = time.monotonic() - t_wall0
     res.mission_done = done[-1] if done else ""
     if not res.ended:
@@ -341,6 +347,20 @@ def _run(mission, master, watch, done, res, stop, progress, origin) -> None:
     elif not done and not stop.is_set():
         res.ended = f"timeout after {mission.timeout_s:g} s of mission time"
         progress(f"launch: {res.ended}")
+
+
+def _tick_timing(procs: dict) -> dict[str, dict]:
+    """Each app's tick timing, from the last line it logged at its stop."""
+    out = {}
+    for n, p in procs.items():
+        try:
+            text = p.log.read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            continue
+        timing = TickTiming.from_log(text)
+        if timing is not None:
+            out[n] = timing.as_dict()
+    return out
 
 
 def _stop_all(procs, res) -> None:
