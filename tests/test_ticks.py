@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -68,9 +69,9 @@ def test_a_slowed_app_reports_its_late_ticks_and_a_prompt_one_none(procs, tmp_pa
     wait_for(lambda: [c for c in casts("prompt") if c["ticks"]["ticks"] >= 4], 60.0)
     for p in (slow, prompt):
         procs.stop(p, timeout=10.0)
-    slow_t = TickTiming.from_log(open(slow.stderr_path).read())
-    prompt_t = TickTiming.from_log(open(prompt.stderr_path).read())
+    slow_t = TickTiming.from_log(Path(slow.stderr_path).read_text())
+    prompt_t = TickTiming.from_log(Path(prompt.stderr_path).read_text())
     assert slow_t.late >= 3 and slow_t.worst_late_s > 0.1 and slow_t.period == 0.1
     assert prompt_t.ticks >= 4 and (prompt_t.late, prompt_t.skipped) == (0, 0)
     # the warning is raised once, not per tick
-    assert open(slow.stderr_path).read().count("warning: a tick started") == 1
+    assert Path(slow.stderr_path).read_text().count("warning: a tick started") == 1
