@@ -178,7 +178,13 @@ class FakeDB:
                             time.sleep(0.3)
                         else:
                             conn.sendall(chunk)
-                    time.sleep(0.05)
+                    # Close gracefully: our end first (FIN), then read until the bridge closes
+                    # too. Closing with its bytes unread would reset the connection, and a
+                    # reset discards what the bridge had not yet read — on a busy machine a
+                    # welcome would then be lost before the bridge saw it.
+                    conn.shutdown(socket.SHUT_WR)
+                    while conn.recv(65536):
+                        pass
                 except OSError:
                     pass
 
@@ -250,8 +256,13 @@ def test_hostile_bytes_from_the_tcp_side_never_crash_the_bridge(procs, tmp_path)
         ac = wait_for(lambda: appcast(records(out)).get("link") == "up"
                       and appcast(records(out)), 10)
         counts = ac["moos"]["counts"]
-        assert counts["protocol_errors"] >= 15 and counts["handshake_failures"] >= 15
-        assert ac["moos"]["connects"] >= 20
+        # Every session fed was seen, as a connect or a failed handshake: 20 never welcomed
+        # the bridge (garbage, a poison or a wrong first message); 40 welcomed it and then
+        # sent bad bytes (a failed handshake too when those bytes came in the welcome's read,
+        # which depends on the machine's speed); then the good one.
+        assert counts["handshake_failures"] >= 20
+        assert ac["moos"]["connects"] + counts["handshake_failures"] >= 61
+        assert counts["protocol_errors"] >= 15
         r = ac["relayed"]
         assert r["dropped_nonfinite"] >= 1 and r["dropped_type"] >= 2
         assert r["dropped_name"] >= 1 and r["dropped_size"] >= 1
