@@ -18,10 +18,12 @@ import threading
 from typing import Any
 
 from bus.app import App
+from bus.argtypes import PORT, number
 from bus.clock import LockstepFollower, RealClock
 from bus.community import Community
 from bus.config import ConfigError, describe, example, from_mapping, plain
 from bus.netconf import DEFAULT_PORT, NetConfig, security_from_file
+from bus.ticks import TickTiming
 
 #: Seconds an app may take to close its Zenoh session after ``on_shutdown`` (then it exits 1).
 CLOSE_TIMEOUT_S = 1.0
@@ -34,7 +36,7 @@ def network_arguments(p: argparse.ArgumentParser) -> None:
     """``--community``, ``--port``, ``--connect``, ``--listen``, ``--zenoh-config``: how a
     process (an app or a tool such as ``auv poke``) joins a community."""
     p.add_argument("--community", default="default", help="community name (key prefix)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT,
+    p.add_argument("--port", type=PORT, default=DEFAULT_PORT,
                    help=f"loopback rendezvous port (default {DEFAULT_PORT})")
     p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
                    help="Zenoh endpoint to connect to, e.g. tcp/10.0.0.1:7447 (a router)")
@@ -47,7 +49,8 @@ def common_arguments(p: argparse.ArgumentParser) -> None:
     """The arguments every app process takes."""
     network_arguments(p)
     p.add_argument("--name", default=None, help="app name on the bus (default: the app's NAME)")
-    p.add_argument("--lease-ms", type=int, default=2000, help="link lease (ms): hang detection")
+    p.add_argument("--lease-ms", type=number(1, 10**7, integer=True, units='ms'),
+                   default=2000, help="link lease (ms): hang detection")
     p.add_argument("--mode", choices=("peer", "client"), default="peer",
                    help="Zenoh mode: peer (mesh) or client (only through a router)")
     p.add_argument("--secure", default=None, metavar="FILE",
@@ -57,10 +60,12 @@ def common_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config-json", default=None, metavar="JSON",
                    help="the configuration mapping as JSON text")
     p.add_argument("--clock", choices=("real", "lockstep"), default="real")
-    p.add_argument("--warp", type=float, default=1.0, help="time warp (real clock)")
-    p.add_argument("--time-origin", type=float, default=None,
+    p.add_argument("--warp", type=number(0, 1000, above=True),
+                   default=1.0, help="time warp (real clock)")
+    p.add_argument("--time-origin", type=number(), default=None,
                    help="wall-clock epoch of community time 0 (real clock)")
-    p.add_argument("--tick", type=float, default=0.1, help="lockstep tick (s)")
+    p.add_argument("--tick", type=number(0.001, 10.0, units='s'),
+                   default=0.1, help="lockstep tick (s)")
     p.add_argument("--interface", action="store_true", help="print the interface and exit")
     p.add_argument("--example", action="store_true", help="print an example config and exit")
     p.add_argument("--json", action="store_true", help="with --interface/--example: JSON")
@@ -185,7 +190,8 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
                 st = com.stats
                 print(f"{name}: stopped at t={app.t:.3f} after {app.iterations} iterations; "
                       f"posted {st.get('sent', 0)}, received {st.get('received', 0)}, rejected "
-                      f"{ {k[9:]: v for k, v in st.items() if k.startswith('rejected_')} }",
+                      f"{ {k[9:]: v for k, v in st.items() if k.startswith('rejected_')} }"
+                      + (f"; {app.tick_timing.line()}" if app.tick_timing else ""),
                       file=sys.stderr, flush=True)
                 # Last resort against a hang in closing the session (a stuck Zenoh call would
                 # keep the process past its SIGTERM budget): faulthandler's own thread needs
@@ -200,17 +206,19 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
 
 def _loop_real(app: App, com: Community, clock: RealClock, rate: float,
                stop: threading.Event) -> None:
-    period = 1.0 / rate
+    timing = app.tick_timing = TickTiming(1.0 / rate)
     if clock.now() < 0.0 and clock.sleep_until(0.0, stop):  # the run starts at time 0
         return
     t_next = clock.now()
     while not stop.is_set():
-        app.step(clock.now(), com.fetch_mail())
-        app.after_tick()
-        t_next += period
         now = clock.now()
-        if t_next < now - 5 * period:  # fell far behind: do not try to catch up
-            t_next = now
+        if timing.started(now, t_next) and "late_ticks" not in app.run_warnings:
+            app.run_warning("late_ticks", f"a tick started {now - t_next:.3f} s late (period "
+                            f"{timing.period:g} s): this machine cannot keep the app's rate; "
+                            "counts in APPCAST ticks")
+        app.step(now, com.fetch_mail())
+        app.after_tick()
+        t_next = timing.next_due(t_next, clock.now())  # far behind: skip, do not catch up
         if clock.sleep_until(t_next, stop):
             break
 

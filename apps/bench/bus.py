@@ -25,6 +25,7 @@ import threading
 import time
 import uuid
 
+from bus.argtypes import PORT
 from bus.children import terminate
 from bus.community import Community
 from bus.netconf import free_port
@@ -218,7 +219,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m apps.bench.bus")
     p.add_argument("--echo", action="store_true")
     p.add_argument("--community", required=True)
-    p.add_argument("--port", type=int, required=True)
+    p.add_argument("--port", type=PORT, required=True)
     a = p.parse_args(argv)
     return echo_main(a.community, a.port)
 

@@ -39,6 +39,7 @@ import uuid
 from pathlib import Path
 
 from apps.bench.bus import percentile
+from bus.argtypes import PORT
 from bus.children import terminate
 from bus.netconf import free_port
 
@@ -238,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--recv", choices=("moos", "zenoh"), required=True)
     p.add_argument("--server", required=True)
     p.add_argument("--community", required=True)
-    p.add_argument("--port", type=int, required=True)
+    p.add_argument("--port", type=PORT, required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--name", default="moos-baseline", help="the MOOS client's name")
     return _receive(p.parse_args(argv).recv, p.parse_args(argv))
