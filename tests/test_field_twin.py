@@ -9,7 +9,7 @@ import re
 
 import numpy as np
 import pytest
-from vehicle.linear.equivalent import linear_mass_of
+from equivalent_linear import linear_mass_of
 
 from apps.commands.reproduce import THESIS, compare, mission_bands
 from apps.launch.mission import load_mission
