@@ -6,7 +6,10 @@ In one sitting (the machine's speed drifts; every figure here is of the same min
   times after one warm-up run: the **whole run** (``launch_inproc`` from the validated mission
   to the closed files: run folder, apps' start-up, the ticks, the last relay, the stop) and its
   running part, best and median; the first run of the process separately (``cold``: it
-  compiles the vehicle's model);
+  loads the vehicle and the compiled kernels);
+- a fresh process's whole ``auv launch NAME --inproc`` (interpreter start and imports
+  included) with an empty compile cache (numba compiles the kernels and writes the cache),
+  then with that cache: wall seconds;
 - the same without the ``.rrd`` and without the logger at all (what ``auv batch`` flies);
 - the simulator's physics alone over the same mission time: RK4 at 100 Hz (``auv bench
   sim``'s figure) and the plant with its tailcone (what the sim app's tick cannot go below);
@@ -25,6 +28,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["bench_inproc"]
 
 
@@ -32,24 +37,43 @@ def _plant_alone(seconds: float) -> tuple[float, float]:
     """(RK4 alone, plant with tailcone) wall seconds for ``seconds`` of mission, best of 3."""
     from vehicle.model import frames
     from vehicle.model.files import load_vehicle
+    from vehicle.model.integrate import simulate
     from vehicle.sim.plant import make_plant
 
     veh = load_vehicle("caribou_extended")
     s0 = frames.initial_state(depth=4.0, heading_deg=280.0, speed=1.4)
     ticks = max(1, round(seconds / 0.1))
+    steps = np.arange(10 * ticks)
+    sched = np.column_stack([np.full(steps.size, 0.58), 0.01 * ((steps // 500) % 2),
+                             np.full(steps.size, 0.001)])
     best_rk4 = best_plant = float("inf")
     for _ in range(3):
         p = make_plant(veh, "nonlinear", state0=s0, h=0.01, preset="field_faults")
-        adv, s = p._advance, tuple(p.state.tolist())
         t0 = time.perf_counter()
-        for i in range(10 * ticks):
-            s = adv(s, 0.58, 0.01 * ((i // 500) % 2), 0.001, 1)
+        simulate(s0, sched, p.model, 0.01, steps.size)  # the compiled RK4 loop
         best_rk4 = min(best_rk4, time.perf_counter() - t0)
         t0 = time.perf_counter()
         for i in range(ticks):
             p.step(0.1, 0.58, 0.01 * ((i // 50) % 2), 0.001)
         best_plant = min(best_plant, time.perf_counter() - t0)
     return best_rk4, best_plant
+
+
+def _fresh_process_runs(name: str, folder: Path) -> tuple[float, float]:
+    """Wall seconds of ``auv launch NAME --inproc`` in a fresh process with an empty compile
+    cache (it compiles the kernels and writes the cache), then with that cache (warm)."""
+    import os
+    import subprocess
+
+    walls = []
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(folder / "numba-cache"))
+    for tag in ("cold", "warm"):
+        cmd = [sys.executable, "-c", "import sys; from apps.cli import main; sys.exit(main())",
+               "launch", name, "--inproc", "--quiet", "--out", str(folder / f"fresh-{tag}")]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL)
+        walls.append(time.perf_counter() - t0)
+    return walls[0], walls[1]
 
 
 def bench_inproc(name: str, reps: int = 5, multi=None) -> dict:
@@ -85,6 +109,9 @@ def bench_inproc(name: str, reps: int = 5, multi=None) -> dict:
             out[f"inproc{tag}_running_part_factor_best"] = round(T / min(running), 1)
             if not tag:
                 out["inproc_us_per_tick_best"] = round(1e6 * min(running) / (T / 0.1), 1)
+        cold_s, warm_s = _fresh_process_runs(name, Path(d))
+        out["fresh_process_first_run_cache_cold_s"] = round(cold_s, 2)
+        out["fresh_process_first_run_cache_warm_s"] = round(warm_s, 2)
     rk4, plant = _plant_alone(T)
     out["rk4_alone_factor"] = round(T / rk4, 1)
     out["plant_with_tailcone_alone_factor"] = round(T / plant, 1)

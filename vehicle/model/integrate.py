@@ -1,34 +1,38 @@
 """Fixed-step classical Runge–Kutta (RK4) for the nonlinear model: one vehicle or a batch.
 
-* :func:`make_stepper` compiles, for one model and step ``h``, a function
-  ``advance(state, prepared_inputs, n_steps) -> state`` on plain tuples of 12 floats: the
-  model's right-hand side is inlined four times per step and the stage arithmetic is unrolled,
-  so a 10 ms step costs a few µs of wall time (``auv bench sim``). Inputs are held constant over
-  the ``n_steps`` (zero-order hold, as a 100 Hz simulator tick does).
-* :func:`rk4_step` advances a state (12,) or a batch (N, 12) by one step through
-  :func:`vehicle.model.dynamics.derivative` (numpy-vectorised over the batch).
-* :func:`simulate` and :func:`simulate_batch` run a fixed input schedule and return the
-  trajectory.
+The RK4 step is compiled code, :func:`vehicle.model.kernels.rk4`; these are its wrappers:
 
-Both paths evaluate the same right-hand side source and agree to rounding (tested). RK4 with
-a fixed step is deterministic: the same inputs give a bit-identical trajectory.
+* :func:`make_stepper` gives, for one model and step ``h``, a function
+  ``advance(state, thrust, rudder, elevator, n_steps) -> state`` on 12 floats, inputs held
+  over the ``n_steps`` (zero-order hold, as a 100 Hz simulator tick does);
+* :func:`rk4_step` advances a state (12,) or a batch (N, 12) by one step;
+* :func:`simulate` and :func:`simulate_batch` run a fixed input schedule and return the
+  trajectory, each in one call of a compiled loop.
+
+RK4 with a fixed step is deterministic: the same inputs give a bit-identical trajectory.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from vehicle.model.dynamics import _DERIVS, _STATE, Model, compile_function, derivative
+from vehicle.model import kernels
+from vehicle.model.dynamics import Model, _rows
 
 __all__ = ["make_stepper", "rk4_step", "simulate", "simulate_batch"]
 
 
+def _check_step(h: float) -> float:
+    if not (h > 0.0 and math.isfinite(h)):
+        raise ValueError(f"step h must be a positive number of seconds, got {h!r}")
+    return float(h)
+
+
 def make_stepper(model: Model, h: float) -> Callable:
-    """Compile a single-vehicle RK4 stepper with step ``h`` (s).
+    """A single-vehicle RK4 stepper with step ``h`` (s).
 
     Returns
     -------
@@ -38,41 +42,16 @@ def make_stepper(model: Model, h: float) -> Callable:
         duct angles (rad), held for the ``n_steps`` steps (at least one); returns the new
         state (12 floats).
     """
-    if not (h > 0.0 and math.isfinite(h)):
-        raise ValueError(f"step h must be a positive number of seconds, got {h!r}")
-    base = [f"b_{n}" for n in _STATE]
-    # sin, cos, sqrt as default arguments: fast locals instead of global look-ups.
-    lines = ["def advance(state, thrust, rudder, elevator, n_steps=1, sin=sin, cos=cos, "
-             "sqrt=sqrt):",
-             f"    {', '.join(base)} = state"]
-    lines += ["    " + ln for ln in model.prep_float.splitlines()]
-    lines.append("    while True:")  # at least one step; no range object per call
-    pad = " " * 8
-    # The body never reads x, y, z (no depth-dependent forces), so stage positions are skipped.
-    moving = [i for i, n in enumerate(_STATE) if n not in ("x", "y", "z")]
-    for stage in (1, 2, 3, 4):
-        # Stage k's derivatives are named dx_k ...; stage 1 reads the base state b_phi ...
-        names = {d: f"{d}_{stage}" for d in _DERIVS}
-        if stage == 1:
-            names.update({_STATE[i]: base[i] for i in moving})
-        body = _rename(model.body_float, names)
-        lines += [pad + ln for ln in body.splitlines()]
-        if stage < 4:
-            frac = h if stage == 3 else 0.5 * h
-            lines += [f"{pad}{_STATE[i]} = {base[i]} + {frac!r} * {_DERIVS[i]}_{stage}"
-                      for i in moving]
-    # b += h/6 (k1 + k4) + h/3 (k2 + k3)
-    lines += [f"{pad}{b} += {h / 6.0!r} * ({d}_1 + {d}_4) + {h / 3.0!r} * ({d}_2 + {d}_3)"
-              for b, d in zip(base, _DERIVS, strict=True)]
-    lines += [f"{pad}n_steps -= 1", f"{pad}if n_steps <= 0:", f"{pad}    break"]
-    lines.append(f"    return ({', '.join(base)})")
-    return compile_function(lines, "float", f"<rk4 of {model.vehicle.name}, h={h}>", "advance")
+    h = _check_step(h)
+    p, kernel = model.params, kernels.advance
 
+    def advance(state, thrust, rudder, elevator, n_steps=1):
+        out = np.empty(12)
+        kernel(p, np.ascontiguousarray(state, dtype=float), float(thrust), float(rudder),
+               float(elevator), h, max(1, int(n_steps)), out)
+        return tuple(out.tolist())
 
-def _rename(src: str, names: dict[str, str]) -> str:
-    """Rename whole-word identifiers of generated source."""
-    pattern = re.compile(r"\b(" + "|".join(map(re.escape, names)) + r")\b")
-    return pattern.sub(lambda m: names[m.group(1)], src)
+    return advance
 
 
 def rk4_step(state, inputs, model: Model, h: float) -> np.ndarray:
@@ -92,11 +71,8 @@ def rk4_step(state, inputs, model: Model, h: float) -> np.ndarray:
     ndarray, same shape as ``state``
     """
     s = np.asarray(state, dtype=float)
-    k1 = derivative(s, inputs, model)
-    k2 = derivative(s + 0.5 * h * k1, inputs, model)
-    k3 = derivative(s + 0.5 * h * k2, inputs, model)
-    k4 = derivative(s + h * k3, inputs, model)
-    return s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    out = simulate_batch(np.atleast_2d(s), inputs, model, h, 1, record=False)
+    return out[0] if s.ndim == 1 else out
 
 
 def _schedule(inputs, n: int) -> np.ndarray:
@@ -111,7 +87,7 @@ def _schedule(inputs, n: int) -> np.ndarray:
 
 def simulate(state0: Sequence[float], inputs, model: Model, h: float,
              n_steps: int) -> np.ndarray:
-    """Integrate one vehicle with the compiled stepper.
+    """Integrate one vehicle over an input schedule (one compiled loop).
 
     Parameters
     ----------
@@ -128,20 +104,16 @@ def simulate(state0: Sequence[float], inputs, model: Model, h: float,
     ndarray, shape (n_steps + 1, 12)
         The state at t = 0, h, ..., n_steps·h.
     """
-    sched = _schedule(inputs, n_steps)
-    advance = make_stepper(model, h)
+    sched = np.ascontiguousarray(_schedule(inputs, n_steps))
     out = np.empty((n_steps + 1, 12))
-    out[0] = state0
-    s = tuple(float(v) for v in state0)
-    for k, (thrust, rudder, elevator) in enumerate(sched.tolist()):
-        s = advance(s, thrust, rudder, elevator, 1)
-        out[k + 1] = s
+    kernels.simulate_schedule(model.params, np.ascontiguousarray(state0, dtype=float), sched,
+                              _check_step(h), out)
     return out
 
 
 def simulate_batch(states0, inputs, model: Model, h: float, n_steps: int,
                    record: bool = True) -> np.ndarray:
-    """Integrate N vehicles together (numpy-vectorised RK4).
+    """Integrate N vehicles (one compiled loop over the vehicles and steps).
 
     Parameters
     ----------
@@ -158,21 +130,10 @@ def simulate_batch(states0, inputs, model: Model, h: float, n_steps: int,
     -------
     ndarray, shape (n_steps + 1, N, 12) when ``record``, else (N, 12)
     """
-    s = np.array(states0, dtype=float)
-    n = s.shape[:1]
-    ip = model.prepare_array(*(np.broadcast_to(np.asarray(a, dtype=float), n) for a in inputs))
-    traj = [s] if record else None
-    rhs = model.rhs_array
-
-    def f(x):
-        return np.stack(np.broadcast_arrays(*rhs(x.T, ip)), axis=-1)
-
-    for _ in range(n_steps):
-        k1 = f(s)
-        k2 = f(s + 0.5 * h * k1)
-        k3 = f(s + 0.5 * h * k2)
-        k4 = f(s + h * k3)
-        s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if record:
-            traj.append(s)
-    return np.stack(traj) if record else s
+    s = np.ascontiguousarray(states0, dtype=float)
+    n = s.shape[0]
+    out = np.empty((n_steps + 1 if record else 1, n, 12))
+    thrust, rudder, elevator = inputs
+    kernels.rk4_rows(model.params, s, _rows(thrust, n), _rows(rudder, n), _rows(elevator, n),
+                     _check_step(h), int(n_steps), out)
+    return out if record else out[0]

@@ -21,7 +21,8 @@ Each axis (rudder, elevator) runs, once per simulation step ``h``::
   rate limiter's input; skipped when the command has been held constant since the last check
   (the stepper is then idle — "not during constant deflection").
 
-The actuator holds only its own state; time advances by one ``h`` per :meth:`Tailcone.step`.
+The actuator holds only its own state; time advances by one ``h`` per :meth:`Tailcone.step`
+(compiled: numba, cached on disk; :meth:`Tailcone.run` steps ``n`` times in one call).
 """
 
 from __future__ import annotations
@@ -29,11 +30,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from vehicle.linear.lti import tf2ss, zoh
-from vehicle.model.dynamics import compile_function
 
-__all__ = ["channel_tf", "rudder_tf", "elevator_tf", "Tailcone", "clip", "rate_limit"]
+__all__ = ["channel_tf", "rudder_tf", "elevator_tf", "Tailcone", "clip", "rate_limit",
+           "actual_angles"]
 
 _HELD = 1e-9  # rad: a command that moved less than this since the last check is "held"
 
@@ -68,7 +70,7 @@ def rate_limit(previous: float, target: float, max_step: float) -> float:
 
 
 class _Axis:
-    """The state of one axis: its rate limiter's output and its discrete 4th-order model."""
+    """One axis's discrete 4th-order model (A, B, C, D) at step ``h``, and its steady state."""
 
     def __init__(self, ch, h: float) -> None:
         num, den = channel_tf(ch)
@@ -76,44 +78,109 @@ class _Axis:
         A, B = zoh(a, b, h)
         self.A, self.B, self.C, self.D = A, B[:, 0], C[0], float(D[0, 0])
         self._ss_gain = np.linalg.solve(np.eye(len(A)) - A, self.B)
-        self.reset(0.0)
 
-    def reset(self, value: float) -> None:
-        self.limited = value
-        self.x = tuple(float(v) for v in self._ss_gain * value)  # steady state for ``value``
-        self.out = float(self.C @ np.array(self.x) + self.D * value)
+    def settled(self, value: float) -> tuple[np.ndarray, float]:
+        """The state (n,) and output at rest at ``value`` (rad)."""
+        x = self._ss_gain * value
+        return x, float(self.C @ x + self.D * value)
+
+    def packed(self) -> list[float]:
+        """A (row-major), B, C, D as one list."""
+        return [*self.A.ravel().tolist(), *self.B.tolist(), *self.C.tolist(), self.D]
 
 
-def _affine_lines(ax: _Axis, tag: str) -> tuple[list[str], str]:
-    """Source lines of ``n = A x + B u`` for axis ``ax`` (names ``<tag>x``, ``<tag>u``,
-    ``<tag>n0`` …) and the expression of its output ``C n + D u``."""
-    A, B, C, D = ax.A, ax.B, ax.C, ax.D
-    n = len(A)
-    xs = [f"{tag}x{i}" for i in range(n)]
-    lines = [f"    {', '.join(xs)}{',' if n == 1 else ''} = {tag}x"]
+# Parameter vector of the kernels: limit, max step, rudder offset, check on (0/1), check
+# period and duration (steps), swing (rad), then per axis n, A (n×n), B, C, D.
+# State vector: step count k, swing steps left, last rudder command, moved (0/1), then per
+# axis its rate limiter's output, its output angle and its model state x (n,).
+_P_AXES = 7
+_S_AXES = 4
+
+
+@njit(cache=True)
+def _axis_update(ap, a0, st, s0, u):
+    """x ← A x + B u and the output C x + D u of the axis whose parameters start at ``ap[a0]``
+    (n, A, B, C, D) and state at ``st[s0]`` (limited, out, x); returns the output."""
+    n = int(ap[a0])
+    A0, B0 = a0 + 1, a0 + 1 + n * n
+    C0, D0 = B0 + n, B0 + 2 * n
+    x0 = s0 + 2
+    # Sums left to right over the non-zero terms of A (the same floating-point operations,
+    # down to the sign of a zero, as writing out the sparse products)
+    new = np.empty(n)
     for i in range(n):
-        terms = [f"{float(A[i, j])!r} * {tag}x{j}" for j in range(n) if A[i, j] != 0.0]
-        lines.append(f"    {tag}n{i} = " + " + ".join(terms + [f"{float(B[i])!r} * {tag}u"]))
-    out = " + ".join([f"{float(C[i])!r} * {tag}n{i}" for i in range(n)] + [f"{D!r} * {tag}u"])
-    return lines, out
+        acc, started = 0.0, False
+        for j in range(n):
+            a = ap[A0 + n * i + j]
+            if a != 0.0:
+                acc = acc + a * st[x0 + j] if started else a * st[x0 + j]
+                started = True
+        new[i] = acc + ap[B0 + i] * u if started else ap[B0 + i] * u
+    y = ap[C0] * new[0]
+    for i in range(1, n):
+        y = y + ap[C0 + i] * new[i]
+    y = y + ap[D0] * u
+    for i in range(n):
+        st[x0 + i] = new[i]
+    st[s0 + 1] = y
+    return y
 
 
-def _pair_update(rudder: _Axis, elevator: _Axis):
-    """Compile ``f(rx, ru, ex, eu) -> (rn, ry, en, ey)``: both axes' ``n = A x + B u`` and
-    output ``y = C n + D u`` on float tuples (one call per physics step)."""
-    lines = ["def update(rx, ru, ex, eu):"]
-    outs = []
-    for tag, ax in (("r", rudder), ("e", elevator)):
-        body, out = _affine_lines(ax, tag)
-        lines += body
-        n = len(ax.A)
-        outs += [f"({', '.join(f'{tag}n{i}' for i in range(n))},)", out]
-    lines.append(f"    return {', '.join(outs)}")
-    return compile_function(lines, "float", "<tailcone axes>", "update")
+@njit(cache=True)
+def _limited(ap, st, s0, target):
+    """The rate limiter of the axis at ``st[s0]`` moved towards ``target`` (rad)."""
+    ms = ap[1]
+    d = target - st[s0]
+    st[s0] = st[s0] + (-ms if d < -ms else (ms if d > ms else d))
+    return st[s0]
+
+
+@njit(cache=True)
+def _step(ap, st, rudder_cmd, elevator_cmd):
+    """One step ``h`` of both axes with the commanded angles (rad): (rudder, elevator) actual."""
+    if abs(rudder_cmd - st[2]) > _HELD:
+        st[3] = 1.0
+    st[2] = rudder_cmd
+    st[0] += 1.0
+    if ap[3] != 0.0 and st[0] % ap[4] == 0.0:
+        if st[3] != 0.0:
+            st[1] = ap[5]
+        st[3] = 0.0
+    # each command clipped to the limit, then rate-limited from the last limited value
+    lim = ap[0]
+    target = -lim if rudder_cmd < -lim else (lim if rudder_cmd > lim else rudder_cmd)
+    if st[1] > 0.0:
+        target += ap[6]
+        st[1] -= 1.0
+    ru = _limited(ap, st, _S_AXES, target)
+    e0 = _S_AXES + 2 + int(ap[_P_AXES])
+    target = -lim if elevator_cmd < -lim else (lim if elevator_cmd > lim else elevator_cmd)
+    eu = _limited(ap, st, e0, target)
+    # x_{k+1} = A x_k + B u_k with the held input u_k; the output is y = C x_{k+1} + D u_k,
+    # the angle at the end of the step (D = 0 for these strictly proper models).
+    r = _axis_update(ap, _P_AXES, st, _S_AXES, ru)
+    nr = int(ap[_P_AXES])
+    e = _axis_update(ap, _P_AXES + 1 + nr * nr + 2 * nr + 1, st, e0, eu)
+    return r + ap[2], e
+
+
+@njit(cache=True)
+def _run(ap, st, rudder_cmd, elevator_cmd, out):
+    """``out.shape[1] - 1`` steps with the commands held; ``out`` (2, n + 1) receives the
+    actual angles, column 0 the current ones."""
+    nr = int(ap[_P_AXES])
+    out[0, 0] = st[_S_AXES + 1] + ap[2]
+    out[1, 0] = st[_S_AXES + 2 + nr + 1]
+    for k in range(1, out.shape[1]):
+        out[0, k], out[1, k] = _step(ap, st, rudder_cmd, elevator_cmd)
 
 
 class Tailcone:
     """Rudder and elevator duct actuator, advanced in steps of ``h`` seconds.
+
+    The step is compiled (:func:`_step`, numba, cached on disk) over a parameter vector and
+    a state vector built here; the interface is plain Python, so a fault or a sensor model
+    can wrap :meth:`step`.
 
     Parameters
     ----------
@@ -156,56 +223,66 @@ class Tailcone:
         self.swing = pc.swing
         self._rudder = _Axis(params.rudder, h)
         self._elevator = _Axis(params.elevator, h)
-        self._update = _pair_update(self._rudder, self._elevator)
+        axes = [len(self._rudder.A), *self._rudder.packed(),
+                len(self._elevator.A), *self._elevator.packed()]
+        self._p = np.array([self.limit, self.max_step, self.rudder_offset,
+                            float(self.check_enabled), float(self.check_every),
+                            float(self.check_steps), self.swing, *axes])
+        self._e0 = _S_AXES + 2 + len(self._rudder.A)  # where the elevator's state starts
+        self._s = np.zeros(self._e0 + 2 + len(self._elevator.A))
         self.reset()
 
     def reset(self, rudder: float = 0.0, elevator: float = 0.0) -> None:
         """Settle both axes at commanded angles (rad) and restart the position-check clock."""
-        self._rudder.reset(clip(rudder, self.limit))
-        self._elevator.reset(clip(elevator, self.limit))
-        self._k = 0
-        self._swing_left = 0
-        self._last_cmd = rudder
-        self._moved = False
+        s, e0 = self._s, self._e0
+        for at, ax, value in ((_S_AXES, self._rudder, rudder), (e0, self._elevator, elevator)):
+            value = clip(value, self.limit)
+            x, out = ax.settled(value)
+            s[at], s[at + 1], s[at + 2:at + 2 + len(x)] = value, out, x
+        s[0] = s[1] = s[3] = 0.0  # step count, swing left, moved
+        s[2] = rudder             # the last command
 
     @property
     def rudder(self) -> float:
         """Actual rudder duct angle (rad), zero offset included."""
-        return self._rudder.out + self.rudder_offset
+        return float(self._s[_S_AXES + 1]) + self.rudder_offset
 
     @property
     def elevator(self) -> float:
         """Actual elevator duct angle (rad)."""
-        return self._elevator.out
+        return float(self._s[self._e0 + 1])
 
     @property
     def swinging(self) -> bool:
         """True while a position-check swing is under way."""
-        return self._swing_left > 0
+        return self._s[1] > 0.0
 
     def step(self, rudder_cmd: float, elevator_cmd: float) -> tuple[float, float]:
         """Advance ``h`` with the commanded angles (rad); returns the actual (rudder, elevator)."""
-        if abs(rudder_cmd - self._last_cmd) > _HELD:
-            self._moved = True
-        self._last_cmd = rudder_cmd
-        self._k += 1
-        if self.check_enabled and self._k % self.check_every == 0:
-            if self._moved:
-                self._swing_left = self.check_steps
-            self._moved = False
-        # each command clipped to the limit, then rate-limited from the last limited value
-        # (clip and rate_limit inlined: this runs every physics step)
-        lim, ms, r, e = self.limit, self.max_step, self._rudder, self._elevator
-        target = -lim if rudder_cmd < -lim else (lim if rudder_cmd > lim else rudder_cmd)
-        if self._swing_left > 0:
-            target += self.swing
-            self._swing_left -= 1
-        d = target - r.limited
-        ru = r.limited = r.limited + (-ms if d < -ms else (ms if d > ms else d))
-        target = -lim if elevator_cmd < -lim else (lim if elevator_cmd > lim else elevator_cmd)
-        d = target - e.limited
-        eu = e.limited = e.limited + (-ms if d < -ms else (ms if d > ms else d))
-        # x_{k+1} = A x_k + B u_k with the held input u_k; the output is y = C x_{k+1} + D u_k,
-        # the angle at the end of the step (D = 0 for these strictly proper models).
-        r.x, r.out, e.x, e.out = self._update(r.x, ru, e.x, eu)
-        return r.out + self.rudder_offset, e.out
+        return _step(self._p, self._s, float(rudder_cmd), float(elevator_cmd))
+
+    def run(self, n: int, rudder_cmd: float, elevator_cmd: float) -> np.ndarray:
+        """:meth:`step` ``n`` times with the commands held (one compiled call).
+
+        Returns
+        -------
+        ndarray, shape (2, n + 1)
+            Actual rudder and elevator angles (rad): column 0 before the first step, column
+            k after step k.
+        """
+        out = np.empty((2, n + 1))
+        _run(self._p, self._s, float(rudder_cmd), float(elevator_cmd), out)
+        return out
+
+
+def actual_angles(tailcone, n: int, rudder_cmd: float, elevator_cmd: float) -> np.ndarray:
+    """The (2, n + 1) angles of :meth:`Tailcone.run` for any actuator with ``step``,
+    ``rudder`` and ``elevator`` (one compiled call for a plain :class:`Tailcone`; a wrapper,
+    such as a fault, is stepped through its own :meth:`step`)."""
+    if type(tailcone) is Tailcone:
+        return tailcone.run(n, rudder_cmd, elevator_cmd)
+    out = np.empty((2, n + 1))
+    out[0, 0], out[1, 0] = tailcone.rudder, tailcone.elevator
+    for k in range(1, n + 1):
+        out[0, k], out[1, k] = tailcone.step(rudder_cmd, elevator_cmd)
+    return out

@@ -26,10 +26,9 @@ import numpy as np
 
 from vehicle.linear.lti import zoh
 from vehicle.linear.plane import pitch_state_space, yaw_state_space
-from vehicle.model import frames
+from vehicle.model import frames, kernels
 from vehicle.model.dynamics import build_model
-from vehicle.model.integrate import make_stepper
-from vehicle.sim.actuator import Tailcone
+from vehicle.sim.actuator import Tailcone, actual_angles
 
 
 @dataclass(frozen=True)
@@ -48,17 +47,11 @@ class Noise:
 
 
 def surface_clamp(state: np.ndarray) -> np.ndarray:
-    """Keep depth ≥ 0: at the surface remove the upward world velocity (model state (12,))."""
+    """Keep depth ≥ 0: at the surface remove the upward world velocity (model state (12,);
+    :func:`vehicle.model.kernels.surface`)."""
     if state[2] <= 0.0:
         return state
-    s = state.copy()
-    s[2] = 0.0
-    R = frames.rotation_body_to_world(s[3], s[4], s[5])
-    vel = R @ s[6:9]
-    if vel[2] > 0.0:
-        vel[2] = 0.0
-        s[6:9] = R.T @ vel
-    return s
+    return np.array(kernels.surface(tuple(np.asarray(state, dtype=float).tolist())))
 
 
 _NOISY = (("NAV_HEADING", "angle_deg"), ("NAV_PITCH", "angle_deg"), ("NAV_ROLL", "angle_deg"),
@@ -157,7 +150,7 @@ class NonlinearPlant(_Plant):
                  rudder_offset_deg: float | None = None, position_check: bool | None = None,
                  noise: Noise = Noise(), roll_compensation: bool = False) -> None:
         super().__init__(vehicle, h, preset, rudder_offset_deg, position_check, noise)
-        self.model, self._advance = _compiled(vehicle, h)
+        self.model = _compiled(vehicle)
         self.state = np.array(state0, dtype=float)
         self.roll_compensation = roll_compensation
 
@@ -169,40 +162,32 @@ class NonlinearPlant(_Plant):
             from vehicle.model.propulsion import roll_compensate
 
             elevator_cmd, rudder_cmd = roll_compensate(elevator_cmd, rudder_cmd, self.state[3])
-        s = tuple(self.state.tolist())
-        tc, advance = self.tailcone, self._advance
-        r0, e0 = tc.rudder, tc.elevator
-        for _ in range(n):
-            r1, e1 = tc.step(rudder_cmd, elevator_cmd)
-            # the fin moves during the step: hold the mean of its end values (holding the end
-            # value would lead the logged angle by half a physics step)
-            s = advance(s, thrust, 0.5 * (r0 + r1), 0.5 * (e0 + e1), 1)
-            r0, e0 = r1, e1
-            if s[2] > 0.0:
-                s = tuple(surface_clamp(np.array(s)).tolist())
-        if not math.isfinite(sum(s)):  # a NaN or an infinity anywhere makes the sum one
+        angles = actual_angles(self.tailcone, n, rudder_cmd, elevator_cmd)
+        # the fin moves during a physics step: the step holds the mean of its end values
+        # (holding the end value would lead the logged angle by half a physics step)
+        out = np.empty(12)
+        kernels.advance_held(self.model.params, np.ascontiguousarray(self.state, dtype=float),
+                             thrust, angles[0], angles[1], self.h, out)
+        if not math.isfinite(out.sum()):  # a NaN or an infinity anywhere makes the sum one
             raise FloatingPointError(f"nonlinear model state is not finite at t={self.t:.2f} s")
-        self.state = np.array(s)
+        self.state = out
         self.t += n * self.h
 
 
-#: repr(vehicle) -> its compiled model and the steppers made of it, by step h.
-_MODELS: dict[str, tuple[object, dict[float, object]]] = {}
+#: repr(vehicle) -> its model (the kernels' parameter vector), built once per process.
+_MODELS: dict[str, object] = {}
 
 
-def _compiled(vehicle, h: float):
-    """The vehicle's compiled model and its RK4 stepper for step ``h`` (s), built once per
-    vehicle and step in a process (compiling takes ~0.1 s; a batch flies one vehicle often)."""
+def _compiled(vehicle):
+    """The vehicle's model, built once per vehicle in a process (a batch flies one vehicle
+    often); the kernels themselves are compiled once for all vehicles and cached on disk."""
     key = repr(vehicle)
-    entry = _MODELS.get(key)
-    if entry is None:
+    model = _MODELS.get(key)
+    if model is None:
         if len(_MODELS) >= 8:
             _MODELS.clear()
-        entry = _MODELS[key] = (build_model(vehicle), {})
-    model, steppers = entry
-    if h not in steppers:
-        steppers[h] = make_stepper(model, h)
-    return model, steppers[h]
+        model = _MODELS[key] = build_model(vehicle)
+    return model
 
 
 class LinearPlant(_Plant):
@@ -252,13 +237,11 @@ class LinearPlant(_Plant):
         self.thrust = min(max(float(thrust), 0.0), 1.0)
         (Ay, By), (Ap, Bp) = self._yaw, self._pitch
         U, h = self.U, self.h
-        r0, e0 = self.tailcone.rudder, self.tailcone.elevator
-        for _ in range(n):
-            r1, e1 = self.tailcone.step(rudder_cmd, elevator_cmd)
+        rud, elev = actual_angles(self.tailcone, n, rudder_cmd, elevator_cmd).tolist()
+        for k in range(n):
             # the mean of the fin's end values over the step, as in NonlinearPlant.step
-            self.xy = Ay @ self.xy + By * (0.5 * (r0 + r1))
-            self.xp = Ap @ self.xp + Bp * (0.5 * (e0 + e1))
-            r0, e0 = r1, e1
+            self.xy = Ay @ self.xy + By * (0.5 * (rud[k] + rud[k + 1]))
+            self.xp = Ap @ self.xp + Bp * (0.5 * (elev[k] + elev[k + 1]))
             psi, theta, w = self.xy[2], self.xp[2], self.xp[0]
             self.pos[0] += U * math.cos(psi) * h
             self.pos[1] += U * math.sin(psi) * h
@@ -317,8 +300,7 @@ class BenchPlant(_Plant):
         """Advance the actuator ``dt`` s; the vehicle stays put."""
         n = self._substeps(dt)
         self.thrust = min(max(float(thrust), 0.0), 1.0)
-        for _ in range(n):
-            self.tailcone.step(rudder_cmd, elevator_cmd)
+        actual_angles(self.tailcone, n, rudder_cmd, elevator_cmd)
         self.t += n * self.h
 
     def nav(self, rng: np.random.Generator | None = None) -> dict[str, float]:
