@@ -3,9 +3,10 @@
 Usage: ``python tools/compare_alogs.py BASE NEW`` where BASE and NEW hold ``run-<mission>/``
 folders (as ``/work/notes/baseline_alogs.sh REPO OUTDIR`` writes them). For each mission it
 prints whether the entry lines are identical (header lines, which name the file and the
-time, left out; the run folder's path, which the logger posts, read as one name), and over the NAV_* variables the largest max and RMS difference relative to
-the variable's own scale (max |a − b| / max |a|, RMS(a − b) / RMS(a)). Exit 1 when a mission
-differs by more than ``--rtol`` (1e-9) RMS relative, or its NAV_* samples do not line up.
+time, left out; the run folder's path, which the logger posts, read as one name), and over
+the NAV_* variables the largest max and RMS difference relative to the variable's own scale
+(max |a − b| / max |a|, RMS(a − b) / RMS(a)). Exit 1 when a mission differs by more than
+``--rtol`` (1e-9) RMS relative, or its NAV_* samples do not line up.
 """
 
 from __future__ import annotations

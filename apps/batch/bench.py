@@ -5,7 +5,8 @@ coefficients drawn per run (``vehicle.coefficients.Nrr`` and ``Mqq``, each
 ``normal:0:10%``), on a local Dask cluster of 2 worker processes, no logs. Printed: the wall
 time of the whole command (cluster start and stop included), flights per minute, mission
 seconds per wall second (= mission minutes per wall minute), the mean worker-side figure of a
-flight (its mission seconds over its own wall time: vehicle copy, compile, the run, figures)
+flight (its mission seconds over its own wall time: vehicle copy, the run, figures), the mean
+per-flight overhead (its wall time besides the ticks) in seconds and as a share of the flight,
 and, run again with the same folder, how many flights the table already held.
 """
 
@@ -38,6 +39,11 @@ def bench_batch(runs: int = 200, workers: int = 2, out: str = "runs/bench_batch"
     flown = [r for r in rows if r.get("status") in ("ok", "failed")]
     per = [r["sim_time_s"] / r["wall_time_s"] for r in flown
            if r.get("wall_time_s") and r.get("sim_time_s")]
+    # what a flight costs besides its ticks (its vehicle copy and mission, the apps' start-up
+    # and stop, its figures), per flight and as a share of its whole worker-side wall time
+    over = [r["wall_time_s"] - r["run_wall_time_s"] for r in flown
+            if r.get("wall_time_s") and r.get("run_wall_time_s")]
+    walls = [r["wall_time_s"] for r in flown if r.get("wall_time_s")]
     mission_s = doc["mission_s_flown"]
     return {
         "mission": MISSION, "runs": runs, "workers": workers, "vary": " ".join(VARY),
@@ -48,4 +54,7 @@ def bench_batch(runs: int = 200, workers: int = 2, out: str = "runs/bench_batch"
         "flights_per_min": round(60.0 * doc["flown"] / wall, 1) if doc["flown"] else 0.0,
         "mission_s_per_wall_s": round(mission_s / wall, 1) if doc["flown"] else 0.0,
         "worker_flight_factor_mean": round(sum(per) / len(per), 1) if per else 0.0,
+        "per_flight_overhead_s_mean": round(sum(over) / len(over), 4) if over else 0.0,
+        "per_flight_overhead_pct_of_flight": (round(100.0 * sum(over) / sum(walls), 2)
+                                              if over and walls else 0.0),
     }

@@ -60,7 +60,7 @@ def run(jobs: list, on_row: Callable[[dict], None], *, workers: int | None = Non
     """Fly ``jobs`` (:class:`apps.batch.flight.Job`); True if all ran, False if interrupted."""
     from dask.distributed import Client, LocalCluster, as_completed
 
-    from apps.batch.flight import fly
+    from apps.batch.flight import fly, warm_up
 
     if not jobs:
         return True
@@ -77,6 +77,7 @@ def run(jobs: list, on_row: Callable[[dict], None], *, workers: int | None = Non
         client = Client(cluster)
         say(f"batch: local cluster of {n} worker processes ({time.monotonic() - t0:.1f} s "
             "to start)")
+    client.run(warm_up)  # each worker loads the apps and the compiled plant once
     bar = Progress(len(jobs)) if progress else None
     futures = client.map(fly, jobs, pure=False, key=[f"flight-{j.flight.name}" for j in jobs])
     by_key = {f.key: j for f, j in zip(futures, jobs, strict=True)}

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-__all__ = ["Job", "fly", "mission_for", "sim_vehicle_file", "vehicle_copy"]
+__all__ = ["Job", "fly", "mission_for", "sim_vehicle_file", "vehicle_copy", "warm_up"]
 
 #: libyaml's safe loader and dumper when there are (the vehicle file, once per flight).
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -88,6 +88,22 @@ def mission_for(spec, flight, out: Path):
                                               for n in same)])
 
 
+def warm_up() -> float:
+    """Load, once per worker, what every flight uses: the apps' modules, the packaged vehicle
+    and the compiled plant (numba's cached machine code, or its one compile on a worker whose
+    cache is cold), so that no flight pays for them. Returns the seconds it took."""
+    t0 = time.monotonic()
+    import apps.launch.inproc  # noqa: F401 - the in-process runner and, through it, the apps
+    from vehicle.model.files import load_vehicle
+    from vehicle.model.frames import initial_state
+    from vehicle.sim.plant import make_plant
+
+    plant = make_plant(load_vehicle("caribou_extended"), "nonlinear",
+                       state0=initial_state(depth=1.0, speed=1.0), h=0.01)
+    plant.step(0.1, 0.5, 0.0, 0.0)
+    return time.monotonic() - t0
+
+
 def fly(job: Job) -> dict:
     """Fly one flight; its table row (see the module docstring)."""
     from apps.batch.figures import RECORD, flight_figures
@@ -106,6 +122,7 @@ def fly(job: Job) -> dict:
         res = launch_inproc(mission, out, progress=lambda _line: None, rrd=spec.rrd,
                             record=RECORD)
         row.update(flight_figures(res))
+        row["run_wall_time_s"] = round(res.run_wall_time, 4)  # the ticks alone
         if res.failures:
             (out / "failures.txt").write_text("\n".join([*res.failures, *res.events]) + "\n")
         row["error"] = ""
