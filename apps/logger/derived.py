@@ -48,6 +48,8 @@ EVENT_CHARS = 160
 
 
 def _as_float(value: object) -> float | None:
+    if type(value) is float:  # the common case, without the isinstance chain
+        return value if math.isfinite(value) else None
     if isinstance(value, (bool, int, float, np.integer, np.floating)):
         v = float(value)
         return v if math.isfinite(v) else None
@@ -70,6 +72,10 @@ def _level(name: str, value: str) -> str:
             (name == "MISSION_DONE" and v.startswith("aborted")):
         return "WARN"
     return "INFO"
+
+
+#: The numeric variables the derived entities read.
+_USED = frozenset((*POSE_VARS, "NAV_HEADING", "DESIRED_HEADING", STEP_VAR))
 
 
 class Derived:
@@ -106,6 +112,8 @@ class Derived:
     def feed(self, name: str, t: float, value: object, src: str) -> None:
         """Take one bus message (any variable; those not used here are only noted)."""
         self.names.add(name)
+        if type(value) is float and name not in _USED:
+            return  # a number no derived entity uses (most of the bus)
         if isinstance(value, str):
             if name not in QUIET and self._texts.get(name) != value:
                 self._texts[name] = value
