@@ -105,6 +105,9 @@ class _Plant:
         self.tailcone = Tailcone(vehicle.actuator, h, preset=preset,
                                  rudder_zero_offset_deg=rudder_offset_deg,
                                  position_check=position_check)
+        # load the compiled step now (numba's cached machine code, ~1 s in a fresh process):
+        # the first tick must not stall the clock's thread with it
+        self.tailcone.run(0, 0.0, 0.0)
         self.noise = noise
         self.thrust = 0.0
         self.t = 0.0
@@ -153,6 +156,8 @@ class NonlinearPlant(_Plant):
         self.model = _compiled(vehicle)
         self.state = np.array(state0, dtype=float)
         self.roll_compensation = roll_compensation
+        rest = np.zeros(1)  # no step: only loads the compiled plant (see _Plant)
+        kernels.advance_held(self.model.params, self.state, 0.0, rest, rest, h, np.empty(12))
 
     def step(self, dt: float, thrust: float, rudder_cmd: float, elevator_cmd: float) -> None:
         """Advance ``dt`` s with thrust fraction and commanded duct angles (rad) held."""
