@@ -68,7 +68,6 @@ def mission_for(spec, flight, out: Path):
     """The flight's validated mission: the batch's overrides, its seed, its levels and draws;
     a vehicle copy in ``out`` when vehicle keys vary."""
     from apps.launch.mission import load_mission, override
-    from vehicle.model.files import vehicle_path
 
     values = dict((*flight.levels, *flight.draws))
     by_key = {v.key: v for v in spec.varies}
@@ -77,15 +76,36 @@ def mission_for(spec, flight, out: Path):
     edits = [(by_key[k].path, val) for k, val in values.items() if by_key[k].vehicle]
     if not edits:
         return load_mission(spec.mission, ov)
-    base = load_mission(spec.mission, ov)
-    src = sim_vehicle_file(base)
+    src, same = _vehicle_users(spec, ov, [k for k in values if not by_key[k].vehicle])
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     dest = vehicle_copy(src, edits, folder / "vehicle.yaml")
-    same = [a.name for a in base.apps if "vehicle" in a.config.__dataclass_fields__
-            and vehicle_path(a.config.vehicle).resolve() == src.resolve()]
     return load_mission(spec.mission, [*ov, *(override(f"apps.{n}.vehicle", str(dest))
                                               for n in same)])
+
+
+#: (mission, overrides) -> (the sim's vehicle file, the apps that fly it), once per worker.
+_USERS: dict = {}
+
+
+def _vehicle_users(spec, ov: list, mission_keys: list[str]) -> tuple[Path, list[str]]:
+    """The sim's vehicle file and the apps whose ``vehicle`` is that file. They depend on the
+    mission and its fixed overrides only (not on the seed or a drawn mission value, unless a
+    drawn key sets an app's vehicle), so a worker finds them once for all its flights."""
+    from apps.launch.mission import load_mission
+    from vehicle.model.files import vehicle_path
+
+    fixed = not any(k.rsplit(".", 1)[-1] == "vehicle" for k in mission_keys)
+    key = (spec.mission, tuple(spec.overrides)) if fixed else None
+    hit = _USERS.get(key) if key is not None else None
+    if hit is None:
+        base = load_mission(spec.mission, ov)
+        src = sim_vehicle_file(base)
+        hit = (src, [a.name for a in base.apps if "vehicle" in a.config.__dataclass_fields__
+                     and vehicle_path(a.config.vehicle).resolve() == src.resolve()])
+        if key is not None:
+            _USERS[key] = hit
+    return hit
 
 
 def warm_up() -> float:
