@@ -275,7 +275,8 @@ def surface(s):
 def advance_held(p, state, thrust, rudder, elevator, h, out):
     """The plant's physics steps over one tick: step k holds the mean of the fin's end angles
     ``rudder[k]``, ``rudder[k + 1]`` (and elevator), then the surface applies; (n + 1,)
-    angle arrays give n steps of ``h`` from ``state`` (12,) → ``out``."""
+    angle arrays give n steps of ``h`` from ``state`` (12,) → ``out``. Returns whether every
+    component of the result is finite."""
     s = _tup(state)
     for k in range(rudder.shape[0] - 1):
         ip = prepare(p, thrust, 0.5 * (rudder[k] + rudder[k + 1]),
@@ -284,3 +285,7 @@ def advance_held(p, state, thrust, rudder, elevator, h, out):
         if s[2] > 0.0:
             s = surface(s)
     _put(out, s)
+    finite = True
+    for i in range(12):
+        finite = finite and math.isfinite(s[i])
+    return finite

@@ -171,9 +171,9 @@ class NonlinearPlant(_Plant):
         # the fin moves during a physics step: the step holds the mean of its end values
         # (holding the end value would lead the logged angle by half a physics step)
         out = np.empty(12)
-        kernels.advance_held(self.model.params, np.ascontiguousarray(self.state, dtype=float),
-                             thrust, angles[0], angles[1], self.h, out)
-        if not math.isfinite(out.sum()):  # a NaN or an infinity anywhere makes the sum one
+        if not kernels.advance_held(self.model.params,
+                                    np.ascontiguousarray(self.state, dtype=float), thrust,
+                                    angles[0], angles[1], self.h, out):
             raise FloatingPointError(f"nonlinear model state is not finite at t={self.t:.2f} s")
         self.state = out
         self.t += n * self.h
