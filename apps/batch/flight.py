@@ -18,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-__all__ = ["Job", "fly", "mission_for", "sim_vehicle_file", "vehicle_copy"]
+__all__ = ["Job", "fly", "mission_for", "sim_vehicle_file", "vehicle_copy", "warm_up"]
 
 #: libyaml's safe loader and dumper when there are (the vehicle file, once per flight).
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -68,7 +68,6 @@ def mission_for(spec, flight, out: Path):
     """The flight's validated mission: the batch's overrides, its seed, its levels and draws;
     a vehicle copy in ``out`` when vehicle keys vary."""
     from apps.launch.mission import load_mission, override
-    from vehicle.model.files import vehicle_path
 
     values = dict((*flight.levels, *flight.draws))
     by_key = {v.key: v for v in spec.varies}
@@ -77,15 +76,52 @@ def mission_for(spec, flight, out: Path):
     edits = [(by_key[k].path, val) for k, val in values.items() if by_key[k].vehicle]
     if not edits:
         return load_mission(spec.mission, ov)
-    base = load_mission(spec.mission, ov)
-    src = sim_vehicle_file(base)
+    src, same = _vehicle_users(spec, ov, [k for k in values if not by_key[k].vehicle])
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     dest = vehicle_copy(src, edits, folder / "vehicle.yaml")
-    same = [a.name for a in base.apps if "vehicle" in a.config.__dataclass_fields__
-            and vehicle_path(a.config.vehicle).resolve() == src.resolve()]
     return load_mission(spec.mission, [*ov, *(override(f"apps.{n}.vehicle", str(dest))
                                               for n in same)])
+
+
+#: (mission, overrides) -> (the sim's vehicle file, the apps that fly it), once per worker.
+_USERS: dict = {}
+
+
+def _vehicle_users(spec, ov: list, mission_keys: list[str]) -> tuple[Path, list[str]]:
+    """The sim's vehicle file and the apps whose ``vehicle`` is that file. They depend on the
+    mission and its fixed overrides only (not on the seed or a drawn mission value, unless a
+    drawn key sets an app's vehicle), so a worker finds them once for all its flights."""
+    from apps.launch.mission import load_mission
+    from vehicle.model.files import vehicle_path
+
+    fixed = not any(k.rsplit(".", 1)[-1] == "vehicle" for k in mission_keys)
+    key = (spec.mission, tuple(spec.overrides)) if fixed else None
+    hit = _USERS.get(key) if key is not None else None
+    if hit is None:
+        base = load_mission(spec.mission, ov)
+        src = sim_vehicle_file(base)
+        hit = (src, [a.name for a in base.apps if "vehicle" in a.config.__dataclass_fields__
+                     and vehicle_path(a.config.vehicle).resolve() == src.resolve()])
+        if key is not None:
+            _USERS[key] = hit
+    return hit
+
+
+def warm_up() -> float:
+    """Load, once per worker, what every flight uses: the apps' modules, the packaged vehicle
+    and the compiled plant (numba's cached machine code, or its one compile on a worker whose
+    cache is cold), so that no flight pays for them. Returns the seconds it took."""
+    t0 = time.monotonic()
+    import apps.launch.inproc  # noqa: F401 - the in-process runner and, through it, the apps
+    from vehicle.model.files import load_vehicle
+    from vehicle.model.frames import initial_state
+    from vehicle.sim.plant import make_plant
+
+    plant = make_plant(load_vehicle("caribou_extended"), "nonlinear",
+                       state0=initial_state(depth=1.0, speed=1.0), h=0.01)
+    plant.step(0.1, 0.5, 0.0, 0.0)
+    return time.monotonic() - t0
 
 
 def fly(job: Job) -> dict:
@@ -106,6 +142,7 @@ def fly(job: Job) -> dict:
         res = launch_inproc(mission, out, progress=lambda _line: None, rrd=spec.rrd,
                             record=RECORD)
         row.update(flight_figures(res))
+        row["run_wall_time_s"] = round(res.run_wall_time, 4)  # the ticks alone
         if res.failures:
             (out / "failures.txt").write_text("\n".join([*res.failures, *res.events]) + "\n")
         row["error"] = ""
