@@ -116,7 +116,3 @@ class Mailbox:
                 i -= 1
             got, self._held = got[:i], got[i:]
         return got
-
-    def wait_mail(self, timeout: float) -> bool:
-        """Block up to ``timeout`` s until mail arrives; True if there is some."""
-        return self._mail_event.wait(timeout) or bool(self._mail)

@@ -71,11 +71,6 @@ class Message:
     aux: str = ""
     seq: int = 0
 
-    @property
-    def is_double(self) -> bool:
-        """True for a numeric (double) value."""
-        return self.kind == "D"
-
     def sort_key(self) -> tuple[float, str, int, str]:
         """Deterministic delivery order: time, then source, then sequence, then name."""
         return (self.time, self.source, self.seq, self.name)

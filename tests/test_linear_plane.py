@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vehicle.linear import plane as linear
-from vehicle.linear.tf import TransferFunction
+from vehicle.linear.tf import TransferFunction, count_origin_roots
 
 # Model A, T9.3 (yaw and pitch rows), extended configuration.
 YAW_A = SimpleNamespace(Yv=-570, Nv=-390, Yr=428, Nr=-858, Ydr=354, Ndr=-644, Yvdot=-632,
@@ -35,7 +35,7 @@ def test_yaw_tf_model_a_matches_published():
     np.testing.assert_allclose(tf.poles().real, [-1.2369, -0.2337, 0.0], rtol=0.02, atol=1e-12)
     np.testing.assert_allclose(tf.poles().imag, 0.0, atol=1e-12)
     np.testing.assert_allclose(tf.zeros().real, [-0.6229], rtol=0.02)
-    assert tf.integrators() == 1
+    assert count_origin_roots(tf.den) == 1
 
 
 def test_pitch_tf_model_a_matches_published():
@@ -91,11 +91,11 @@ def test_steady_pitch_formula_equals_state_space_dc():
                                "Mde": -644 * f[5]})
         lin = SimpleNamespace(U=1.5, yaw=YAW_A, pitch=p)
         ss = linear.pitch_state_space(lin, MASS)
-        np.testing.assert_allclose(linear.steady_pitch(p, MASS), ss.dc_state()[2], rtol=1e-10)
-        np.testing.assert_allclose(ss.dc_state()[1], 0.0, atol=1e-12)
+        x = -np.linalg.solve(ss.A, ss.B)  # steady state per unit elevator
+        np.testing.assert_allclose(linear.steady_pitch(p, MASS), x[2], rtol=1e-10)
+        np.testing.assert_allclose(x[1], 0.0, atol=1e-12)
         d = linear.depth_state_space(lin, MASS, heave=True)
         # steady depth rate: ḋ = Uθ − w at the pitch steady state
-        x = ss.dc_state()
         np.testing.assert_allclose(linear.steady_depth_rate(lin, MASS, heave=True),
                                    (d.A @ np.r_[x, 0.0] + d.B)[3], rtol=1e-10)
 

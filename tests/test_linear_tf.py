@@ -44,20 +44,21 @@ def test_from_state_space_round_trip_random():
 
 def test_dc_gain_with_integrators():
     tf = TransferFunction.make([3.0, 6.0], [1.0, 4.0, 0.0])  # (3s+6)/(s(s+4))
-    assert tf.integrators() == 1
+    assert count_origin_roots(tf.den) == 1
     assert tf.dc_gain() == float("inf")
     np.testing.assert_allclose(tf.dc_gain(strip_integrators=1), 1.5)
     assert TransferFunction.make([1.0, 0.0], [1.0, 1.0]).dc_gain() == 0.0
 
 
-def test_series_and_feedback():
+def test_series_and_characteristic():
     g = TransferFunction.make([1.0], [1.0, 1.0])
     h = TransferFunction.make([2.0], [1.0, 3.0])
     gh = g * h
     np.testing.assert_allclose(gh.freqresp(0.7), g.freqresp(0.7) * h.freqresp(0.7), rtol=1e-12)
-    cl = gh.feedback()
-    L = gh.freqresp(0.7)
-    np.testing.assert_allclose(cl.freqresp(0.7), L / (1 + L), rtol=1e-12)
+    # 1 + G H = 0 at the roots of the characteristic polynomial
+    for s in np.roots(gh.characteristic()):
+        np.testing.assert_allclose(1 + complex(np.polyval(gh.num, s) / np.polyval(gh.den, s)),
+                                   0.0, atol=1e-9)
     np.testing.assert_allclose((2.0 * g).num, [2.0])
     np.testing.assert_allclose((-g).num, [-1.0])
 

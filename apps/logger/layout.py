@@ -25,9 +25,8 @@ HULL_DIAMETER_M = 0.533
 STEP_VAR = "SYSID_STEP"
 
 #: Distinct colours (Tableau 10), RGB.
-BLUE, ORANGE, GREEN, RED, PURPLE, BROWN = ((31, 119, 180), (255, 127, 14), (44, 160, 44),
-                                           (214, 39, 40), (148, 103, 189), (140, 86, 75))
-GREY = (110, 110, 110)
+BLUE, ORANGE, GREEN, RED, PURPLE = ((31, 119, 180), (255, 127, 14), (44, 160, 44),
+                                    (214, 39, 40), (148, 103, 189))
 TRACK_COLOUR = (0, 160, 255)
 #: The close-up view's eye: this far behind-right and above the vehicle (world m).
 CLOSE_UP_OFFSET = (6.0, -9.0, 4.0)

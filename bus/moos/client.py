@@ -78,7 +78,6 @@ class MoosClient:
         self.db_host = ""
         self.last_error = ""
         self.outgoing_delay_s = 0.0
-        self.connected_since: float | None = None
         self._sock: socket.socket | None = None
         self._send_lock = threading.Lock()
         self._registrations: dict[tuple[str, str], P.MoosMsg] = {}
@@ -245,7 +244,6 @@ class MoosClient:
             try:
                 self._sock = sock
                 self._up.set()
-                self.connected_since = time.time()
                 self.stats["connects"] += 1
                 self._last_note = ""
                 self._send_registrations()
@@ -268,7 +266,6 @@ class MoosClient:
             finally:
                 self._up.clear()
                 self._sock = None
-                self.connected_since = None
                 with contextlib.suppress(OSError):
                     sock.close()
             if self._stop.is_set():

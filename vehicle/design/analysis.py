@@ -42,7 +42,6 @@ from scipy.optimize import brentq
 from vehicle.linear.plane import pitch_state_space, yaw_state_space
 from vehicle.linear.tf import TransferFunction, roots_as_pairs
 
-LOOPS = ("heading", "pitch", "depth")
 REFERENCE_PATHS = ("error", "measurement", "integral")
 #: Frequency grid for crossings and bandwidth, rad/s.
 _W = np.logspace(-6, 4, 6001)

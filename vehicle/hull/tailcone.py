@@ -96,10 +96,6 @@ class Tailcone:
         """½ ρ A_eff C_Dc, kg/m: the duct's share of Y_v|v| (applied at x_R)."""
         return 0.5 * rho * self.duct_area * self.CDc
 
-    def lift_gain(self, rho: float) -> float:
-        """k = ½ ρ A_eff C_Lα, N per rad per (m/s)² (≈ 130, §4.5.1)."""
-        return 0.5 * rho * self.duct_area * self.CL_alpha
-
     def added_mass(self, rho: float) -> float:
         """Lateral added mass of the ring, ρ π² (d/2) c² / 4, kg (see the module notes)."""
         a, c = 0.5 * self.duct_diameter, self.duct_chord

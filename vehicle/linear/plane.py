@@ -67,15 +67,6 @@ class StateSpace:
         """Transfer function from the input to the output."""
         return TransferFunction.from_state_space(self.A, self.B, self.C)
 
-    def output_of(self, state: str) -> StateSpace:
-        """The same system observed through another state (e.g. ``"r"``)."""
-        C = np.zeros(len(self.states))
-        C[self.states.index(state)] = 1.0
-        return StateSpace(self.A, self.B, C, self.states, self.input, state)
-
-    def dc_state(self) -> np.ndarray:
-        """Steady state per unit input, ``-A⁻¹ B`` (only for nonsingular A), shape (n,)."""
-        return -np.linalg.solve(self.A, self.B)
 
 
 # ---------------------------------------------------------------------------- matrices

@@ -111,10 +111,6 @@ class TransferFunction:
         """Roots of the numerator, complex, sorted like :meth:`poles`."""
         return _sorted_roots(self.num)
 
-    def integrators(self) -> int:
-        """Number of denominator roots at the origin (free integrators)."""
-        return count_origin_roots(self.den)
-
     def dc_gain(self, strip_integrators: int = 0) -> float:
         """Zero-frequency gain, optionally of ``s^k G(s)`` (k = ``strip_integrators``).
 
@@ -157,10 +153,6 @@ class TransferFunction:
 
     def __neg__(self) -> TransferFunction:
         return TransferFunction(num=-self.num, den=self.den.copy())
-
-    def feedback(self) -> TransferFunction:
-        """Unity negative feedback ``G / (1 + G)`` without cancelling common factors."""
-        return TransferFunction.make(self.num, np.polyadd(self.den, self.num))
 
     def characteristic(self) -> np.ndarray:
         """Closed-loop characteristic polynomial ``den + num`` of ``1 + G = 0``."""

@@ -257,20 +257,6 @@ class Problem:
             x0[:, k, i] += self._x0_units[j] * X[:, self.n_physical + j]
         return x0
 
-    def unknowns(self, params: dict, offset: float | None = None,
-                 delay: float | None = None) -> np.ndarray:
-        """The unknown vector of given parameter values (inverse of :meth:`params`); the
-        nuisance initial velocities (if any) at their measured values."""
-        x = np.zeros(len(self.free))
-        for j, f in enumerate(self.physical):
-            if f == OFFSET:
-                x[j] = math.degrees((self.offset0 if offset is None else offset) - self.offset0)
-            elif f == DELAY:
-                x[j] = ((self.delay0 if delay is None else delay) - self.delay0) / DELAY_UNIT
-            else:
-                x[j] = (params[f] - self.base[f]) / self.scale[j]
-        return x
-
     # ------------------------------------------------------------------ simulation
     def simulate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Simulated bus rate (deg/s) and body velocity (m/s), each (P, W, N); the rate
