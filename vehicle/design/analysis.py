@@ -1,35 +1,13 @@
 """Closed-loop analysis of the heading, pitch and depth loops (§8): poles, damping,
 bandwidth and stability margins, from a linear set, the actuator fits and a gain set.
 
-Loop structure (found by reproducing the thesis's published A1 poles and bandwidths):
-
-- Heading: ``L = −C_ψ(s) G_r(s) P_ψ(s)`` with ``P_ψ = ψ/δr`` (eq. 5.62), ``G_r`` the 4th-order
-  rudder fit of §7 and ``C_ψ = (Kd s² + Kp s + Ki)/s``. The minus sign is the field
-  controllers' ``deflection = −PID(desired − measured)``; ``1 + L = 0`` gives the poles.
-- Pitch: the same with ``P_θ = θ/δe`` (eq. 5.104), ``G_e`` and ``C_θ = (Kd s² + Kp s + Ki)/s``
-  **kept in PID form with Ki = 0**: the controller's pole at the origin cancels its zero there,
-  and that uncancelled pair is the published closed-loop pole at 0 (8 poles, not 7).
-- Depth: ``L_d = C_d(s) T_θ(s) U/s`` with ``C_d = (Kp s + Ki)/s`` (PI, Kd = 0 in T10.1),
-  ``T_θ = L_θ/(1 + L_θ)`` the closed pitch loop and depth ≈ ``U/s · θ``. The published depth
-  poles require ``T_θ`` to carry the numerator of ``C_θ`` on the *error* (derivative of
-  ``θ_d − θ``): with the pitch derivative on the measured rate instead (``T_θ`` numerator
-  ``Kp`` only) the depth poles move (e.g. −0.777 ± 1.70i becomes −0.85 ± 1.80i and the pair
-  −0.439 ± 0.275i splits), so ``reference_path="error"`` is the thesis's method.
-- Bandwidth: the first frequency where the closed loop from reference to output, ``|T(jω)|``,
-  falls 3 dB below its DC value ``|T(0)|``. This reproduces the A1 pitch (2.5733) and depth
-  (0.2056 rad/s) figures of §8. For heading it gives ≈ 2.2 rad/s; the thesis's 0.0015 rad/s
-  is the magnitude of the slowest closed-loop pole (−0.00155, created by the small Ki), which
-  equals the −3 dB frequency only if the reference entered through the integral alone (an
-  I-PD structure that would leave the Ki = 0 pitch loop without any reference path). It is
-  reported here as ``slowest_pole``.
-- Margins on ``L``: gain margin ``1/|L|`` at a phase crossover (∠L = −180°), phase margin
-  ``180° + ∠L`` at a gain crossover (|L| = 1); where several exist, the one nearest to
-  instability (smallest ``|log gm|``, smallest ``|pm|``), like python-control's
-  ``stability_margins``.
-
-Gain tuning (``auv design --tune``) sits on top of :func:`analyse_loops`: it varies a
-:class:`vehicle.model.params.GainSet` and scores the returned :class:`LoopAnalysis` objects
-(damping, bandwidth, margins) against design goals.
+Heading ψ/δr (eq. 5.62) and pitch θ/δe (eq. 5.104) with the §7 actuator fits and
+``deflection = −PID(desired − measured)``; pitch kept in PID form with Ki = 0; depth a PI around
+the closed pitch loop with the pitch derivative on the error (``reference_path="error"``, the
+structure that gives the thesis's A1 depth poles); bandwidth the −3 dB frequency of the closed
+loop, margins the ones nearest instability. Why each choice, and how it reproduces §8:
+docs/design.md ("The loop structure of the analysis"). ``auv design --tune`` scores
+:func:`analyse_loops`'s :class:`LoopAnalysis` objects against design goals.
 """
 
 from __future__ import annotations

@@ -24,14 +24,9 @@ wrapped) and the step's direction ``s = sign(new goal − old goal)``:
   value) and ``settled`` is False;
 - the mission's figure is the worse of its two steps (largest overshoot, longest settling).
 
-Ties at the sensor-noise floor (:func:`noise_floor_band`, :func:`verdict`): the band of a held
-heading or depth is half the peak-to-peak of the *measured* value, so even a vehicle that held
-perfectly shows the band of the sensor noise alone — for n white samples of standard deviation
-σ about ``σ·E[max − min]/2`` (≈ 3.2σ for the 1500 samples of a 150 s window at 10 Hz), itself a
-random figure whose spread from one noise seed to the next is ``sd`` (≈ 0.25σ there). Two bands
-that are both at that floor (neither above ``at_floor`` = 1.5 × its mean) and differ by less
-than ``k`` = 2 such spreads are not told apart by the measurement: :func:`verdict` calls that a
-*tie*, not a loss. Every other figure, and every band above the floor, is compared as it is.
+Two bands both at the sensor-noise floor and closer than the measurement can tell are a *tie*
+(:func:`noise_floor_band`, :func:`verdict`); docs/design.md ("Ties at the sensor-noise floor")
+has the reasoning.
 """
 
 from __future__ import annotations

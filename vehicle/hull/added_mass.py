@@ -1,42 +1,11 @@
 """Added mass of a hull from its geometry (§4.3): Lamb/Blevins axial term, strip theory, relations.
 
-- **Axial** (eq. 4.14–4.16, T4.1): X_u̇ = −α ρ (4/3) π (l/2)(d/2)², the added mass of the
-  prolate spheroid of length l and diameter d; α is Blevins' tabulated coefficient (T4.1), which
-  is Lamb's k1 of the spheroid and is computed here in closed form (Lamb §373), so no table
-  interpolation is needed. A cylindrical mid-body adds nothing to the axial added mass: a parallel
-  section moving along its own axis displaces no fluid, so the axial added mass comes from the
-  ends. The spheroid used is therefore that of the Gertler body *without* its mid-body
-  (l = L = 2.134 m, l/d ≈ 4.0). This is why the thesis gives the same X_u̇ = −26.2 kg for the
-  short and the extended hulls. (A spheroid of the full streamlined length would give −24.7 kg
-  short and −20.9 kg extended: it wrongly makes the ends' added mass smaller as the hull gets
-  longer.)
-- **Crossflow** (eq. 4.18–4.19): strip theory, m_a(x) = π ρ R(x)² (2-D added mass of a circle),
-  integrated over the hull from its aft end x_t to the nose x_n (x_t: see
-  :data:`vehicle.hull.coeffs.TAIL_CUT`). With lateral velocity v + x r at a section and heave
-  velocity w − x q (x forward, y port, z up, q positive nose down):
-  Y_v̇ = Z_ẇ = −∫ m_a, Y_ṙ = N_v̇ = −∫ x m_a, Z_q̇ = M_ẇ = +∫ x m_a, N_ṙ = M_q̇ = −∫ x² m_a.
-  The ring fin's own added mass (:meth:`vehicle.hull.tailcone.Tailcone.added_mass`, ≈ 7.6 kg at
-  x_R) is *not* part of the thesis's strip integrals: with it Y_ṙ drops by 30 % and M_q̇ rises
-  by 12 % (short hull) against T4.2–T4.5, without it they agree within 5 %. It is left out by
-  default (``duct=False``) and reported as a part.
-- **Roll**: a body of revolution with a ring has no roll added mass: K_ṗ = 0.
-- **Cross terms** (§4.3.4): from the added-mass matrix, Fossen's C_A(ν). These are the relations
-  of §4.3.4 except N_pq = M_q̇ − K_ṗ (Euler's equations for the added inertia; §4.3.4 prints
-  K_ṗ − M_q̇). See :data:`THESIS_TABLE_FLIPS` for the entries T4.2–T4.5 print with the other
-  sign.
-
-Two sign choices (:data:`CROSS_TERM_CHOICES`, ``auv model derive --cross-terms``):
-
-- ``"tables"`` (the default): the signs T4.2–T4.5 print. The first moments Y_ṙ = N_v̇ =
-  +∫ x m_a, Z_q̇ = M_ẇ = −∫ x m_a (+32.4 / +57.1 and −32.4 / −57.1), i.e. those of an added-mass
-  centroid *aft* of the origin, although eq. 4.19 with x forward puts this hull's forward
-  (x_CV > 0); the cross terms re-derived from them, with :data:`THESIS_TABLE_FLIPS` printed
-  reversed. The field favours these signs where they matter: N_ur = Y_ṙ enters N_r, and the
-  tables' sign gives the build-up's N_r = −525 at 1.3 m/s (T5.12), the day-2 fit −520 (T9.3
-  C1_3); the formula's sign would give ≈ −670. (The model never reads the flipped cross terms:
-  it builds C_A from the added-mass matrix, :mod:`vehicle.model.dynamics`.)
-- ``"physical"``: the formulas' signs: first moments from eq. 4.19 as written, every cross term
-  from its relation.
+Axial X_u̇ from the prolate spheroid without the mid-body (eq. 4.14–4.16, T4.1; Lamb's k1 in
+closed form), crossflow terms by strip theory m_a(x) = π ρ R(x)² (eq. 4.18–4.19), no roll added
+mass, cross terms from the added-mass matrix (§4.3.4); the ring fin's own added mass is left out
+by default (``duct=False``). The two sign choices of the first moments
+(:data:`CROSS_TERM_CHOICES`, ``auv model derive --cross-terms``) and why the tables' are the
+default: docs/model.md ("Added mass").
 """
 
 from __future__ import annotations

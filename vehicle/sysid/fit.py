@@ -9,26 +9,14 @@ model of each window is simulated from its measured initial state with the input
 :mod:`vehicle.sysid.model`); the residuals are simulated − measured rate in bus deg/s over all
 samples of all windows, so the cost ``√(mean residual²)`` is the RMS rate error of §9.3.
 
-What the residuals hold besides the rate (:class:`vehicle.sysid.problem.FitSettings`): the DVL
-body velocity, weighted in deg/s per m/s; a prior ``W x_i / √P`` on every free coefficient,
-so that directions the data cannot see stay where they started instead of wandering; the
-windows' initial states as nuisance unknowns tied to their measurements; and the input latency
-``τ``, free or given: the duct angle reaches the plant ``τ`` seconds later than the log's time
-stamps say, ``δ(t − τ) ≈ δ − τ δ̇ + τ²/2 δ̈`` (|τ| ≤ 50 ms; the derivatives come with the
-data). Logs time the *posts*; what the fins do between posts, and when, is the actuator's and
-the simulator's business: the lockstep simulator, for one, applies over each 10 ms physics step
-the duct angle of the step's *end*, a lead of half a step (τ = −5 ms), which is enough to move
-the yaw poles by 2 % in a noise-free recovery. With ``tie_alpha`` the inertia follows the
-moment control derivative, ``I = I_added + N_δ / α`` with α the measured initial angular
-acceleration per deflection (§9.3; :func:`vehicle.sysid.model.tied_inertia` keeps the tiny
-cross added masses so that the model's initial acceleration is α exactly); without it the
-inertia is fitted or fixed like any other parameter.
+The residuals (:class:`vehicle.sysid.problem.Problem`, settings
+:class:`vehicle.sysid.problem.FitSettings`) also hold the DVL body velocity, priors on the free
+coefficients, the windows' initial states as nuisance unknowns and the input latency τ
+(|τ| ≤ 50 ms); with ``tie_alpha`` the inertia follows N_δ / α (§9.3). Why each is there:
+docs/sysid.md ("What the fit's residuals hold").
 
-The residuals themselves are :class:`vehicle.sysid.problem.Problem`.
-
-Methods: ``"lsq"`` (default) is :func:`scipy.optimize.least_squares` (trust-region reflective,
-bounds keep each parameter's sign) with a forward-difference Jacobian computed in one batched
-simulation; ``"nelder-mead"`` is the thesis's simplex on the same cost with an iteration limit.
+Methods: ``"lsq"`` (default, :func:`scipy.optimize.least_squares` with a batched
+forward-difference Jacobian) or ``"nelder-mead"`` (the thesis's simplex on the same cost).
 """
 
 from __future__ import annotations
