@@ -9,18 +9,11 @@ Keys (``<c>`` is the community name)::
     auv/<c>/clock/done/<app>    lockstep end-of-tick marker (app -> everyone)
     auv/<c>/clock/ready/<app>   lockstep "configured and registered" (app -> master)
 
-Payload of a variable: one UTF-8 JSON object ::
-
-    {"v": 12.5, "k": "D", "t": 103.2, "src": "sim", "aux": "", "seq": 42}
-
-- ``v``: the value. ``k``: its kind, ``"D"`` (double), ``"S"`` (string) or ``"B"`` (binary,
-  ``v`` is then base64 text).
-- ``t``: community time in seconds when posted; ``src``: the posting app; ``aux``: optional
-  auxiliary source text (MOOS ``src:aux``); ``seq``: the poster's message counter.
-
-Any Zenoh client can read or write these. A minimal payload is accepted from outside tools:
-a bare JSON number (``90``) or string (``"hello"``), or an object with only ``v``; the missing
-fields are filled in by the receiver (time of receipt, source ``?``).
+The payload of a variable is one UTF-8 JSON object ``{"v", "k", "t", "src", "aux", "seq"}``
+(value, kind ``D``/``S``/``B``, community time in s, posting app, MOOS aux source, the poster's
+counter), described with a client example in docs/bus.md ("The wire format"). Outside tools may
+post a bare JSON number or string, or an object with only ``v``; the receiver fills in the rest
+(time of receipt, source ``?``).
 """
 
 from __future__ import annotations

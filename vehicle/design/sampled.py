@@ -1,24 +1,9 @@
 """The sampled loop the apps fly: the tick delays the tuner models in its polynomials.
 
-What runs (``clock: lockstep``, :mod:`bus.clock`; apps/control_base.py, apps/heading, apps/pitch,
-apps/depth; :mod:`vehicle.sim.plant`): at tick ``k`` (``t_k = k T``, ``T`` = 0.1 s) every app sees
-only the mail posted at ``t_{k−1}`` or before, runs, and posts at ``t_k``; the simulator holds
-the commands it received over ``[t_k, t_{k+1}]`` (its physics steps inside the tick, actuator
-clip, rate limit and duct dynamics included). So
-
-- heading and pitch: the deflection applied over ``[t_k, t_{k+1}]`` was computed from the state
-  at ``t_{k−1}`` — a transport delay of one tick plus the zero-order hold, on average
-  ``1.5 T`` (:func:`loop_delays`);
-- depth (every ``P`` = 0.2 s): the desired pitch the pitch app uses at ``t_j`` comes from the
-  depth sampled ``2T … (P/T + 1)T`` earlier, on average ``(P + T)/2`` more than the pitch app's
-  own measurements; the pitch app differentiates successive desired pitches over ``P``.
-
-The tuner models these delays with a first-order Padé approximation (:func:`pade`) in the loop
-polynomials. What the polynomials leave out (the ±15° clip, the 15°/s rate limit, the pitch
-app's finite difference of the desired pitch) is checked by flying the steps with the apps
-themselves in one process (:mod:`apps.launch.flights`, handed to
-:func:`vehicle.design.search.tune` as its ``sampled`` check): there is no second copy of the
-community here.
+Heading and pitch see a transport delay of one tick plus the hold, on average ``1.5 T``
+(T = 0.1 s); depth (period P = 0.2 s) adds ``(P + T)/2`` (:func:`loop_delays`). The tuner models
+these with a first-order Padé approximation (:func:`pade`); the tick timeline they come from and
+what is checked by flying the apps instead: docs/design.md ("The sampled loop the apps fly").
 """
 
 from __future__ import annotations

@@ -1,20 +1,11 @@
 """The gain search of ``auv design --tune``: stages, differential evolution,
 Nelder–Mead polish. Objective and constraints: :mod:`vehicle.design.objective`.
 
-Stages (``cascade``):
-
-- ``"joint"`` (default): heading alone, then pitch and depth *together* — the depth loop is
-  still closed around the pitch loop, but the pitch gains are chosen for the depth loop's
-  objective with the pitch loop's own goals as further constraints.
-- ``"sequential"``: heading, pitch (maximise the pitch loop's σ), then depth around that
-  pitch loop — the literal order. On the Caribou sets it fails: the pitch search drives the
-  pitch loop to the edge of its constraints (the damping bound at one of the speed sets), and
-  every depth gain then takes some pole past that edge, so the depth loop cannot meet its
-  goals (reported as a positive penalty).
-
-Each stage: ``scipy.optimize.differential_evolution`` (Sobol initial population, fixed seed —
-the same gains on every run) over :data:`vehicle.design.objective.BOUNDS`, Ki in log10, then a
-bounded Nelder–Mead polish from the best point.
+Stages (``cascade``): ``"joint"`` (default: heading, then pitch and depth together, the pitch loop's
+goals as constraints) or ``"sequential"`` (heading, pitch, then depth: the literal order; why it
+fails on the Caribou sets is in docs/design.md, "The tuner's stages"). Each stage:
+``scipy.optimize.differential_evolution`` (Sobol population, fixed seed: the same gains on every
+run) over :data:`vehicle.design.objective.BOUNDS`, Ki in log10, then a bounded Nelder–Mead polish.
 """
 
 from __future__ import annotations

@@ -5,23 +5,10 @@ the moment equation reduces to ``(I − N_ṙ) ṙ = N_δr δr``: the initial an
 unit deflection ``α = (ṙ/δr)₀`` gives ``I − N_ṙ = N_δr / α`` (pitch likewise with q, δe,
 ``I_yy − M_q̇``, ``M_δe``). The thesis measured −0.51 (yaw) and −0.46 (pitch) deg/s² per deg.
 
-How α is read from a window. A slope read off the recorded rate underestimates it by 15–25 %:
-the duct needs about a second to reach the new angle (15 °/s rate limit, 0.3 s delay, the
-4th-order lag), and by then the yaw damping (time constant ≈ 1 s) already acts. So each window
-is fitted *on its own* with the plane model driven by the actuator model (force and moment
-derivatives free, :data:`ALPHA_FREE`), and α is the fitted model's ``(M⁻¹ b)`` entry of the rate
-row — the high-frequency gain of the rate transfer function, which is what "initial
-acceleration per deflection" means once the actuator's lag is accounted for. Its standard error
-comes from that fit. The per-window values are averaged (plain and inverse-variance weighted),
-and the same fit over all windows at once gives the value the identification uses (the
-weighted mean of small one-window fits is slightly biased: a noisy window's error and its
-weight are correlated).
-
-Note on what the relation buys: ``α`` is exactly the leading numerator coefficient of the rate
-transfer function, a combination the rate data determine anyway. Holding ``I − N_ṙ = N_δ/α``
-during the fit therefore fixes that coefficient at its measured value but does not resolve the
-scale of the moment equation (N_v, N_r − m x_CM U, N_δr and I − N_ṙ scaled together leave
-every response unchanged); see :mod:`vehicle.sysid.trust`.
+α is the high-frequency gain of the rate transfer function of a per-window fit with the actuator
+model (:data:`ALPHA_FREE` free), not a slope of the recorded rate (which reads it 15–25 % low);
+the fit over all windows at once gives the value the identification uses. Why, and what the
+relation does not resolve: docs/sysid.md ("Reading the initial angular acceleration").
 """
 
 from __future__ import annotations

@@ -3,9 +3,8 @@
 A fit that brings the RMS down can still be useless. :func:`judge` rejects one that is
 
 - **unphysical**: an inertia, or an inertia or mass less its added part (``Izz − N_ṙ``,
-  ``m − Y_v̇``; pitch ``Iyy − M_q̇``, ``m − Z_ẇ``), that is not positive — the demo mission's
-  fit once reported Izz = −234 kg·m²; an added mass or inertia of the wrong sign
-  (Y_v̇, N_ṙ, Z_ẇ, M_q̇ > 0);
+  ``m − Y_v̇``; pitch ``Iyy − M_q̇``, ``m − Z_ẇ``), that is not positive; an added mass or
+  inertia of the wrong sign (Y_v̇, N_ṙ, Z_ẇ, M_q̇ > 0);
 - **unstable where the data do not show it**: a pole of the fitted plane in the right half
   plane, unless the data pin it there (its real part more than two standard errors above 0)
   and it is fast enough to show within the windows (it at least doubles over the longest);
