@@ -4,34 +4,12 @@ Body axes x forward, y port, z up (q positive nose down, r positive nose to port
 Every coefficient comes with a :class:`Term`: the formula, its source and its parts, so that a
 derived vehicle file can say where each number comes from.
 
-Formulas
---------
-- **Axial drag** (eq. 4.6–4.8): X_u|u| = −½ ρ c_d A_f with Hoerner's form factor,
-  c_d = c_sf (π A_p / A_f)(1 + 60 (d/l)³ + 0.0025 (l/d)), A_p = l·d (π A_p approximates the
-  wetted area). This is the form the thesis's −13.8 / −15.0 kg/m imply: their ratio 1.087 is
-  the ratio of this c_d at constant c_sf (1.089), not that of the true wetted area (1.16) or of
-  Hoerner's frontal-area formula (1.30). Both need c_sf = 0.0040 (:data:`CSF_THESIS`), a fixed
-  datum: Schoenherr's flat-plate value at Re = U l / ν is 0.0036 / 0.0034 at 1.5 m/s (X_u|u|
-  0.88 / 0.83 of the tables) and reaches 0.0040 only at Re ≈ 1.6e6. ``csf=None`` uses Schoenherr.
-- **Crossflow drag** (eq. 4.9–4.12): strip integral of ½ ρ c_dc 2R(x) (c_dc = 1.1, Hoerner's
-  circular cylinder) with local crossflow v + x r and w − x q over the hull from its aft end x_t
-  to the nose x_n, plus the ring fin at its station (½ ρ A_eff C_Dc at x_R):
-  Y_v|v| = Z_w|w| = −½ρ c_dc ∫2R − D, N_v|v| = −M_w|w| = −½ρ c_dc ∫2R x − D x_R,
-  Y_r|r| = −Z_q|q| = −½ρ c_dc ∫2R x|x| − D x_R|x_R|, N_r|r| = M_q|q| = −½ρ c_dc ∫2R x²|x| − D |x_R|³
-  (D = ½ ρ A_eff C_Dc). The x²|x| weight keeps the rate damping dissipative fore and aft.
-  D is the duct's whole crossflow drag in the model: its force there is lift alone
-  (:mod:`vehicle.model.dynamics`, "counted once").
-  x_t is :data:`TAIL_CUT` forward of the Gertler profile's tip. N_v|v| and Y_r|r| are
-  differences of a forward-heavy hull part and the aft ring fin's part (each 2–5 × the total),
-  so they hinge on x_t: with the strips run to the very tip they come out −6.6 / −16.4 and
-  +3.0 / −9.1 (T4.2/T4.4: −16 / −33 and −8 / −34).
-- **Added mass**: :mod:`vehicle.hull.added_mass`.
-- **Body lift and moment** (eq. 4.29–4.37, Hoerner as §4.4 evaluates it, the moment with
-  the Munk moment in it): :mod:`vehicle.hull.body`.
-- **Roll damping**: :mod:`vehicle.hull.roll` (K_up, an addition to T4.5).
-- **Signs of the added-mass first moments and cross terms**: the tables' by default, the
-  formulas' with ``cross_terms="physical"``
-  (:func:`vehicle.hull.added_mass.with_cross_term_choice`).
+Formulas: axial drag eq. 4.6–4.8 (Hoerner's form factor, c_sf = :data:`CSF_THESIS` or
+Schoenherr's with ``csf=None``); crossflow drag eq. 4.9–4.12 by strips from x_t (:data:`TAIL_CUT`)
+to the nose plus the ring fin at x_R; added mass :mod:`vehicle.hull.added_mass`; body lift and
+moment eq. 4.29–4.37 (:mod:`vehicle.hull.body`); roll damping :mod:`vehicle.hull.roll`. Why these
+forms reproduce T4.2–T4.5, and how N_v|v| and Y_r|r| hinge on x_t: docs/model.md ("Hull
+coefficients from the geometry").
 """
 
 from __future__ import annotations
