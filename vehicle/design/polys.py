@@ -9,21 +9,11 @@ coefficient arrays with the same loop structure:
 - depth ``L_d = C_d T_θ U/s`` around the closed pitch loop ``T_θ``
   (see :mod:`vehicle.design.analysis`).
 
-Reference paths (``"error"``: the whole PID acts on the error; ``"measurement"``: the
-derivative acts on the measured rate only, the reference enters through ``Kp s + Ki``):
-
-- heading and pitch poles do not depend on the path; the depth poles do, through the pitch
-  PD inside the depth loop — apps/pitch differentiates the pitch *error* (the desired pitch's
-  rate included), the thesis's structure that reproduces its A1 depth poles;
-- a *reference step* reaches the deflection through ``Kp s + Ki``: apps/heading
-  differentiates only the measured yaw rate, and in the depth loop the stepped desired pitch
-  would need an elevator impulse through the PD's derivative, which the ±15° limit removes
-  (``depth_loop(path="error", ref_path="measurement")``). The PI zero ``−Ki/Kp`` of that path
-  is what makes set-point overshoot in flight. Without sensor noise the apps flying the
-  linear set A reproduce these step figures (1.6 % vs 1.9 % overshoot on a 0.2 m step).
-
-Integral needs (the integral term a trim must hold) and the steady error left when it is
-clamped: :mod:`vehicle.design.trim`.
+Reference paths: ``"error"`` (the whole PID on the error) or ``"measurement"`` (the derivative
+on the measured rate, the reference through ``Kp s + Ki``); the depth poles depend on it, the
+heading and pitch poles do not. Which path each app flies and why: docs/design.md ("Reference
+paths in the tuner's polynomials"). Integral needs and clamped-integral errors:
+:mod:`vehicle.design.trim`.
 """
 
 from __future__ import annotations

@@ -2,29 +2,11 @@
 
 **Body lift** (eq. 4.29–4.32, Hoerner, as §4.4.1 evaluates it): Y_uv = Z_uw = −½ ρ A_p C_L
 with the rectangular planform A_p = l·d (l the streamlined length, without the ring fin) and
-C_L = 0.0023 per degree (0.131 /rad) for d/l between 0.25 and 0.10: −90.4 / −128.2 kg/m
-(T4.2/T4.4: −90 / −128). Prestero's form −½ ρ (π d²/4) 0.003 (l/d) per degree is the same
-within 3 % and is reported as a part.
-
-**Body moment** (eq. 4.33–4.37, "includes the Munk moment", as §4.4.2 evaluates it):
-M_uw = −N_uv = ½ ρ A_p l C_M with Hoerner's C_M = 0.0022 per degree at d/l = 0.25 and
-0.0020 per degree at d/l = 0.10, interpolated linearly in d/l (and extrapolated linearly
-outside that range, flagged as a part). The thesis's own arithmetic for the short hull,
-½·1025·1.34·2.511·0.123 = 212, is reproduced: 212.1 short, 410.1 extended (T4.3/T4.5: 213,
-413). Which inputs matter (values short / extended):
-
-=====================================================  ============  =========
-inputs                                                 M_uw, kg      vs T4.3/5
-=====================================================  ============  =========
-A_p = l·d, l streamlined (2.511 / 3.561 m), C_M(d/l)    212 / 410     −0.4 / −0.7 %
-l with the ring fin (2.58 / 3.63 m)                     223 / 425     +5 / +3 %
-slender body + viscous cut-off (Munk–Jones, DATCOM)     243 / 395     +14 / −4 %
-=====================================================  ============  =========
-
-The last line is a physical substitute for the chart (reported as a part, ``slender_body``),
-and its +14 % on the short hull is the method's, not a different planform, length or d/l:
-the thesis used the streamlined length in A_p, in the
-arm l and in d/l, with nothing added for the Munk moment (Hoerner's moment includes it).
+C_L = 0.0023 per degree (0.131 /rad); body moment (eq. 4.33–4.37, "includes the Munk moment",
+§4.4.2) M_uw = −N_uv = ½ ρ A_p l C_M with Hoerner's C_M interpolated linearly in d/l between
+0.0022/deg at 0.25 and 0.0020/deg at 0.10 (extrapolated outside, flagged as a part); slender-body
+theory with a viscous cut-off (Munk–Jones, DATCOM) is reported beside it (``slender_body``). The
+values against T4.2–T4.5 and which inputs matter: docs/model.md ("Body lift and moment").
 """
 
 from __future__ import annotations

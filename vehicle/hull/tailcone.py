@@ -20,13 +20,11 @@ Duct terms of the hull coefficients:
 
 - crossflow drag: the duct's projected area A_eff with C_Dc (Hoerner) at x_R, added to the
   strip integrals of the hull (eq. 4.9–4.12);
-- lateral added mass: a thin ring moving across its axis. Strip theory (a 2-D section of
-  radius d/2 per unit length) does not apply to a ring this short (c/d ≈ 0.29). Each element
-  of the ring at angle φ moves normal to itself with sin φ of the velocity, like a flat plate
-  of chord c (2-D added mass ρ π c²/4 per unit span), so over the circumference
-  m_duct = ∫ ρ π c²/4 · sin² φ · (d/2) dφ = ρ π² (d/2) c² / 4 (≈ 7.6 kg), spread over the chord.
-  The thesis's tables do not contain it (see :mod:`vehicle.hull.added_mass`), so the derived
-  coefficients leave it out unless asked (``duct_added_mass=True``); it is reported as a part.
+
+- lateral added mass: a thin ring moving across its axis, each element a flat plate of chord c,
+  m_duct = ρ π² (d/2) c² / 4 (≈ 7.6 kg), spread over the chord; not in the thesis's tables, so
+  left out unless asked (``duct_added_mass=True``) and reported as a part. Why strip theory does
+  not apply here: docs/model.md ("The ring's lateral added mass").
 """
 
 from __future__ import annotations

@@ -1,23 +1,11 @@
 """Linear plane models of the Caribou (§5, eq. 5.62 and 5.104): state space and transfer functions.
 
-Yaw plane, states ``x = [v, r, ψ]`` (m/s, rad/s, rad), input rudder ``δr`` (rad)::
-
-    M ẋ + K x = b δr
-    M = [[m - Y_v̇,        m x_CM - Y_ṙ, 0],     K = [[-Y_v, m U - Y_r,        0],
-         [m x_CM - N_v̇,   Izz - N_ṙ,    0],          [-N_v, m x_CM U - N_r,   0],
-         [0,              0,            1]]          [0,    -1,               0]]
-    b = [Y_δr, N_δr, 0]
-
-Pitch plane, states ``[w, q, θ]`` (m/s, rad/s, rad), input elevator ``δe`` (rad)::
-
-    M = [[m - Z_ẇ,           -(m x_CM + Z_q̇), 0],  K = [[-Z_w, -(m U + Z_q),     0        ],
-         [-(m x_CM + M_ẇ),   Iyy - M_q̇,       0],       [-M_w, m x_CM U - M_q,   -W z_CM  ],
-         [0,                 0,               1]]       [0,    -1,               0        ]]
-    b = [Z_δe, M_δe, 0]
-
-with ``W = m g``. These rows are the linearised rigid-body equations about straight and level
-flight at speed U in the body frame of :mod:`vehicle` (x forward, y port, z up; θ positive nose
-down) and reproduce the published model-A transfer functions of §6.3.
+``M ẋ + K x = b δ`` in the yaw plane, states ``[v, r, ψ]`` (m/s, rad/s, rad), input rudder
+``δr`` (rad), and the pitch plane, states ``[w, q, θ]``, input elevator ``δe``; the matrices are
+written once, in :func:`yaw_matrices` (eq. 5.62) and :func:`pitch_matrices` (eq. 5.104). These
+rows are the linearised rigid-body equations about straight and level flight at speed U in the
+body frame of :mod:`vehicle` (x forward, y port, z up; θ positive nose down) and reproduce the
+published model-A transfer functions of §6.3.
 
 Depth plane: the pitch states plus depth ``d = -z`` (m, positive down) with ``ḋ ≈ U θ``
 (§5.8 keeps only this term; the published −z/δe numerator is exactly U times that of θ/δe).

@@ -1,31 +1,12 @@
 """Carrying an identified parameter set to other speeds with the nominal model's speed law.
 
-The rule, worked out from T9.3 (C1_3 was identified at 1.3 m/s; C1_0, C1_5, C2_0 are
-"extrapolated"):
-
-1. **Ratios, not differences.** Every speed-dependent coefficient of the extrapolated sets is
-   the identified value times the *nominal* model's ratio between the two speeds:
-   ``p(U) = p_fit(U0) · p_nom(U) / p_nom(U0)``. E.g. N_v: −159 · (−4 − 180.3·1.0)/(−4 − 180.3·1.3)
-   = −123 (T9.3: −123), while adding the nominal change instead would give −105.
-2. **The nominal speed law is affine in U.** The linear coefficients are built up (T5.3/T5.4,
-   :mod:`vehicle.linear.buildup`) from parts that do not depend on U — the crossflow drag
-   linearised at fixed characteristic speeds and the propeller thrust T_p — and parts
-   proportional to U (body lift Y_uv U, the added-mass u-terms Y_ur U, the duct's lift
-   slope terms). T9.3 treats the duct's *control* terms (k U² in Y_δr, x_R k U² in N_δr) the
-   same way, as proportional to U, with T_p held at its 1.3 m/s value: Y_δr(U)/Y_δr(1.3)
-   is 0.799, 1.140, 1.481 at 1.0, 1.5, 2.0 m/s — linear in U with slope 0.68 per m/s — which
-   matches (169.8 U + 30)/251 from the 1.3 m/s parts (tailcone 220.7, thrust 30.3), and not
-   U² (0.59, 1.33, 2.37).
-3. **Mass terms are kept**: Y_v̇, Izz, N_ṙ, Z_ẇ, z_CM, Iyy, M_q̇ are the same in C1_3 and the
-   extrapolated sets.
-
-So: ``p_nom(U) = c + s·U/U0`` with ``c`` the crossflow (and thrust) part and ``s`` the rest of
-the build-up at U0, and ``p(U) = p_fit · (c + s U/U0)/(c + s)``. Reproduces C1_0, C1_5, C2_0
-from C1_3 to within about 1 % (tested). ``law="buildup"`` instead takes the full build-up at
-each speed — duct control forces ∝ U² and the trim thrust of that speed — physically more
-faithful for the control derivatives, but not what T9.3 did.
-
-The thrust setting of a carried set is the trim thrust % of the propeller model at U
+T9.3's rule (C1_3 identified at 1.3 m/s, C1_0, C1_5, C2_0 extrapolated): every speed-dependent
+coefficient is the fitted value times the nominal model's ratio between the speeds, ``p(U) =
+p_fit · (c + s U/U0)/(c + s)`` with ``c`` the crossflow (and thrust) part and ``s`` the rest of
+the build-up at U0 (:mod:`vehicle.linear.buildup`); mass terms are kept. It reproduces C1_0,
+C1_5, C2_0 from C1_3 within about 1 % (tested); ``law="buildup"`` takes the full build-up at
+each speed instead. How the rule was read off T9.3: docs/sysid.md ("Carrying a fit to other
+speeds"). The thrust of a carried set is the trim thrust at U
 (:func:`vehicle.linear.buildup.trim_thrust`).
 """
 

@@ -19,12 +19,9 @@ strip integrals' aft limit), ``other_cross_terms`` the coefficients of the other
 The file written is loaded back with :func:`vehicle.model.files.load_vehicle` before the
 command reports success.
 
-``--cross-terms``: where the thesis's formulas and its tables disagree — the sign of the
-added-mass first moments Y_ṙ = N_v̇, Z_q̇ = M_ẇ and of the cross terms built from them or
-printed against their relations — ``tables`` (the default) gives T4.2–T4.5's signs, which the
-field data support (with them the build-up's N_r is −525 at 1.3 m/s, T5.12, against the day-2
-fit's −520, T9.3; the formulas' sign would give ≈ −670); ``physical`` gives the formulas' (eq.
-4.19 with x forward: this hull's added mass lies forward of mid-length, so Y_ṙ < 0).
+``--cross-terms``: the sign of the added-mass first moments and of the cross terms where the
+thesis's formulas and tables disagree, ``tables`` (default, T4.2–T4.5) or ``physical`` (eq. 4.19);
+why the tables' are the default: docs/model.md ("Added mass").
 """
 
 from __future__ import annotations
