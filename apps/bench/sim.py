@@ -31,7 +31,8 @@ __all__ = ["run_bench"]
 H = 0.01  # s, the 100 Hz simulation step
 
 
-def _best(fn, repeats: int = 5) -> float:
+def best_of(fn, repeats: int = 5) -> float:
+    """The shortest wall time (s) of ``repeats`` calls of ``fn()``."""
     best = math.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -85,17 +86,17 @@ def run_bench(sim_seconds: float = 60.0, vehicle: str = "caribou_extended",
 
     # the host's speed drifts by up to 30 % over seconds here: the single-vehicle figures take
     # the best of more, short runs (as timeit does), spread over about two seconds
-    wall = _best(single, repeats=15)
-    wall_act = _best(with_actuator, repeats=10)
-    wall_held = _best(lambda: advance(s0, 0.58, 0.05, 0.01, n))
+    wall = best_of(single, repeats=15)
+    wall_act = best_of(with_actuator, repeats=10)
+    wall_held = best_of(lambda: advance(s0, 0.58, 0.05, 0.01, n))
     rhs, ip = model.rhs_float, prepare_inputs(0.58, 0.05, 0.01, model)
     m = 20000
-    wall_rhs = _best(lambda: [rhs(s0, ip) for _ in range(m)])
+    wall_rhs = best_of(lambda: [rhs(s0, ip) for _ in range(m)])
 
     nb = max(100, round(0.1 * n))
     states = np.tile(np.array(s0), (batch, 1))
     states[:, 5] += np.linspace(0.0, 1.0, batch)
-    wall_batch = _best(lambda: simulate_batch(states, (0.58, 0.05, 0.01), model, H, nb,
+    wall_batch = best_of(lambda: simulate_batch(states, (0.58, 0.05, 0.01), model, H, nb,
                                               record=False), repeats=2)
     return {
         "realtime_factor": round(n * H / wall, 1),

@@ -1,31 +1,21 @@
 """Benchmark: how long a four-window identification takes (target < 5 s, goal < 1 s).
 
-``python -m apps.bench.sysid`` or ``auv sysid --bench``. A rudder_steps-like synthetic
-mission (T9.3 C1_3 truth, −6° rudder offset, 0.1 deg/s rate noise, four 10 s steps sampled at
-10 Hz) is identified from set A; printed: one residual evaluation, one Jacobian, the fit
-(least squares and Nelder–Mead), and the whole :func:`vehicle.sysid.identify.identify`
-(windows, initial acceleration, fit, standard errors, sensitivity) with the thesis's 10 s
-windows, also with 30 s of the closed-loop recovery after each step and the latency fitted,
-and with no options at all (the tool's defaults). The mission itself is simulated
-once, outside the timings.
+``auv sysid --bench``. A rudder_steps-like synthetic mission (T9.3 C1_3 truth, −6° rudder
+offset, 0.1 deg/s rate noise, four 10 s steps sampled at 10 Hz) is identified from set A;
+printed: one residual evaluation, one Jacobian, the fit (least squares and Nelder–Mead), and the
+whole :func:`vehicle.sysid.identify.identify` (windows, initial acceleration, fit, standard
+errors, sensitivity) with the thesis's 10 s windows, also with 30 s of the closed-loop recovery
+after each step and the latency fitted, and with no options at all (the tool's defaults). The
+mission itself is simulated once, outside the timings.
 """
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
-__all__ = ["run_bench", "main"]
+from apps.bench.sim import best_of
 
-
-def _best(fn, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+__all__ = ["run_bench"]
 
 
 def run_bench(say=print, repeat: int = 3) -> dict:
@@ -53,9 +43,9 @@ def run_bench(say=print, repeat: int = 3) -> dict:
     x = np.zeros(len(prob.free))
     out = {
         "windows": len(wins), "samples": int(st.mask.sum()),
-        "residual_s": _best(lambda: prob.vector(x), 20),
-        "jacobian_s": _best(lambda: prob.jacobian(x), 20),
-        "prepare_s": _best(lambda: [D.prepare_window(sig, w, veh.actuator, h) for w in wins],
+        "residual_s": best_of(lambda: prob.vector(x), 20),
+        "jacobian_s": best_of(lambda: prob.jacobian(x), 20),
+        "prepare_s": best_of(lambda: [D.prepare_window(sig, w, veh.actuator, h) for w in wins],
                            repeat),
     }
     res = {}
@@ -63,25 +53,25 @@ def run_bench(say=print, repeat: int = 3) -> dict:
     def do_fit(method):
         res[method] = fit(prob, method)
 
-    out["fit_lsq_s"] = _best(lambda: do_fit("lsq"), repeat)
-    out["fit_nelder_mead_s"] = _best(lambda: do_fit("nelder-mead"), 1)
+    out["fit_lsq_s"] = best_of(lambda: do_fit("lsq"), repeat)
+    out["fit_nelder_mead_s"] = best_of(lambda: do_fit("nelder-mead"), 1)
     thesis = dict(plane="yaw", offset_deg=-6.0, window_s=10.0, after_s=0.0, input="model",
                   use_velocity=False)
     opts = Options(**thesis)
-    out["identify_s"] = _best(lambda: identify([("synthetic", sig)], veh, start, opts), repeat)
+    out["identify_s"] = best_of(lambda: identify([("synthetic", sig)], veh, start, opts), repeat)
     rec = Options(**{**thesis, "after_s": 30.0, "estimate_delay": True})
     keep = {}
 
     def whole_recovery():
         keep["ident"] = identify([("synthetic", sig)], veh, start, rec)
 
-    out["identify_recovery_s"] = _best(whole_recovery, repeat)
+    out["identify_recovery_s"] = best_of(whole_recovery, repeat)
     out["recovery_samples"] = int(keep["ident"].problem.data.mask.sum())
 
     def defaults():
         keep["defaults"] = identify([("synthetic", sig)], veh, start, Options(plane="yaw"))
 
-    out["identify_defaults_s"] = _best(defaults, repeat)
+    out["identify_defaults_s"] = best_of(defaults, repeat)
     out["defaults_samples"] = int(keep["defaults"].problem.data.mask.sum())
     say(f"sysid benchmark: {out['windows']} yaw windows, {out['samples']} samples at "
         f"{1 / h:.0f} Hz, {len(prob.free)} free parameters")
@@ -103,12 +93,3 @@ def run_bench(say=print, repeat: int = 3) -> dict:
         "logged duct angle, DVL velocity)")
     return out
 
-
-def main() -> int:
-    """Entry point of ``python -m apps.bench.sysid``."""
-    run_bench()
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -20,7 +20,6 @@ Duct terms of the hull coefficients:
 
 - crossflow drag: the duct's projected area A_eff with C_Dc (Hoerner) at x_R, added to the
   strip integrals of the hull (eq. 4.9–4.12);
-
 - lateral added mass: a thin ring moving across its axis, each element a flat plate of chord c,
   m_duct = ρ π² (d/2) c² / 4 (≈ 7.6 kg), spread over the chord; not in the thesis's tables, so
   left out unless asked (``duct_added_mass=True``) and reported as a part. Why strip theory does
