@@ -5,16 +5,10 @@ with :mod:`vehicle.sysid`, tunes gains with :mod:`vehicle.design.objective` and 
 closed loop (:mod:`vehicle.design.performance`). What it needs between those steps, as pure
 functions:
 
-- :func:`rescale_moment`: the fitted set moved along the one direction rate data cannot see.
-  Scaling a plane's whole moment equation by ``k`` — the sway/heave-to-moment coefficient
-  (N_v, M_w), the rate damping about the ``m x_CM U`` term, the control moment, the restoring
-  term ``W z_CM`` and the inertia ``I − N_ṙ`` together — leaves the deflection → rate transfer
-  function unchanged except through the tiny cross added mass (``m x_CM − N_v̇`` ≈ −0.2 kg·m
-  against ``I − N_ṙ`` ≈ 1000 kg·m² for the Caribou, ~1e-4 relative). It also keeps the initial
-  angular acceleration ``α = N_δ/(I − N_ṙ)`` the fit tied the inertia to (§9.3). The fit can
-  therefore end anywhere along it; when it ends at a non-physical inertia (≤ 0, which a vehicle
-  file rejects), the pipeline moves the set back to a chosen inertia with no effect on the
-  responses (:func:`vehicle.sysid.trust` names the direction in its report);
+- :func:`rescale_moment`: the fitted set moved along the one direction rate data cannot see
+  (a plane's whole moment equation scaled together, which leaves the deflection → rate
+  transfer function and the initial acceleration α of §9.3 as they were), so that a fit that
+  ended at a non-physical inertia gets a chosen one with no effect on the responses;
 - :func:`tuning_sets`: the sets the tuner must satisfy: the fit carried to the mission speed
   (the nominal one, first) and to the other speeds (T9.3's speed law);
 - :func:`robustness_set`: the fit with a poorly fitted plane replaced by the start model's (the

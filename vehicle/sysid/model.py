@@ -1,14 +1,8 @@
 """Batched linear plane models for identification: matrices, discretisation, simulation.
 
 The equations are those of :mod:`vehicle.linear.plane` (eq. 5.62 and 5.104), written for *batches*
-of parameter sets so that a residual vector and its finite-difference Jacobian cost one call:
-
-- yaw, states ``[v, r]`` (ψ is left out: it does not feed back into v or r)::
-
-      [m − Y_v̇       m x_CM − Y_ṙ] [v̇]   [−Y_v   m U − Y_r      ] [v]   [Y_δr]
-      [m x_CM − N_v̇  Izz − N_ṙ   ] [ṙ] + [−N_v   m x_CM U − N_r ] [r] = [N_δr] δr
-
-- pitch, states ``[w, q, θ]`` with the restoring term ``−W z_CM`` in the θ column of the q row.
+of parameter sets so that a residual vector and its finite-difference Jacobian cost one call,
+yaw with states ``[v, r]`` (ψ does not feed back into v or r), pitch with ``[w, q, θ]``.
 
 Discretisation at the sample period h: ``Φ = e^{Ah}`` and first-order-hold input matrices, so
 that with the input linear between samples (the duct angle is a continuous signal)::
