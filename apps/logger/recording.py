@@ -1,23 +1,12 @@
 """The vehicle layout of a run's Rerun recording: the thesis's mission plots and a 3-D view.
 
-On top of the generic ``/vars/<NAME>`` series of :mod:`bus.logs.rrd`, a recording holds
-
-- ``/world``: the world frame, **x east, y north, z up** (right-handed, ENU): a NAV_X/NAV_Y/
-  NAV_DEPTH position is drawn at (NAV_X, NAV_Y, −NAV_DEPTH);
-- ``/world/vehicle``: a ``Transform3D`` per pose update, with a static hull at true scale (the
-  Series 58 profile turned about its axis, :mod:`apps.logger.hull`), a fin on top and an arrow
-  at the nose, in the body frame **x forward, y port, z up** (caribou.md §1);
-- ``/world/track``: the track as line-strip segments, shown up to the time cursor;
-- ``/plots/mission/depth_x10``: 10 × NAV_DEPTH, for the thesis's mission plot (thrust %,
-  rudder °, elevator °, depth × 10 m on one axis); ``/plots/mission/sysid_step``: step markers;
-- ``/plots/heading/nav`` and ``/plots/heading/desired``: the headings as continuous angles;
-- ``/events/log``: the changes of the text variables (``NAME = value (source)``);
-- a blueprint (:func:`apps.logger.layout.blueprint`): the 3-D view and events beside tabs of
-  plots (mission; attitude; rates; desired against actual), on the ``sim_time`` timeline. On
-  close it is sent again, framed on the track and knowing which variables the run had.
-
-What is derived, and how, is :mod:`apps.logger.derived`; the entity names and the blueprint are
-in :mod:`apps.logger.layout`.
+On top of the generic ``/vars/<NAME>`` series of :mod:`bus.logs.rrd`: ``/world`` (ENU, a
+position drawn at (NAV_X, NAV_Y, −NAV_DEPTH)), ``/world/vehicle`` (the hull at true scale in the
+body frame x forward, y port, z up, caribou.md §1), ``/world/track``, ``/plots/...`` for the
+thesis's mission plot and the headings, ``/events/log``, and a blueprint
+(:func:`apps.logger.layout.blueprint`). Every entity: docs/logs.md ("The vehicle layout of a
+recording"); what is derived, and how: :mod:`apps.logger.derived`; names and blueprint:
+:mod:`apps.logger.layout`.
 
 Live use by the logger: ``rec = open(path, run_id, viewer_url)``, ``rec.log_message(...)`` per
 message, ``rec.close()`` (idempotent; call it from the SIGTERM handler for a footer). Bulk use:
