@@ -1,15 +1,8 @@
 """``--vary KEY=DIST``: what a batch varies from flight to flight, and how it is drawn.
 
-KEY is a dotted path:
-
-- ``vehicle.<path in the vehicle file>``, e.g. ``vehicle.coefficients.Nrr``,
-  ``vehicle.linear_sets.C1_3.yaw.Nr``, ``vehicle.actuator.presets.field_faults.
-  rudder_zero_offset_deg``: a value in the vehicle file the simulator flies (SI units and
-  radians, as in the file). Each flight flies a perturbed copy of the file (written in its
-  folder); the other apps that load the same file load the copy too;
-- any mission value, as ``-D`` takes it: ``gains``, ``apps.sim.rudder_offset_deg``,
-  ``apps.helm.plan.0.duration_s``, … (the units its name says: ``_deg``, ``_m``, ``_s``). Not
-  ``seed``: a flight's seed is ``--seed-start`` + its run number.
+KEY is a dotted path: ``vehicle.<path in the vehicle file>`` (SI units and radians, as in the
+file; each flight flies a perturbed copy of it) or any mission value as ``-D`` takes it (the units
+its name says), not ``seed``. Examples and what a flight does with each: docs/batch.md.
 
 DIST is one of
 

@@ -1,23 +1,7 @@
-"""``auv bench``: benchmarks that print figures (never timed tests).
+"""``auv bench WHAT [--json]``: the command's options, the dispatch and the printing.
 
-- ``auv bench bus [--json]``: one-way latency, throughput and a burst between two processes.
-- ``auv bench sim [--json]``: simulated seconds per wall second of the nonlinear model.
-- ``auv bench soak [--hours 2]``: a long lockstep straight run with all apps: logged against
-  posted message counts, each app's memory growth, the warnings raised.
-- ``auv bench mission [NAME] [--json]``: lockstep real-time factor of a mission with every app a
-  process (whole run, and the running part without start-up and shutdown); ``--inproc``: the
-  in-process runner's figures beside the simulator alone and that multi-process figure
-  (:mod:`apps.bench.mission`).
-- ``auv bench moos [--json]``: one-way latency and loss MOOS client → MOOSDB → MOOS bridge →
-  Zenoh app beside MOOS client → MOOSDB → MOOS client, at 1 kHz and in a burst
-  (:mod:`apps.bench.moos`).
-- ``auv bench logs [--mb 100] [--json]``: MB/s of reading an ``.alog``, converting it to
-  ``.rrd`` and reading the ``.rrd``, beside the floors (bytes and lines; Rerun's own reader);
-  see :mod:`apps.bench.logs`.
-- ``auv bench view [NAME] [--json]``: a mission's wall time without a viewer, streaming to a
-  live one, to one never there and to one killed mid-mission (:mod:`apps.bench.view`).
-- ``auv bench batch [--json]``: 200 runs of ``straight_run`` with two varied coefficients on 2
-  workers (:mod:`apps.bench.batch`); run again, it reuses the table.
+One module of :mod:`apps.bench` per benchmark; what each measures, and the baseline printed
+beside it, is the table of docs/benchmarks.md.
 """
 
 from __future__ import annotations
