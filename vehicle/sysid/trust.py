@@ -37,7 +37,7 @@ from vehicle.linear.tf import TransferFunction
 from vehicle.sysid import model as pm
 from vehicle.sysid.problem import OFFSET, FitSettings, Problem, is_input, is_nuisance
 
-__all__ = ["Trust", "assess", "covariance", "rate_tf", "velocity_tf", "tf_stderr", "sensitivity",
+__all__ = ["Trust", "assess", "covariance", "output_tfs", "tf_stderr", "sensitivity",
            "readable_basis", "GENERATORS"]
 
 _STRUCT_RCOND = 1e-6
@@ -111,29 +111,24 @@ def covariance(prob: Problem, x: np.ndarray, rcond: float = 1e-7
     return (vt[good].T / sv[good] ** 2) @ vt[good] * s2, math.sqrt(s2)
 
 
-def rate_tf(plane: str, params: dict, U: float, mass) -> TransferFunction:
-    """Transfer function from the deflection (rad) to the rate r or q (rad/s)."""
+def output_tfs(plane: str, params: dict, U: float, mass, velocity: bool = False
+               ) -> list[TransferFunction]:
+    """Transfer functions from the deflection (rad) to the rate r or q (rad/s) and, with
+    ``velocity``, to v or w (m/s)."""
     A, B = pm.continuous(plane, {k: np.atleast_1d(v) for k, v in params.items()}, U, mass)
-    C = np.zeros(A.shape[1])
-    C[pm.RATE_INDEX] = 1.0
-    return TransferFunction.from_state_space(A[0], B[0], C)
-
-
-def velocity_tf(plane: str, params: dict, U: float, mass) -> TransferFunction:
-    """Transfer function from the deflection (rad) to v or w (m/s)."""
-    A, B = pm.continuous(plane, {k: np.atleast_1d(v) for k, v in params.items()}, U, mass)
-    C = np.zeros(A.shape[1])
-    C[pm.VELOCITY_INDEX] = 1.0
-    return TransferFunction.from_state_space(A[0], B[0], C)
+    tfs = []
+    for i in (pm.RATE_INDEX, pm.VELOCITY_INDEX)[:1 + velocity]:
+        C = np.zeros(A.shape[1])
+        C[i] = 1.0
+        tfs.append(TransferFunction.from_state_space(A[0], B[0], C))
+    return tfs
 
 
 def _tf_coefficients(prob: Problem, x: np.ndarray) -> np.ndarray:
     params, _ = prob.params(x)
     n = len(pm.STATES[prob.plane])
     parts = []
-    tfs = [rate_tf(prob.plane, params, prob.U, prob.mass)]
-    if prob.use_velocity:
-        tfs.append(velocity_tf(prob.plane, params, prob.U, prob.mass))
+    tfs = output_tfs(prob.plane, params, prob.U, prob.mass, prob.use_velocity)
     for tf in tfs:
         num = np.zeros(n)
         num[n - len(tf.num):] = tf.num
