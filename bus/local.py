@@ -4,25 +4,17 @@ The in-process runner (``auv launch --inproc``, ``auv batch``) runs the same app
 the same lockstep semantics as processes on Zenoh (:mod:`bus.clock`, :mod:`bus.clock_master`,
 :func:`bus.process.run_app`), in one thread:
 
-- :class:`LocalMember` is a member whose posts are collected in its lockstep frame unencoded
-  (a finite double of a known double variable as a ``(name, value, time, seq)`` tuple, which
-  the relay makes into a :class:`bus.wire.Message` only if some member registered for it;
-  anything else as a Message); the frames it receives are lists of Messages, routed by the
-  relay to the members registered for each name. Everything a member does
-  on receipt is :class:`bus.member.Member`'s (routing by registration, admission, the mail in
-  time order, the tick messages), so a post reaches the same apps, is accepted or rejected
-  by the same rules and is counted the same way as on Zenoh. What encoding and decoding would
-  reject on the way (an oversized value, a non-finite time) is checked with the same errors
-  (:func:`bus.wire.check_carried`).
-- :class:`LocalLockstep` is the clock master and every app's side of the protocol: at tick
-  ``k`` the frames the apps posted at tick ``k − 1`` are sorted by app; each period group
-  scheduled at ``k`` gets the frames since its previous tick, files them into its mail and
-  steps (:meth:`bus.app.App.lockstep_tick`, then :meth:`bus.app.App.lockstep_after`); the
-  observer (the launcher's member) gets every tick's frames first. :meth:`LocalLockstep.finish`
-  is the master's last relay and the stop in the launcher's order (the logger last).
+- :class:`LocalMember`: a member whose posts are collected in its lockstep frame unencoded (a
+  finite double of a known double variable as a ``(name, value, time, seq)`` tuple, made a
+  :class:`bus.wire.Message` only if some member registered for it); receipt, admission and
+  counting are :class:`bus.member.Member`'s, and what encoding would reject is checked with the
+  same errors (:func:`bus.wire.check_carried`).
+- :class:`LocalLockstep`: the clock master and every app's side of the protocol, tick for tick
+  as docs/architecture.md ("Clocks", in one process) describes; :meth:`LocalLockstep.finish` is
+  the master's last relay and the stop in the launcher's order (the logger last).
 
 An app whose tick raises is a dead process: it leaves the schedule and the liveliness
-watchers (the helm's ``required_apps``) see it go. Nothing here imports Zenoh.
+watchers see it go. Nothing here imports Zenoh.
 """
 
 from __future__ import annotations

@@ -1,23 +1,13 @@
 """``auv bench moos``: what the MOOS bridge costs, beside the MOOS baseline in the same run.
 
-One MOOS client (:class:`bus.moos.client.MoosClient`, in this process) posts doubles to a real
-MOOSDB; two receivers, each its own process, take every one of them:
-
-- **baseline** — a MOOS client registered at the MOOSDB: MOOS client → MOOSDB → MOOS client;
-- **bridge** — a Zenoh app registered in a community whose MOOS bridge (the real app, its own
-  process) relays them: MOOS client → MOOSDB → bridge → Zenoh app.
-
-Both receivers use this package's Python code on the same messages at the same moments, so
-the difference of the two is what the bridge and its Zenoh hop add. Each value is the
-sender's ``CLOCK_MONOTONIC`` (shared by all processes) in ns, so a receiver measures the
-one-way time directly. Phases: ``rate_hz`` messages a second for ``count`` messages (paced by
-the sender), twice, then a burst of ``burst`` messages posted back to back. Loss = posted −
-received, per path. A warm-up (not measured) comes first.
-
-A MOOSDB hands a post to its clients one after the other, in the order of their names, and
-on two cores the second client's copy leaves tens of µs after the first's. So the rate phase
-runs once with the baseline client served before the bridge (``*_db_first``: the bridge also
-carries that wait) and once after it (``*_db_second``); ``bridge_adds_p50_us`` is their mean.
+One MOOS client (:class:`bus.moos.client.MoosClient`, in this process) posts doubles, each its
+``CLOCK_MONOTONIC`` in ns, to a real MOOSDB; two receiver processes take every one: a MOOS
+client registered at the MOOSDB (the **baseline**) and a Zenoh app in the community of a MOOS
+bridge (the **bridge** path). Phases, after an unmeasured warm-up: ``rate_hz`` messages a second
+for ``count`` messages, twice (the baseline client served before the bridge, ``*_db_first``, and
+after it, ``*_db_second``; ``bridge_adds_p50_us`` is their mean), then a burst of ``burst``
+messages back to back; loss = posted − received. Why it is measured so: docs/moos.md ("``auv
+bench moos``").
 
 The MOOSDB comes from ``--moos-bin DIR``, else ``MOOSDB`` on the PATH, else the
 ``build-moosdb`` script of ``../shared/tools`` beside this clone (built once, then cached).
