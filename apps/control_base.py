@@ -98,6 +98,7 @@ class ControllerApp(App):
 
     def reset_law(self) -> None:
         """Forget the law's integral state."""
+        self.law.reset()
 
     def on_new_mail(self, msgs) -> None:
         for m in msgs:

@@ -44,9 +44,6 @@ class DepthApp(ControllerApp):
     def make_law(self) -> None:
         self.law = DepthPI(self.gains, math.radians(self.config.max_pitch_deg))
 
-    def reset_law(self) -> None:
-        self.law.reset()
-
     def compute(self, dt: float) -> float:
         v = self.values
         theta_d = self.law.update(v["DESIRED_DEPTH"], v["NAV_DEPTH"], dt)

@@ -47,9 +47,6 @@ class HeadingApp(ControllerApp):
     def make_law(self) -> None:
         self.law = HeadingPID(self.gains, math.radians(self.config.max_rudder_deg))
 
-    def reset_law(self) -> None:
-        self.law.reset()
-
     def compute(self, dt: float) -> float:
         v = self.values
         psi_d = frames.psi_from_heading_deg(v["DESIRED_HEADING"])
