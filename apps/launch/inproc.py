@@ -1,19 +1,13 @@
 """``auv launch MISSION --inproc``: a mission's apps in this one process, on an in-memory bus.
 
-:func:`launch_inproc` does what :func:`apps.launch.launcher.launch` does with processes — the
-run folder and its ``mission.json``, the apps' configurations (passed through JSON as the
-launcher passes them to the processes), the lockstep clock until the helm posts MISSION_DONE,
-the timeout or the grace time after a failure, the last relay and the stop with the logger
-last — with the same app classes on a :class:`bus.local.LocalLockstep` instead of processes on
-Zenoh. For the same seed the ``.alog`` is the one the processes write, line for line (its
-header and the run folder's path aside). Zenoh is never imported.
-
-An app whose start-up fails is reported and nothing runs; one whose tick raises is a process
-that died: the helm sees it go (``required_apps``), the failure and its traceback are in the
-result, and the run ends :data:`~apps.launch.launcher.GRACE_S` mission seconds later (a
-``restart: on-failure`` policy does not apply here: the app stays dead). What the
-apps print (their warnings) goes to ``apps.log`` in the run folder, as a process's output goes
-to its ``<app>.log``.
+:func:`launch_inproc` does what :func:`apps.launch.launcher.launch` does with processes, with
+the same app classes on a :class:`bus.local.LocalLockstep`: for the same seed the ``.alog`` is
+the one the processes write, line for line (its header and the run folder's path aside), and
+Zenoh is never imported. What it does step by step, and how a failing app is treated:
+docs/architecture.md ("Clocks", in one process). An app whose start-up fails is reported and
+nothing runs; one whose tick raises stays dead (no ``restart: on-failure`` here) and the run
+ends :data:`~apps.launch.launcher.GRACE_S` mission seconds later. What the apps print goes to
+``apps.log`` in the run folder.
 """
 
 from __future__ import annotations

@@ -17,10 +17,8 @@ which is exactly a symmetric smoothing of the true rate (ψ_{k+j} − ψ_{k−j}
 same kernel (:class:`vehicle.sysid.problem.Problem`), so the smoothing costs no bias, and the
 first and last ``m`` samples of each window, where the kernel would reach outside it, carry no
 weight. The white noise of the angle, σ_ψ, becomes rate noise ``σ_ψ √(Σ w_j²)``
-(:attr:`Derivation.noise`): with m = 3 at 10 Hz, 0.1° of heading noise gives 0.19 deg/s
-(its samples correlated over the kernel: the fit's residuals then are too, and its standard
-errors a little optimistic). On the missions' records the yaw poles from ``NAV_HEADING`` alone
-come within 2 % (docs/sysid.md).
+(:attr:`Derivation.noise`), correlated over the kernel, so the fit's standard errors are then a
+little optimistic (docs/sysid.md has the figures).
 """
 
 from __future__ import annotations
