@@ -282,7 +282,7 @@ def write_alog(
         messages = log.messages()
     with AlogWriter(path, logstart=logstart, opened=opened, log_file=log_file, **kwargs) as w:
         for m in messages:
-            w.write_message(m)
+            w.write(m.name, m.t, m.value, m.source)
         return w.lines
 
 

@@ -54,7 +54,7 @@ def bench() -> dict[str, float]:
                 recording.open(out / "live.rrd", "bench") as rec:
             t0 = time.perf_counter()
             for m in msgs:
-                w.write_message(m)
+                w.write(m.name, m.t, m.value, m.source)
                 rec.log_message(m.name, m.t, m.value, m.source)
             rec.flush()
             res["live_message_us"] = (time.perf_counter() - t0) / len(msgs) * 1e6

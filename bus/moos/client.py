@@ -172,12 +172,6 @@ class MoosClient:
         self._add_registration(("*", var_pattern + ":" + app_pattern), P.MoosMsg(
             P.WILDCARD_REGISTER, self.name, P.STRING, -1.0, spec.encode(), source=self.name))
 
-    def unregister(self, key: str) -> None:
-        """Stop the mail of ``key`` (registered with :meth:`register`)."""
-        with self._reg_lock:
-            self._registrations.pop(("R", key), None)
-        self._send(P.encode_packet([P.MoosMsg(P.UNREGISTER, key, source=self.name)]))
-
     def _add_registration(self, slot: tuple[str, str], msg: P.MoosMsg) -> None:
         with self._reg_lock:
             self._registrations[slot] = msg

@@ -19,7 +19,6 @@ from bus.logs.alog.layout import (
     format_header,
     format_value,
 )
-from bus.logs.types import Message
 
 
 def _write_all(fd: int, data: bytes) -> None:
@@ -163,10 +162,6 @@ class AlogWriter:
         if parts:
             self._emit("".join(parts))
             self.lines += len(parts)
-
-    def write_message(self, msg: Message) -> None:
-        """Write a :class:`bus.logs.Message` (its ``source`` may already be ``src:aux``)."""
-        self.write(msg.name, msg.t, msg.value, msg.source)
 
     def _write_binary(self, fields: str, payload: bytes) -> str:
         if self._blog_fd is None:
