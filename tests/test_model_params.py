@@ -8,16 +8,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from vehicle.model.files import (
     MODELS_DIR,
-    dump_vehicle,
     load_vehicle,
     vehicle_path,
     with_gain_set,
     with_linear_set,
 )
 from vehicle.model.params import GainSet, LinearSet, PIDGains, VehicleFileError
+from vehicle.model.yamlfile import to_plain
 
 EXT = MODELS_DIR / "caribou_extended.yaml"
 
@@ -173,8 +174,9 @@ def test_with_gain_set_and_rejected_names(tmp_path):
 
 
 def test_dump_round_trip(tmp_path):
+    """A vehicle rendered as plain YAML (the form with_linear_set writes) loads back equal."""
     for name in ("caribou_extended", "caribou_short"):
         v = load_vehicle(name)
         p = tmp_path / f"{name}.yaml"
-        p.write_text(dump_vehicle(v))
+        p.write_text(yaml.safe_dump(to_plain(v), sort_keys=False, default_flow_style=None))
         assert load_vehicle(p) == v

@@ -20,6 +20,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from truths import perturbed
 
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
@@ -29,7 +30,7 @@ from vehicle.sysid.identify import identify
 from vehicle.sysid.options import Options, offset_choice
 from vehicle.sysid.signals import Signal
 from vehicle.sysid.steps import from_signals
-from vehicle.sysid.synth import ELEVATOR_STEPS, RUDDER_STEPS, perturbed, simulate_mission
+from vehicle.sysid.synth import ELEVATOR_STEPS, RUDDER_STEPS, simulate_mission
 from vehicle.sysid.verdict import judge
 from vehicle.sysid.windows import find_windows
 

@@ -2,7 +2,7 @@
 hidden truth (issue 16's "done when").
 
 The truth is T9.3 set A with every plane coefficient moved by ±20–30 %
-(:func:`vehicle.sysid.synth.perturbed`, seed 1), written into a copy of the vehicle file and
+(``tests/truths.py``, seed 1), written into a copy of the vehicle file and
 flown by the linear simulator through ``rudder_steps`` and ``elevator_steps`` with the
 missions' own field offset (−6° on the rudder) and noise. The tool is told nothing: it starts
 from set A, finds the steps, the recovery, the offset and the input itself. Checked:
@@ -24,13 +24,13 @@ import json
 
 import numpy as np
 import pytest
+from truths import perturbed
 
 from apps import cli
 from apps.launch.launcher import launch
 from apps.launch.mission import load_mission
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle, with_linear_set
-from vehicle.sysid.synth import perturbed
 
 pytestmark = [pytest.mark.process, pytest.mark.slow]
 

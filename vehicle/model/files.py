@@ -6,8 +6,7 @@ unknown, missing, mistyped or out-of-range entries raise :class:`VehicleFileErro
 ``ValueError``) naming ``file:line``, the dotted key path and what was expected.
 
 Editing: :func:`with_linear_set` and :func:`with_gain_set` write a copy of a vehicle file with
-one parameter set replaced or added, keeping every other line (and comment) of the file;
-:func:`dump_vehicle` renders a whole vehicle as YAML (no comments).
+one parameter set replaced or added, keeping every other line (and comment) of the file.
 """
 
 from __future__ import annotations
@@ -28,7 +27,7 @@ from vehicle.model.yamlfile import (
 )
 
 __all__ = [
-    "MODELS_DIR", "VehicleFileError", "dump_vehicle", "load_vehicle", "vehicle_path",
+    "MODELS_DIR", "VehicleFileError", "load_vehicle", "vehicle_path",
     "with_gain_set", "with_linear_set",
 ]
 
@@ -132,9 +131,3 @@ def with_gain_set(path_in: str | Path, name: str, gains: GainSet,
 def _check_name(name: str) -> None:
     if not name or not all(ch.isalnum() or ch == "_" for ch in name):
         raise VehicleFileError(f"set name {name!r}: expected letters, digits and underscores")
-
-
-def dump_vehicle(veh: Vehicle) -> str:
-    """Render a vehicle as YAML text (no comments); :func:`load_vehicle` reads it back equal."""
-    plain = to_plain(veh)
-    return yaml.safe_dump(plain, sort_keys=False, default_flow_style=None, width=100)

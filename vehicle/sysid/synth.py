@@ -25,7 +25,6 @@ controller kick would) exercise the window screens.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -38,7 +37,7 @@ from vehicle.model import frames as F
 from vehicle.sim.actuator import Tailcone
 from vehicle.sysid.signals import Signal
 
-__all__ = ["Step", "Disturbance", "simulate_mission", "messages", "perturbed", "RUDDER_STEPS",
+__all__ = ["Step", "Disturbance", "simulate_mission", "messages", "RUDDER_STEPS",
            "ELEVATOR_STEPS", "HELM", "CONTROLLER", "NAVIGATOR"]
 
 #: Source names used for the synthetic posts.
@@ -225,19 +224,6 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
         signals[name] = Signal(np.asarray(t, dtype=float), np.asarray(vals, dtype=kind),
                                np.asarray(srcs, dtype=object))
     return signals
-
-
-def perturbed(lin, rng, lo: float = 0.2, hi: float = 0.3):
-    """A "hidden truth": ``lin`` with every plane coefficient (mass terms and z_CM too) times
-    ``1 ± U(lo, hi)``, the sign of each change drawn at random from ``rng``."""
-
-    def move(p):
-        return dataclasses.replace(p, **{
-            f.name: float(getattr(p, f.name) * (1.0 + rng.choice((-1.0, 1.0))
-                                                * rng.uniform(lo, hi)))
-            for f in dataclasses.fields(p)})
-
-    return dataclasses.replace(lin, yaw=move(lin.yaw), pitch=move(lin.pitch))
 
 
 def messages(signals: dict[str, Signal]) -> list[tuple[float, str, float | str, str]]:
