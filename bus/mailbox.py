@@ -19,7 +19,7 @@ from bus import wire
 from bus.wire import Message, WireError
 
 _isfinite = math.isfinite
-#: Delivery order of mail: (time, source, seq, name), as :meth:`Message.sort_key`.
+#: Deterministic delivery order of mail: time, then source, then sequence, then name.
 _SORT_KEY = operator.attrgetter("time", "source", "seq", "name")
 
 

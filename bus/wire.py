@@ -64,10 +64,6 @@ class Message:
     aux: str = ""
     seq: int = 0
 
-    def sort_key(self) -> tuple[float, str, int, str]:
-        """Deterministic delivery order: time, then source, then sequence, then name."""
-        return (self.time, self.source, self.seq, self.name)
-
 
 def check_name(name: str) -> str:
     """Return ``name`` if it is a valid variable name, else raise :class:`WireError`."""

@@ -81,10 +81,12 @@ def test_names_and_patterns():
     assert [wire.kind_of(v) for v in (1, 2.5, "s", b"b")] == ["D", "D", "S", "B"]
 
 
-def test_sort_key_orders_by_time_then_source_then_seq():
+def test_mail_orders_by_time_then_source_then_seq():
+    from bus.mailbox import _SORT_KEY
+
     ms = [Message("A", 1.0, "D", 2.0, "b", "", 1), Message("A", 1.0, "D", 1.0, "z", "", 9),
           Message("A", 1.0, "D", 2.0, "a", "", 5), Message("A", 1.0, "D", 2.0, "a", "", 2)]
-    got = sorted(ms, key=Message.sort_key)
+    got = sorted(ms, key=_SORT_KEY)
     assert [(m.time, m.source, m.seq) for m in got] == [(1.0, "z", 9), (2.0, "a", 2),
                                                         (2.0, "a", 5), (2.0, "b", 1)]
 
