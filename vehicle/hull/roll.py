@@ -28,7 +28,7 @@ def hull_roll_integrals(hull) -> tuple[float, float]:
 
 
 def roll_damping(hull, tailcone, rho: float, csf: float) -> dict:
-    """The roll damping of the module notes and its parts (SI).
+    """K_up of the module docstring and its parts (SI; the derivation: docs/model.md).
 
     Parameters
     ----------

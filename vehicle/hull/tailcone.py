@@ -94,7 +94,7 @@ class Tailcone:
         return 0.5 * rho * self.duct_area * self.CDc
 
     def added_mass(self, rho: float) -> float:
-        """Lateral added mass of the ring, ρ π² (d/2) c² / 4, kg (see the module notes)."""
+        """Lateral added mass of the ring, ρ π² (d/2) c² / 4, kg (docs/model.md)."""
         a, c = 0.5 * self.duct_diameter, self.duct_chord
         return rho * math.pi**2 * a * c * c / 4.0
 

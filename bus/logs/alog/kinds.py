@@ -1,4 +1,4 @@
-"""The kind of each variable of an ``.alog`` and its values (rules in :mod:`bus.logs.alog`).
+"""The kind of each variable of an ``.alog`` and its values (docs/logs.md, "The .alog format").
 
 An unmarked ``.alog`` records no types. A value is a double when it has pLogger's padded double
 layout (:func:`bus.logs.alog.layout.is_double_text`) in a file whose writer pads doubles
