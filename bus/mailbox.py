@@ -19,7 +19,7 @@ from bus import wire
 from bus.wire import Message, WireError
 
 _isfinite = math.isfinite
-#: Delivery order of mail: (time, source, seq, name), as :meth:`Message.sort_key`.
+#: Deterministic delivery order of mail: time, then source, then sequence, then name.
 _SORT_KEY = operator.attrgetter("time", "source", "seq", "name")
 
 
@@ -116,7 +116,3 @@ class Mailbox:
                 i -= 1
             got, self._held = got[:i], got[i:]
         return got
-
-    def wait_mail(self, timeout: float) -> bool:
-        """Block up to ``timeout`` s until mail arrives; True if there is some."""
-        return self._mail_event.wait(timeout) or bool(self._mail)

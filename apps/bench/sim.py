@@ -74,7 +74,8 @@ def _derivatives(p, s, ip, m):
     return acc
 
 
-def _best(fn, repeats: int = 5) -> float:
+def best_of(fn, repeats: int = 5) -> float:
+    """The shortest wall time (s) of ``repeats`` calls of ``fn()``."""
     best = math.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -147,20 +148,20 @@ def run_bench(sim_seconds: float = 60.0, vehicle: str = "caribou_extended",
     # the best of more, short runs (as timeit does), floor and model interleaved
     wall = wall_lin = math.inf
     for _ in range(15):
-        wall = min(wall, _best(lambda: simulate(s0, sched, model, H, n), repeats=1))
-        wall_lin = min(wall_lin, _best(lambda: _linear_rk4(A, b_steps, s0, H, lin_out), 1))
-    wall_act = _best(with_actuator, repeats=10)
-    wall_held = _best(lambda: advance(s0t, 0.58, 0.05, 0.01, n), repeats=10)
-    wall_call = _best(per_call, repeats=5)
+        wall = min(wall, best_of(lambda: simulate(s0, sched, model, H, n), repeats=1))
+        wall_lin = min(wall_lin, best_of(lambda: _linear_rk4(A, b_steps, s0, H, lin_out), 1))
+    wall_act = best_of(with_actuator, repeats=10)
+    wall_held = best_of(lambda: advance(s0t, 0.58, 0.05, 0.01, n), repeats=10)
+    wall_call = best_of(per_call, repeats=5)
     ip = kernels.prepare(model.params, 0.58, 0.05, 0.01)
     m = 200000
     _derivatives(model.params, s0t, ip, 2)
-    wall_rhs = _best(lambda: _derivatives(model.params, s0t, ip, m))
+    wall_rhs = best_of(lambda: _derivatives(model.params, s0t, ip, m))
 
     nb = max(100, round(0.1 * n))
     states = np.tile(s0, (batch, 1))
     states[:, 5] += np.linspace(0.0, 1.0, batch)
-    wall_batch = _best(lambda: simulate_batch(states, (0.58, 0.05, 0.01), model, H, nb,
+    wall_batch = best_of(lambda: simulate_batch(states, (0.58, 0.05, 0.01), model, H, nb,
                                               record=False), repeats=3)
     return {
         "realtime_factor": round(n * H / wall, 1),

@@ -78,7 +78,6 @@ class MoosClient:
         self.db_host = ""
         self.last_error = ""
         self.outgoing_delay_s = 0.0
-        self.connected_since: float | None = None
         self._sock: socket.socket | None = None
         self._send_lock = threading.Lock()
         self._registrations: dict[tuple[str, str], P.MoosMsg] = {}
@@ -173,12 +172,6 @@ class MoosClient:
         self._add_registration(("*", var_pattern + ":" + app_pattern), P.MoosMsg(
             P.WILDCARD_REGISTER, self.name, P.STRING, -1.0, spec.encode(), source=self.name))
 
-    def unregister(self, key: str) -> None:
-        """Stop the mail of ``key`` (registered with :meth:`register`)."""
-        with self._reg_lock:
-            self._registrations.pop(("R", key), None)
-        self._send(P.encode_packet([P.MoosMsg(P.UNREGISTER, key, source=self.name)]))
-
     def _add_registration(self, slot: tuple[str, str], msg: P.MoosMsg) -> None:
         with self._reg_lock:
             self._registrations[slot] = msg
@@ -245,7 +238,6 @@ class MoosClient:
             try:
                 self._sock = sock
                 self._up.set()
-                self.connected_since = time.time()
                 self.stats["connects"] += 1
                 self._last_note = ""
                 self._send_registrations()
@@ -268,7 +260,6 @@ class MoosClient:
             finally:
                 self._up.clear()
                 self._sock = None
-                self.connected_since = None
                 with contextlib.suppress(OSError):
                     sock.close()
             if self._stop.is_set():
