@@ -30,18 +30,59 @@ Lockstep: a :class:`bus.clock_master.LockstepMaster` advances community time in 
 So each app sees exactly the mail posted before its tick, and two runs with the same seed
 produce identical message sequences. Posts from outside the lockstep (``auv poke``) travel on
 the ordinary variable keys and are delivered when they arrive.
+
+Real time under the launcher: community time 0 must not pass before every app is up (on a busy
+machine imports and start-up take longer than any fixed allowance). Each app, once started up,
+marks itself ready in the run folder (:func:`mark_ready`) and waits for the origin file
+(:func:`wait_origin`); the launcher writes it (:func:`publish_origin`) once every app is ready.
+An app started again later finds the file there and joins the running mission.
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
+import os
 import sys
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 from bus import wire
+
+
+def mark_ready(origin_file: str | Path, app: str) -> None:
+    """Say that ``app`` has started up: ``<name>.ready`` beside the origin file."""
+    path = Path(origin_file)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    (path.parent / f"{app}.ready").write_text(str(time.time()))
+
+
+def ready_apps(origin_file: str | Path) -> set[str]:
+    """Names of the apps that have marked themselves ready (:func:`mark_ready`)."""
+    return {p.name[:-6] for p in Path(origin_file).parent.glob("*.ready")}
+
+
+def publish_origin(origin_file: str | Path, origin: float) -> None:
+    """Write the wall-clock epoch of community time 0, atomically (a reader never sees half)."""
+    path = Path(origin_file)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(repr(float(origin)))
+    os.replace(tmp, path)
+
+
+def wait_origin(origin_file: str | Path, stop: threading.Event,
+                timeout: float = 300.0) -> float | None:
+    """The origin the launcher published; None if ``stop`` was set or ``timeout`` (s) ran out."""
+    path = Path(origin_file)
+    deadline = time.monotonic() + timeout
+    while not stop.is_set() and time.monotonic() < deadline:
+        try:
+            return float(path.read_text())
+        except (OSError, ValueError):
+            stop.wait(0.01)
+    return None
 
 
 def reliable_publisher(session, key: str):

@@ -19,7 +19,7 @@ from typing import Any
 
 from bus.app import App
 from bus.argtypes import PORT, number
-from bus.clock import LockstepFollower, RealClock
+from bus.clock import LockstepFollower, RealClock, mark_ready, wait_origin
 from bus.community import Community
 from bus.config import ConfigError, describe, example, from_mapping, plain
 from bus.netconf import DEFAULT_PORT, NetConfig, security_from_file
@@ -64,6 +64,10 @@ def common_arguments(p: argparse.ArgumentParser) -> None:
                    default=1.0, help="time warp (real clock)")
     p.add_argument("--time-origin", type=number(), default=None,
                    help="wall-clock epoch of community time 0 (real clock)")
+    p.add_argument("--origin-file", default=None, metavar="FILE",
+                   help="real clock: after start-up, mark this app ready beside FILE and take "
+                        "the origin from FILE once the launcher writes it (overrides "
+                        "--time-origin)")
     p.add_argument("--tick", type=number(0.001, 10.0, units='s'),
                    default=0.1, help="lockstep tick (s)")
     p.add_argument("--interface", action="store_true", help="print the interface and exit")
@@ -180,6 +184,8 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
             # the cyclic collector's full passes (16 ms each in the logger, during a tick).
             gc.freeze()
             try:
+                if real is not None and args.origin_file:
+                    _take_origin(app, real, args.origin_file, name, stop)
                 if real is not None:
                     _loop_real(app, com, real, tick_rate, stop)
                 else:
@@ -202,6 +208,19 @@ def run_app(cls: type[App], argv: list[str] | None = None) -> int:
     finally:
         faulthandler.cancel_dump_traceback_later()
     return 0
+
+
+def _take_origin(app: App, clock: RealClock, origin_file: str, name: str,
+                 stop: threading.Event) -> None:
+    """Mark the app ready and wait for the launcher's origin (see :mod:`bus.clock`)."""
+    mark_ready(origin_file, name)
+    origin = wait_origin(origin_file, stop)
+    if origin is None:
+        if not stop.is_set():
+            print(f"{name}: error: no time origin in {origin_file}", file=sys.stderr)
+            stop.set()
+        return
+    app.time_origin = clock.origin = origin
 
 
 def _loop_real(app: App, com: Community, clock: RealClock, rate: float,

@@ -122,12 +122,21 @@ def test_killing_the_first_started_process_leaves_the_others_talking(tmp_path):
         alog = out / "rudder_steps.alog"
         t_kill_log = float([ln for ln in alog.read_text().splitlines()
                             if not ln.startswith("%")][-1].split()[0])
-        time.sleep(3.0)  # 15 s of mission time at warp 5
-        log = load_log(alog)
-        for name, src in (("NAV_DEPTH", "sim"), ("DESIRED_RUDDER", "heading"),
-                          ("DESIRED_PITCH", "depth"), ("DESIRED_THRUST", "helm")):
-            s = log[name]
-            assert s.times[s.sources == src][-1] > t_kill_log + 10.0, (name, src)
+        # every app keeps posting and the logger keeps recording: wait (a busy machine may
+        # take long) until each has 10 s of mission time after the kill in the log
+        wanted = (("NAV_DEPTH", "sim"), ("DESIRED_RUDDER", "heading"),
+                  ("DESIRED_PITCH", "depth"), ("DESIRED_THRUST", "helm"))
+        deadline = time.monotonic() + 90
+        while True:
+            log = load_log(alog)  # a half-written last line is left out, not an error
+            last = {(n, src): float(log[n].times[log[n].sources == src][-1])
+                    if n in log and (log[n].sources == src).any() else -1.0
+                    for n, src in wanted}
+            behind = [k for k, t in last.items() if t <= t_kill_log + 10.0]
+            if not behind or time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
+        assert not behind, (t_kill_log, last)
     finally:
         for pid in pids.values():
             with contextlib.suppress(ProcessLookupError):

@@ -92,9 +92,12 @@ def test_real_time_with_warp(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["ended"] == "true"
-    assert s["wall_time_s"] < 12.0  # 20 s of mission at ×10, plus 4 s start-up allowance
+    # 20 s of mission at ×10 take 2 s of wall time from time 0 (the launcher sets time 0 once
+    # every app has started up, however long that takes on a busy machine: not counted here)
+    assert 2.0 <= s["run_wall_time_s"] < 12.0
     log = load_log(out / "rudder_steps.alog")
-    assert log["NAV_DEPTH"].times[-1] > 19.0
+    depth = log["NAV_DEPTH"].times
+    assert depth[0] < 0.5 and depth[-1] > 19.0  # the simulator was up from time 0 to the end
 
 
 def test_alog_and_rrd_agree_sample_for_sample(lockstep_run):
@@ -124,7 +127,7 @@ def test_logger_sigkilled_mid_mission_leaves_whole_lines_and_a_readable_rrd(tmp_
 
     out = tmp_path / "k"
     plan = ("apps.helm.plan=[{leg: hold, heading_deg: 280, depth_m: 4, thrust_pct: 58, "
-            "duration_s: 100}]")
+            "duration_s: 900}]")  # ends at the logger's death: 90 s of wall time at most
     p = subprocess.Popen([sys.executable, "-m", "apps.cli", "launch", "rudder_steps", "--out",
                           str(out), "--quiet", "--json", "-D", plan, "--warp", "10"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
@@ -133,6 +136,7 @@ def test_logger_sigkilled_mid_mission_leaves_whole_lines_and_a_readable_rrd(tmp_
     while time.monotonic() < deadline and (not alog.exists()
                                            or alog.read_text().count("NAV_DEPTH") < 400):
         time.sleep(0.05)
+    assert p.poll() is None, "the mission ended before the logger had logged 40 s of it"
     pid = json.loads((out / "pids.json").read_text())["logger"]
     os.kill(pid, signal.SIGKILL)
     stdout, _ = p.communicate(timeout=120)

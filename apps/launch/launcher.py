@@ -27,14 +27,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from apps.launch.mission import Mission
+from bus.clock import publish_origin, ready_apps
 from bus.clock_master import LockstepMaster
 from bus.community import Community
 from bus.config import plain
 from bus.netconf import STEERING_WRITERS, NetConfig, security_from_file
 from bus.ticks import TickTiming
 
-#: Wall seconds between the launch and community time 0 in real-time runs.
-STARTUP_ALLOWANCE_S = 4.0
+#: Real time: wall seconds from "every app ready" to community time 0 (the apps read the origin
+#: file within it). Time 0 is never set before every app has started up, however long that takes.
+ORIGIN_MARGIN_S = 0.5
+#: Seconds the apps may take to be alive, and then to be ready, before the launch gives up.
+STARTUP_TIMEOUT_S = 60.0
 #: Mission seconds the run goes on after an app failed for good (the helm's all-stop and the
 #: others' reactions get into the logs), before every app is stopped.
 GRACE_S = 3.0
@@ -117,14 +121,23 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
     port = port or _free_port()
     res = RunResult(run_dir, community)
     clock = mission.clock
-    # Real time: community time 0 is a few seconds ahead, so that every app is up (imports,
-    # model compilation) when the mission starts; apps wait for it. Lockstep ignores it.
-    origin = time.time() + (STARTUP_ALLOWANCE_S if clock.mode == "real" else 0.0)
-    (run_dir / "mission.json").write_text(json.dumps(
-        {"name": mission.name, "path": mission.path, "community": community, "port": port,
-         "clock": plain(clock), "seed": mission.seed, "time_origin": origin,
-         "apps": {a.name: {"kind": a.kind, "config": plain(a.config)} for a in mission.apps}},
-        indent=2, default=str))
+    # Real time: community time 0 is set once every app is ready (imports, model compilation
+    # and the logger's files done): until then the apps wait, and ``origin`` is provisional.
+    # Lockstep ignores it.
+    origin = time.time() + (STARTUP_TIMEOUT_S if clock.mode == "real" else 0.0)
+    origin_file = run_dir / "clock" / "origin"
+    if origin_file.parent.exists():
+        for f in origin_file.parent.iterdir():  # a run folder used again: no stale handshake
+            f.unlink()
+
+    def write_mission_json() -> None:
+        (run_dir / "mission.json").write_text(json.dumps(
+            {"name": mission.name, "path": mission.path, "community": community, "port": port,
+             "clock": plain(clock), "seed": mission.seed, "time_origin": origin,
+             "apps": {a.name: {"kind": a.kind, "config": plain(a.config)}
+                      for a in mission.apps}}, indent=2, default=str))
+
+    write_mission_json()
     secure = _secure_files(mission, run_dir) if mission.security_enabled else {}
     procs: dict[str, _Proc] = {}
     for a in mission.apps:
@@ -145,7 +158,8 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
         if clock.mode == "lockstep":
             argv += ["--clock", "lockstep", "--tick", str(clock.tick)]
         else:
-            argv += ["--clock", "real", "--warp", str(clock.warp)]
+            argv += ["--clock", "real", "--warp", str(clock.warp), "--origin-file",
+                     str(origin_file)]
         procs[a.name] = _Proc(a.name, argv, run_dir / f"{a.name}.log")
     restart = {a.name: a.restart for a in mission.apps}
     stop = threading.Event()
@@ -168,7 +182,13 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
             _write_pids(run_dir, procs)
             progress(f"launch: {len(procs)} apps started in community {community} on port "
                      f"{port} (run folder {run_dir}: auv scope --run {run_dir})")
-            _wait_alive(procs, alive, res, stop, progress)
+            _wait_for("alive", lambda: alive, procs, res, stop, progress)
+            if master is None and not res.failures:
+                _wait_for("ready", lambda: ready_apps(origin_file), procs, res, stop, progress)
+                if not res.failures:
+                    origin = time.time() + ORIGIN_MARGIN_S
+                    publish_origin(origin_file, origin)
+                    write_mission_json()
             if master is not None and not res.failures:
                 missing = master.wait_ready(20.0)
                 if missing:
@@ -255,10 +275,11 @@ def _write_pids(run_dir: Path, procs: dict) -> None:
         {n: p.popen.pid for n, p in procs.items() if p.popen is not None}))
 
 
-def _wait_alive(procs, alive, res, stop, progress, timeout: float = 60.0) -> None:
+def _wait_for(what, have, procs, res, stop, progress, timeout: float = STARTUP_TIMEOUT_S) -> None:
+    """Wait until every app is in ``have()``; a failure in ``res`` if one exits or time runs out."""
     deadline = time.monotonic() + timeout
     while not stop.is_set() and time.monotonic() < deadline:
-        if set(procs) <= alive:
+        if set(procs) <= set(have()):
             return
         for p in procs.values():
             if p.popen.poll() is not None:
@@ -268,8 +289,8 @@ def _wait_alive(procs, alive, res, stop, progress, timeout: float = 60.0) -> Non
                 return
         time.sleep(0.02)
     if not stop.is_set():
-        res.failures.append(f"not alive after {timeout:g} s: "
-                            f"{', '.join(sorted(set(procs) - alive))}")
+        res.failures.append(f"not {what} after {timeout:g} s: "
+                            f"{', '.join(sorted(set(procs) - set(have())))}")
 
 
 class _Watch:

@@ -70,7 +70,8 @@ class LoggerApp(App):
         out = Path(c.out_dir)
         out.mkdir(parents=True, exist_ok=True)
         self.alog_path = out / f"{c.stem}.alog"
-        self.alog = AlogWriter(self.alog_path, logstart=self.time_origin)
+        self.alog: AlogWriter | None = None  # opened at the first tick: LOGSTART is time 0,
+        # which the launcher may set only once every app is up (bus.clock.wait_origin)
         run_id = f"{self.community.community}-{c.stem}"
         self.rec = recording.open(out / f"{c.stem}.rrd", run_id=run_id,
                                   buffer_s=c.rrd_flush_s) if c.rrd else None
@@ -91,6 +92,8 @@ class LoggerApp(App):
     def after_tick(self) -> None:
         """Write the tick's mail to both files (after the tick: off the lockstep's path)."""
         msgs, self._pending = self._pending, []
+        if self.alog is None:
+            self.alog = AlogWriter(self.alog_path, logstart=self.time_origin)
         self.alog.write_many((m.name, m.time, m.value, m.source, m.aux or None) for m in msgs)
         if self.rec is None and self.view is None:
             return
