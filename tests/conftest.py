@@ -94,8 +94,11 @@ def recorder_lines(path: Path) -> list[dict]:
     return [json.loads(ln) for ln in path.read_text().split("\n")[:-1] if ln]
 
 
-def wait_for(pred, timeout: float = 10.0, every: float = 0.02):
-    """Poll ``pred()`` until it is truthy; returns its value or raises AssertionError."""
+def wait_for(pred, timeout: float = 60.0, every: float = 0.02):
+    """Poll ``pred()`` until it is truthy; returns its value or raises AssertionError.
+
+    The timeout is generous on purpose: it bounds a test that would hang, and a busy machine
+    (apps that take seconds to import) must not fail a test that waits for an event."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         v = pred()

@@ -104,7 +104,7 @@ def test_sigkill_seen_by_watcher_within_100ms(procs, community, port):
         time.sleep(0.2)
         t_kill = time.monotonic()
         p.send_signal(signal.SIGKILL)
-        wait_for(lambda: ("victim", False) in [(a, al) for a, al, _ in events], timeout=2)
+        wait_for(lambda: ("victim", False) in [(a, al) for a, al, _ in events])
         t_dead = next(t for a, al, t in events if a == "victim" and not al)
     assert t_dead - t_kill < 0.100
 
@@ -118,7 +118,7 @@ def test_hung_process_seen_within_the_lease(procs, community, port):
         time.sleep(0.2)
         t_stop = time.monotonic()
         p.send_signal(signal.SIGSTOP)
-        wait_for(lambda: ("hung", False) in [(a, al) for a, al, _ in events], timeout=4)
+        wait_for(lambda: ("hung", False) in [(a, al) for a, al, _ in events])
         t_dead = next(t for a, al, t in events if a == "hung" and not al)
         p.send_signal(signal.SIGCONT)
     assert 0.3 < t_dead - t_stop < 1.6  # lease 1 s (+ keep-alive jitter)

@@ -29,8 +29,10 @@ GOOD = {
 }
 OUTPUT = {"heading": "DESIRED_RUDDER", "pitch": "DESIRED_ELEVATOR", "depth": "DESIRED_PITCH",
           "sim": "ACTUAL_THRUST", "helm": "DESIRED_THRUST"}
+# no integral action: with it the output moves with time (and with how long a busy machine
+# takes), so "the garbage left it unchanged" could not be told from "time went by"
 CONFIG = {"heading": {"ki": 0.0, "app_tick": 20}, "pitch": {"desired_rate": False,
-                                                            "app_tick": 20},
+                                                            "ki": 0.0, "app_tick": 20},
           "depth": {"ki": 0.0, "app_tick": 20}, "sim": {"app_tick": 20},
           "helm": {"app_tick": 20, "plan": [{"leg": "hold", "heading_deg": 280, "depth_m": 4,
                                              "thrust_pct": 58, "duration_s": 600}]}}
@@ -58,7 +60,7 @@ def test_garbage_on_every_input_is_rejected_and_output_unchanged(procs, communit
         c.register(OUTPUT[kind], callback=lambda m: outs.append(m.value), history=False)
         c.register("APPCAST", callback=lambda m: casts.append(json.loads(m.value)),
                    history=False)
-        wait_for(lambda: kind in c.alive(), timeout=20)
+        wait_for(lambda: kind in c.alive())
 
         def post_good(n=3):
             for _ in range(n):
@@ -78,14 +80,14 @@ def test_garbage_on_every_input_is_rejected_and_output_unchanged(procs, communit
             post_good(1)
         post_good(10)
         n = len(outs)
-        time.sleep(0.3)
+        wait_for(lambda: len(outs) >= n + 3)  # outputs computed after the garbage
         after = outs[n:]
         assert p.poll() is None, "the app died"
 
         def total():
             return sum(casts[-1]["rejected"].values()) if casts else 0
 
-        wait_for(lambda: total() >= sent, timeout=5)
+        wait_for(lambda: total() >= sent)
     assert all(isinstance(x, float) and math.isfinite(x) for x in outs)
     if kind == "sim":
         assert set(after) == {50.0}
