@@ -52,6 +52,14 @@ from pathlib import Path
 from bus import wire
 
 
+def clear_origin(origin_file: Path) -> Path:
+    """Remove the handshake of an earlier run from ``origin_file``'s folder; returns the path."""
+    if origin_file.parent.exists():
+        for f in origin_file.parent.iterdir():
+            f.unlink()
+    return origin_file
+
+
 def mark_ready(origin_file: str | Path, app: str) -> None:
     """Say that ``app`` has started up: ``<name>.ready`` beside the origin file."""
     path = Path(origin_file)

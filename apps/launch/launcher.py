@@ -27,15 +27,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from apps.launch.mission import Mission
-from bus.clock import publish_origin, ready_apps
+from bus.clock import clear_origin, publish_origin, ready_apps
 from bus.clock_master import LockstepMaster
 from bus.community import Community
 from bus.config import plain
 from bus.netconf import STEERING_WRITERS, NetConfig, security_from_file
 from bus.ticks import TickTiming
 
-#: Real time: wall seconds from "every app ready" to community time 0 (the apps read the origin
-#: file within it). Time 0 is never set before every app has started up, however long that takes.
+#: Real time: wall seconds from "every app ready" to community time 0 (the apps read the origin).
 ORIGIN_MARGIN_S = 0.5
 #: Seconds the apps may take to be alive, and then to be ready, before the launch gives up.
 STARTUP_TIMEOUT_S = 60.0
@@ -121,23 +120,14 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
     port = port or _free_port()
     res = RunResult(run_dir, community)
     clock = mission.clock
-    # Real time: community time 0 is set once every app is ready (imports, model compilation
-    # and the logger's files done): until then the apps wait, and ``origin`` is provisional.
-    # Lockstep ignores it.
+    # Real time: time 0 is set once every app is ready (until then the apps wait, and
+    # ``origin`` is provisional; see bus.clock). Lockstep ignores it.
     origin = time.time() + (STARTUP_TIMEOUT_S if clock.mode == "real" else 0.0)
-    origin_file = run_dir / "clock" / "origin"
-    if origin_file.parent.exists():
-        for f in origin_file.parent.iterdir():  # a run folder used again: no stale handshake
-            f.unlink()
-
-    def write_mission_json() -> None:
-        (run_dir / "mission.json").write_text(json.dumps(
-            {"name": mission.name, "path": mission.path, "community": community, "port": port,
-             "clock": plain(clock), "seed": mission.seed, "time_origin": origin,
-             "apps": {a.name: {"kind": a.kind, "config": plain(a.config)}
-                      for a in mission.apps}}, indent=2, default=str))
-
-    write_mission_json()
+    origin_file = clear_origin(run_dir / "clock" / "origin")
+    info = {"name": mission.name, "path": mission.path, "community": community, "port": port,
+            "clock": plain(clock), "seed": mission.seed, "time_origin": origin,
+            "apps": {a.name: {"kind": a.kind, "config": plain(a.config)} for a in mission.apps}}
+    (run_dir / "mission.json").write_text(json.dumps(info, indent=2, default=str))
     secure = _secure_files(mission, run_dir) if mission.security_enabled else {}
     procs: dict[str, _Proc] = {}
     for a in mission.apps:
@@ -188,7 +178,8 @@ def launch(mission: Mission, out: Path | None = None, *, progress=print,
                 if not res.failures:
                     origin = time.time() + ORIGIN_MARGIN_S
                     publish_origin(origin_file, origin)
-                    write_mission_json()
+                    info["time_origin"] = origin
+                    (run_dir / "mission.json").write_text(json.dumps(info, indent=2, default=str))
             if master is not None and not res.failures:
                 missing = master.wait_ready(20.0)
                 if missing:
@@ -276,7 +267,7 @@ def _write_pids(run_dir: Path, procs: dict) -> None:
 
 
 def _wait_for(what, have, procs, res, stop, progress, timeout: float = STARTUP_TIMEOUT_S) -> None:
-    """Wait until every app is in ``have()``; a failure in ``res`` if one exits or time runs out."""
+    """Until every app is in ``have()``; a failure in ``res`` if one exits or time runs out."""
     deadline = time.monotonic() + timeout
     while not stop.is_set() and time.monotonic() < deadline:
         if set(procs) <= set(have()):
