@@ -15,13 +15,17 @@ an interface the others can reach); see the README's deployment section. ``confi
 full Zenoh JSON5 config instead, and ``security`` adds username/password authentication and
 access control (only named apps may put named variables).
 
-Zenoh's own threads (:data:`COMPACT_RUNTIME`): a peer or client runs all of Zenoh's work (receive,
-transmit, accept, network) on one worker thread instead of Zenoh's default pools of five
-runtimes. A message then crosses no thread boundary inside Zenoh on its way from the socket to
-the callback, which halves the one-way latency on this 2-vCPU machine (``auv bench bus``: p50
-≈ 45 µs instead of ≈ 95–130 µs). Zenoh reads the choice from the ``ZENOH_RUNTIME`` environment
-variable when its first session opens; a value set by the user wins (``ZENOH_RUNTIME='()'``
-restores Zenoh's defaults). Routers keep Zenoh's defaults: they serve many links at once.
+Zenoh's own threads (:data:`COMPACT_RUNTIME`): a peer or client runs Zenoh's receive, accept and
+network work on one worker thread instead of Zenoh's default pools. A message then crosses no
+thread boundary inside Zenoh on its way from the socket to the callback, which halves the
+one-way latency on this 2-vCPU machine. Transmit keeps a thread of its own: a reliable put
+(``CongestionControl.BLOCK``) made on that one worker (a reply to a history query, say) waits
+for the transmit queue to drain, and with transmit on the same thread nothing drained it; the
+put then waited Zenoh's 5 s ``wait_before_close`` and the link was closed. On a busy machine
+that stalled an app's tick, and its stop on SIGTERM, by 5–10 s. Zenoh reads the choice from the
+``ZENOH_RUNTIME`` environment variable when its first session opens; a value set by the user
+wins (``ZENOH_RUNTIME='()'`` restores Zenoh's defaults). Routers keep Zenoh's defaults: they
+serve many links at once.
 """
 
 from __future__ import annotations
@@ -33,9 +37,10 @@ from dataclasses import dataclass, field
 #: Default community rendezvous port base (MOOS's 9000 style; Zenoh's own default is 7447).
 DEFAULT_PORT = 9300
 
-#: ``ZENOH_RUNTIME`` (RON) for peers and clients: every Zenoh runtime handed over to one thread.
-COMPACT_RUNTIME = ("(rx: (handover: app), tx: (handover: app), acc: (handover: app), "
-                   "net: (handover: app), app: (worker_threads: 1))")
+#: ``ZENOH_RUNTIME`` (RON) for peers and clients: receive, accept and network work handed over to
+#: one thread; transmit keeps its own (see the module docstring).
+COMPACT_RUNTIME = ("(rx: (handover: app), acc: (handover: app), net: (handover: app), "
+                   "app: (worker_threads: 1))")
 
 
 #: Set beside ``ZENOH_RUNTIME`` when :func:`select_runtime` chose it (not the user): child
