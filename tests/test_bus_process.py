@@ -46,9 +46,10 @@ def test_late_joiner_gets_latest_value_with_original_time_and_source(procs, tmp_
     procs.busapp("pinger", "ping", json.dumps({"app_tick": 50, "count": 3}))
     with Community("probe", community, port=port) as c:
         got = []
-        c.register("PING_N", callback=got.append)
-        wait_for(lambda: any(m.value == 3.0 for m in got))
-    time.sleep(0.3)  # the pinger has stopped posting
+        c.register("PING_*", callback=got.append)
+        # the pinger's last posts, all three (S and B follow N): after them it posts no more
+        wait_for(lambda: {(m.name, str(m.value).split(",")[0]) for m in got} >= {
+            ("PING_N", "3.0"), ("PING_S", "n=3"), ("PING_B", str(bytes([3, 0, 255])))})
     out = tmp_path / "late.jsonl"
     procs.busapp("recorder", "late", json.dumps({"out": str(out), "patterns": ["PING_*"]}))
     wait_for(lambda: len(records(out)) >= 3)
