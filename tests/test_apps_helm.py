@@ -92,6 +92,20 @@ def test_allstop_on_stale_nav_and_lost_app():
     assert com2.last("HELM_ALLSTOP") == "cleared" and com2.last("DESIRED_THRUST") == 58
 
 
+def test_apps_leaving_after_the_plan_is_done_are_the_end_not_an_allstop():
+    plan = [{"leg": "hold", "heading_deg": 280, "depth_m": 4, "thrust_pct": 58, "duration_s": 1}]
+    app, com = make_app(HelmApp, plan=plan, nav_stale_s=1.0, required_apps=["sim"])
+    app.step(0.1, [msg("NAV_DEPTH", 4.0, 0.1), msg("NAV_HEADING", 280.0, 0.1)])
+    app.step(1.2, [msg("NAV_DEPTH", 4.0, 1.2)])
+    assert com.last("HELM_STATE") == "DONE" and com.last("MISSION_DONE") == "true"
+    com.alive_watchers[0]("sim", False, 1.3)  # the launcher stops the apps at the end
+    app.step(1.4, [])
+    app.step(3.0, [])  # and navigation ends with the simulator
+    assert com.last("HELM_STATE") == "DONE"
+    assert "HELM_ALLSTOP" not in {n for n, _v, _t in com.posts}
+    assert com.last("DESIRED_THRUST") == 0.0
+
+
 def test_allstop_beyond_max_depth_closes_an_open_step():
     plan = [{"leg": "rudder_step", "rudder_deg": 5, "duration_s": 30}]
     app, com = make_app(HelmApp, plan=plan, max_depth_m=10.0)

@@ -270,14 +270,15 @@ class HelmApp(App):
         if self.allstop is not None:
             self._all_stop(self.allstop, latch=True)
             return
-        if self.dead:
+        over = self.seq.done  # the plan is done: apps leaving and nav ending are the run's end
+        if self.dead and not over:
             self._all_stop(f"app lost: {', '.join(sorted(self.dead))}", latch=False)
             return
         if "NAV_DEPTH" not in self.nav_t:
             self._set_state("WAITING")
             self._post(Command(thrust_pct=0.0), goals=False)
             return
-        if t - self.nav_t["NAV_DEPTH"] > c.nav_stale_s:
+        if t - self.nav_t["NAV_DEPTH"] > c.nav_stale_s and not over:
             self._all_stop("nav stale: no NAV_DEPTH for more than "
                            f"{c.nav_stale_s:g} s", latch=False)
             return
