@@ -46,9 +46,10 @@ def test_late_joiner_gets_latest_value_with_original_time_and_source(procs, tmp_
     procs.busapp("pinger", "ping", json.dumps({"app_tick": 50, "count": 3}))
     with Community("probe", community, port=port) as c:
         got = []
-        c.register("PING_N", callback=got.append)
-        wait_for(lambda: any(m.value == 3.0 for m in got))
-    time.sleep(0.3)  # the pinger has stopped posting
+        c.register("PING_*", callback=got.append)
+        # the pinger's last posts, all three (S and B follow N): after them it posts no more
+        wait_for(lambda: {(m.name, str(m.value).split(",")[0]) for m in got} >= {
+            ("PING_N", "3.0"), ("PING_S", "n=3"), ("PING_B", str(bytes([3, 0, 255])))})
     out = tmp_path / "late.jsonl"
     procs.busapp("recorder", "late", json.dumps({"out": str(out), "patterns": ["PING_*"]}))
     wait_for(lambda: len(records(out)) >= 3)
@@ -104,7 +105,7 @@ def test_sigkill_seen_by_watcher_within_100ms(procs, community, port):
         time.sleep(0.2)
         t_kill = time.monotonic()
         p.send_signal(signal.SIGKILL)
-        wait_for(lambda: ("victim", False) in [(a, al) for a, al, _ in events], timeout=2)
+        wait_for(lambda: ("victim", False) in [(a, al) for a, al, _ in events])
         t_dead = next(t for a, al, t in events if a == "victim" and not al)
     assert t_dead - t_kill < 0.100
 
@@ -118,7 +119,7 @@ def test_hung_process_seen_within_the_lease(procs, community, port):
         time.sleep(0.2)
         t_stop = time.monotonic()
         p.send_signal(signal.SIGSTOP)
-        wait_for(lambda: ("hung", False) in [(a, al) for a, al, _ in events], timeout=4)
+        wait_for(lambda: ("hung", False) in [(a, al) for a, al, _ in events])
         t_dead = next(t for a, al, t in events if a == "hung" and not al)
         p.send_signal(signal.SIGCONT)
     assert 0.3 < t_dead - t_stop < 1.6  # lease 1 s (+ keep-alive jitter)
