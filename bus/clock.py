@@ -1,35 +1,10 @@
 """Community clocks: real time with a warp factor, and deterministic lockstep.
 
-Real time (MOOS ``MOOSTimeWarp``): community time = (wall − origin) × warp. Apps sleep between
-iterations; posting never sleeps, so latency does not grow with the warp.
-
-Lockstep: a :class:`bus.clock_master.LockstepMaster` advances community time in fixed ticks
-``t_k = k·dt`` and relays the apps' posts, so each app wakes once per tick (keys under
-``auv/<c>/clock/``):
-
-1. Each app, once configured and registered, puts ``ready/<app>`` with its period in ticks,
-   repeating until the first tick arrives.
-2. The master waits for every expected app, then probes each period's tick key until every
-   app has answered the probe (a ``ready`` with ``"probe": true``: its tick subscription is
-   reachable, with no guessed settling time), then puts, for each
-   period ``p`` of the apps scheduled at tick ``k`` (``k % p == 0``), ``tick/p<p>``: a header
-   line ``{"k": k, "t": t_k, "frames": [[app, nbytes], ...]}`` followed by the frames (see
-   :func:`bus.wire.encode_frame`) that the apps sent since that period's previous tick. An app
-   is woken only at its own ticks: a 2 Hz logger in a 10 Hz community wakes twice a second,
-   with five ticks' frames. Observers (``auv scope``, the launcher) get every tick's frames on
-   ``tick``.
-3. The app takes the frames' messages that match its registrations into its mail, runs
-   ``on_new_mail`` with the mail posted before ``t_k`` and ``iterate(t_k)``, and puts its frame
-   of posts (time ``t_k``) on ``done/<app>``: that is its end-of-tick marker. All of it runs
-   on the Zenoh thread that delivered the tick (:meth:`LockstepFollower.run_inline`); work
-   that posts nothing may follow on the main thread (``App.after_tick``).
-4. The master advances when every app scheduled at ``k`` is done (or dead: liveliness): the
-   callback that completes the tick starts the next one
-   (:meth:`bus.clock_master.LockstepMaster.run_inline`).
-
-So each app sees exactly the mail posted before its tick, and two runs with the same seed
-produce identical message sequences. Posts from outside the lockstep (``auv poke``) travel on
-the ordinary variable keys and are delivered when they arrive.
+Real time (MOOS ``MOOSTimeWarp``): community time = (wall − origin) × warp. Lockstep: a
+:class:`bus.clock_master.LockstepMaster` advances time in fixed ticks ``t_k = k·dt`` and relays
+the apps' posts, so each app sees exactly the mail posted before its tick and two runs with the
+same seed give identical message sequences. The protocol (keys under ``auv/<c>/clock/``) is
+written out in docs/architecture.md ("The lockstep protocol").
 """
 
 from __future__ import annotations

@@ -1,45 +1,9 @@
 """Helm app: flies the plan (:mod:`apps.helm.plan`) and keeps the vehicle safe.
 
-Every tick it posts the goals (DESIRED_HEADING/DEPTH/THRUST) and the loop enables
-(HEADING_CONTROL, DEPTH_CONTROL, PITCH_CONTROL as "true"/"false"); during a rudder or elevator
-step it posts DESIRED_RUDDER or DESIRED_ELEVATOR itself, and the step markers SYSID_STEP at the
-step's start and end. HELM_LEG marks the start of each leg, HELM_STATE the state
-(WAITING, DRIVE, DONE, ALLSTOP) and MISSION_DONE the end.
-
-Live goals: ``HELM_UPDATE`` (e.g. ``heading=320,depth=6,thrust=60``) changes the goals of the
-leg in progress (:mod:`apps.helm.update`). An accepted update is marked with a new HELM_LEG
-(the leg's index, the new goals and ``update=N``), so that summaries cut the leg there; a text
-that fails its checks changes nothing and raises the run warning ``HELM_UPDATE`` in APPCAST
-(until the next accepted one). APPCAST's ``updates`` counts both and shows the last text.
-
-Safety: depth beyond ``max_depth_m`` puts the helm in ALLSTOP for good (MISSION_DONE =
-"aborted: <reason>"). A lost app (``required_apps``, seen through liveliness: a killed process
-at once, a hung one when its lease runs out) or navigation older than ``nav_stale_s`` puts it in
-ALLSTOP for as long as the cause lasts, and the plan goes on when the app is back (a restarted
-app) or navigation is fresh. In ALLSTOP the helm posts thrust 0, every loop off, rudder and
-elevator 0 (the positive buoyancy brings the vehicle up) every tick; the reason is posted as
-HELM_ALLSTOP, and HELM_ALLSTOP = "cleared" when it ends.
-
-Speed: a leg may give ``speed_mps`` instead of ``thrust_pct``; the helm then posts
-DESIRED_SPEED and SPEED_CONTROL = "true" (the speed app, :mod:`apps.speed`, turns it into
-DESIRED_THRUST) and no thrust of its own. SPEED_CONTROL is posted only by plans that can use
-the speed loop (a speed leg or an external leg), so the other missions' logs stay as they were.
-
-In an ``external`` leg the goals come from someone else (a MOOS-IvP helm through the MOOS
-bridge): the helm posts no goals, only the loop enables, and the controllers follow the goals
-on the bus: DESIRED_HEADING, DESIRED_DEPTH and one drive, DESIRED_SPEED (m/s: the speed loop
-is enabled) or DESIRED_THRUST (%). Both drives from outside at once is refused (the mission
-is aborted naming both). The leg waits up to its ``wait_s`` for the first goals (state
-WAITING, no all-stop); goals that never came by then abort the mission. After that the safety
-stays the helm's: a goal from outside older than the leg's ``stale_s``, a speed loop that
-answers no thrust, or a DESIRED_DEPTH beyond ``max_depth_m``, is an all-stop for as long as it
-lasts. A leg that spent most of its time in all-stop was not flown: the mission ends as
-aborted when it ends (:mod:`apps.helm.audit`). While the helm is in ALLSTOP it
-answers every DESIRED_THRUST from outside at once with 0, stamped just after it, so the
-simulator (which takes the newest command) stays stopped although the outside goes on
-posting. That answer is posted by a thread of its own in real time: a post from Zenoh's
-thread (where the goal arrives) waits for that same thread when the link's queue is full,
-which hung the helm on a loaded machine; in lockstep it joins the tick's frame.
+Each tick it posts the goals, the loop enables and the step markers of the leg in progress;
+HELM_UPDATE changes the goals of a leg live (:mod:`apps.helm.update`); too deep, a lost app,
+stale navigation or stale goals from outside put it in ALLSTOP (thrust 0, loops off, fins 0).
+The rules, the speed loop and the external legs are written out in docs/apps.md ("The helm").
 """
 
 from __future__ import annotations

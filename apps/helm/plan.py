@@ -1,30 +1,7 @@
 """The helm's mission plan: legs as frozen dataclasses and a pure sequencer (no bus).
 
-Legs (``leg:`` names the kind; goals left out keep the previous leg's):
-
-=============== ================================================================================
-``hold``        heading, depth and pitch loops on; ``heading_deg``, ``depth_m``, ``thrust_pct``
-                (or ``speed_mps``: the speed loop, apps/speed, turns it into thrust);
-                for ``duration_s``, or ``until: settled`` (within ``tol_depth_m`` and
-                ``tol_heading_deg`` for ``settle_s``, at most ``timeout_s``), or
-                ``until: forever`` (until the mission is stopped: steered by HELM_UPDATE)
-``rudder_step`` heading loop off, rudder held at ``rudder_deg`` for ``duration_s``; depth and
-                pitch loops on (rudder step identification, §9.3)
-``elevator_step`` depth and pitch loops off, elevator held at ``elevator_deg``; heading on
-``thrust``      a new ``thrust_pct`` or ``speed_mps`` (for ``duration_s``, default 0: at once)
-``pitch_up``    depth loop off, pitch loop holds ``pitch_deg`` (nose up) for ``duration_s``
-``surface``     thrust 0, depth and pitch loops off, elevator 0: the positive buoyancy brings
-                the vehicle up; until depth < ``until_depth_m`` (default 0.2) or ``duration_s``
-``bench``       tailcone bench test (§7.1): heading and pitch loops on, pitch held at
-                ``pitch_deg``, depth loop off, for ``duration_s``
-``external``    the goals come from someone else (a MOOS-IvP helm through the MOOS bridge): the
-                helm posts no goals, the loops follow DESIRED_HEADING, DESIRED_DEPTH and
-                either DESIRED_SPEED (m/s, through the speed loop) or DESIRED_THRUST (%) from the
-                bus, for ``duration_s``; it waits up to ``wait_s`` for the first goals (the
-                mission is aborted if they never come), then all-stops while any is older than
-                ``stale_s``; both DESIRED_SPEED and DESIRED_THRUST from outside is refused
-=============== ================================================================================
-
+Legs (``leg:`` names the kind; goals left out keep the previous leg's) are the classes of
+:data:`LEG_KINDS`; docs/missions.md ("The plan") says what the helm does in each.
 :class:`Sequencer` turns (time, navigation) into a :class:`Command` for each helm tick, with the
 step markers to post.
 """

@@ -1,34 +1,11 @@
 """Goals, search ranges and requirements of the gain tuner.
 
 :class:`TuneGoals` holds every number the tuner is asked to meet; the functions here turn the
-physical requirements that are not pole figures into numbers:
-
-- :func:`integral_limits`: the integral-term bounds that trim the stated biases. ``Ki limit``
-  bounds the integral *term* ``Ki ∫e`` in output radians (:mod:`vehicle.control`), so the
-  bound must be at least what the term has to hold in the steady state:
-
-  - heading: the rudder bias, ``rudder_bias_deg`` = 8° (the −6° field zero offset of §9.2
-    plus the position check's −10° for 1 s in 10 s, −1° on average, rounded up);
-  - depth: ``|θ_t| + |δe_t|/Kp_θ`` — the desired pitch at which the pitch PD commands the
-    trim elevator ``δe_t`` (+0.9° for the nonlinear Caribou at 4 m and 1.5 m/s) with the
-    vehicle at its trim pitch ``θ_t``; both scale as ``(trim_speed/U)²`` (hydrodynamic
-    forces go as U²) and are taken at the slowest set.
-
-  Each times ``integral_margin`` (1.25). With the bound at or above the need, an integrator
-  in a stable loop leaves zero steady error to the constant disturbance; below it the loop
-  sits ``(need − bound)/Kp`` off: A1's heading ``(8° − 0.57°)/0.65`` = 11° (6° bias: 8.4°,
-  the "~9° off" of the field) and depth ``(0.0196 − 0.004)/0.13`` = 0.12 m.
-- :func:`trim_disturbance`: the constant actuator bias each integral must take up, and the
-  residual it must get within by ``trim_s`` (the trim-time goal). Bounding the integral's
-  *size* (the limit) and maximising ``Ki`` (the integrated error ``d/Ki``) does not bound how
-  *long* the trim takes: a PI zero ``−Ki/Kp`` well below the loop's bandwidth leaves a slow
-  closed-loop pole whose small tail still carries the error minutes later (the default design
-  once took 480 s to trim a 6.5° rudder bias to 0.1° on model A, and flew the straight run's
-  window still trimming). The goal: the error a bias switched on at t = 0 causes stays within
-  the residual after ``trim_s``.
-- :func:`deflection_noise`: the RMS deflection white sensor noise causes, bounded so that
-  the rate limit does not turn the jitter into lag.
-- :func:`depth_saturation`: whether the §9 depth change saturates the desired pitch.
+physical requirements that are not pole figures into numbers: :func:`integral_limits` (the
+integral-term bounds that trim the stated biases, §9.2), :func:`trim_disturbance` (the bias
+each integral must take up within ``trim_s``), :func:`deflection_noise` (the RMS deflection
+sensor noise causes) and :func:`depth_saturation` (whether the §9 depth change saturates the
+desired pitch). The reasoning behind each is in docs/design.md ("The tuner's goals").
 """
 
 from __future__ import annotations

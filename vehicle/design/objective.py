@@ -1,42 +1,10 @@
 """The gain tuner's objective (``auv design --tune``): loop models, scoring.
 
-Structure kept (§8, T10.1): heading PID (Kp, Kd, Ki); pitch PD (Kp, Kd, no integral); depth
-PI (Kp, Ki, no derivative) closed around the pitch loop with depth ≈ U/s·θ. Loops as in
-:mod:`vehicle.design.analysis`; fast polynomial versions in :mod:`vehicle.design.polys`; goals
-and requirements in :mod:`vehicle.design.goals`; the search in
-:mod:`vehicle.design.search`; the robustness report in :mod:`vehicle.design.robust`.
-
-Score of one loop of a gain set over a list of linear sets (nominal first, then the speed
-sets; default C1_0, C1_5, C2_0 and the nominal set carried to 1.0 and 2.0 m/s):
-
-- **merit** (minimised): ``−ln`` of the integral action (heading ``Ki``, depth
-  ``Kp_θ·Ki_d``: the integrated error of a constant input disturbance d is d/Ki — the trim
-  of the rudder bias and of the buoyancy/pitch trim), or, with ``objective="sigma"``,
-  ``−ln σ`` where ``σ = −max Re p`` is the decay rate of the slowest closed-loop mode at the
-  nominal set. The pitch loop (no integral) always uses σ.
-- **penalty**: the sum over all sets of the normalised violations of: stable; damping
-  ``ζ ≥ zeta_slow`` for oscillatory poles slower than ``slow_band`` and ``ζ ≥ zeta_all`` for
-  all; gain and phase margins; reference-step overshoot (heading, depth); the trim time of
-  the heading and depth loops' biases at the nominal set (``TuneGoals.trim_s``,
-  :func:`vehicle.design.goals.trim_disturbance`, weighted by :data:`TRIM_WEIGHT`); and, once
-  per gain
-  set, the deflection noise bound and the no-saturation condition of the §9 depth step.
-- **cost** = merit + 100 · penalty. A design meeting every goal has penalty 0.
-
-Loop model: the thesis's continuous loops with the apps' tick delays as first-order Padé
-factors (``TuneGoals.model_delay``, :mod:`vehicle.design.sampled`).
-:func:`vehicle.design.search.tune` can further check the overshoot goals on the
-sampled loop the apps fly (``sampled=check``, the steps flown by the apps in one process),
-which adds the ±15° clip and 15°/s rate limit of the §9 steps and the pitch app's
-finite-difference desired-pitch rate.
-
-Why not σ alone (the literal "fast slow poles")? With the PI zero ``−Ki/Kp`` in the flown
-reference path, σ can be raised by *lowering* Kp at fixed Ki (σ ≈ Ki/Kp). On model A the
-σ-optimal heading loop has a smaller Kp than the integral objective's: a larger heading error
-while a rudder bias is taken up, a slower settling of a heading step, and the bias trimmed no
-sooner. σ is still reported. The depth loop is held back by its overshoot and
-deflection-noise goals, and gets its steady accuracy from an integral limit that holds the trim
-rather than from a faster trim mode.
+Structure kept (§8, T10.1): heading PID, pitch PD, depth PI around the pitch loop. The score
+of one loop over a list of linear sets is ``cost = merit + 100 · penalty``: the merit is
+``−ln`` of the integral action (or ``−ln σ``), the penalty the normalised violations of the
+goals (:mod:`vehicle.design.goals`). The terms, the loop model and why not σ alone are in
+docs/design.md ("The tuner's objective").
 """
 
 from __future__ import annotations

@@ -1,32 +1,10 @@
 """Closed-loop performance figures from recorded arrays (``auv forward-design``).
 
-Pure functions of time and error arrays; the command line cuts the arrays out of the logs. Every
-figure is "smaller is better". Units: degrees for heading and pitch, metres for depth, seconds
-for times (the figures are reported at the bus edge, like T11.1).
-
-Straight run (T11.1's ± figures) over the settled part of the run ``[t_from, t_to)``:
-
-- **band** = half the peak-to-peak of the error, ``(max − min)/2`` — T11.1's "held heading
-  ±2.0°" is such a half band. A constant offset does not widen a band;
-- **RMS**: heading error (wrapped to ±180°) and depth error about the *goal* (so a steady offset
-  counts), pitch about its own *mean* (the trim pitch is not an error: the pitch loop's goal is
-  the depth loop's output, and the trim pitch of a buoyant vehicle is not zero).
-
-Set-point step (heading 280 → 300 → 280°, depth 4 → 5 → 4 m), for each step from the goal
-change ``t_step`` to the end of its leg ``t_end``, with the error ``e = y − new goal`` (heading
-wrapped) and the step's direction ``s = sign(new goal − old goal)``:
-
-- **overshoot** = ``max(0, max s·e)``: how far the vehicle went past the new goal;
-- **settling time** = time from ``t_step`` to the first sample after which every sample up to
-  ``t_end`` lies within ``±band`` of the new goal (2° for heading, 0.1 m for depth: the §8
-  holding goals). A response whose last sample is still outside the band has not settled: its
-  settling time is *censored* at the leg's length ``t_end − t_step`` (a lower bound of the true
-  value) and ``settled`` is False;
-- the mission's figure is the worse of its two steps (largest overshoot, longest settling).
-
-Two bands both at the sensor-noise floor and closer than the measurement can tell are a *tie*
-(:func:`noise_floor_band`, :func:`verdict`); docs/design.md ("Ties at the sensor-noise floor")
-has the reasoning.
+Pure functions of time and error arrays; every figure is "smaller is better", in degrees
+(heading, pitch), metres (depth) and seconds, reported at the bus edge like T11.1. Straight
+run: band (half the peak-to-peak, T11.1's ±) and RMS; set-point step: overshoot and settling
+time (censored when the leg ends outside the band). The definitions are written out in
+docs/design.md ("Performance figures", "Ties at the sensor-noise floor").
 """
 
 from __future__ import annotations
