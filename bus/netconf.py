@@ -1,27 +1,10 @@
 """Zenoh session configurations: safe loopback default, router deployments, secure profile.
 
-The defaults keep every byte on the machine:
-
-- ``mode: peer``, multicast scouting **off** (nothing is announced on the LAN), gossip on so
-  that peers that connect to one rendezvous endpoint learn of each other and build a full mesh;
-- every process *listens* on ``tcp/127.0.0.1`` only (port 0 = any free port) and *connects* to
-  the community's rendezvous endpoint (``tcp/127.0.0.1:<port>``). The first process of a
-  community takes the rendezvous port itself (see :mod:`bus.community`);
-- link lease 2 s, so that a hung (SIGSTOPped) peer is declared dead within 2 s; a killed one is
-  seen as soon as its TCP connection closes (milliseconds).
-
-For several machines, point every process at a Zenoh router with ``connect`` (and ``listen`` on
-an interface the others can reach); see the README's deployment section. ``config_file`` loads a
-full Zenoh JSON5 config instead, and ``security`` adds username/password authentication and
-access control (only named apps may put named variables).
-
-Zenoh's own threads (:data:`COMPACT_RUNTIME`): a peer or client runs all of Zenoh's work (receive,
-transmit, accept, network) on one worker thread instead of Zenoh's default pools of five
-runtimes. A message then crosses no thread boundary inside Zenoh on its way from the socket to
-the callback, which halves the one-way latency on this 2-vCPU machine (``auv bench bus``: p50
-≈ 45 µs instead of ≈ 95–130 µs). Zenoh reads the choice from the ``ZENOH_RUNTIME`` environment
-variable when its first session opens; a value set by the user wins (``ZENOH_RUNTIME='()'``
-restores Zenoh's defaults). Routers keep Zenoh's defaults: they serve many links at once.
+The defaults keep every byte on the machine: peer mode, no multicast scouting, listening on
+``tcp/127.0.0.1`` only, connecting to the community's rendezvous endpoint (:mod:`bus.community`),
+a 2 s link lease. ``connect``/``listen`` point at a router, ``config_file`` loads a Zenoh JSON5
+config, ``security`` adds authentication and access control; :data:`COMPACT_RUNTIME` runs
+Zenoh's work on one thread. Why each: docs/deployment.md ("Session configurations").
 """
 
 from __future__ import annotations

@@ -1,27 +1,11 @@
 """``auv sysid``: fit the linear plane models to recorded step missions (§9.3, issues 6, 16).
 
-``auv sysid LOG… [--plane yaw|pitch]`` with no other option does what a field engineer needs:
-it finds the steps (markers, loop flags, command sources or the deflection signals alone),
-takes each step and its closed-loop recovery while the record stays linear, estimates the
-rudder zero offset (unless ``--offset-deg`` or the vehicle file marks it measured), drives the
-model with the logged duct angle when there is one, differentiates the rate from the angle
-when the log has no rate, fits the DVL velocity along when it is logged and the model explains
-it, and prints one line of the defaults it applied, the report, and a last line that says
-whether the fit can be trusted (exit status 3 when not: unphysical, unstable where the data
-do not show it, or poles pinned worse than ±25 %). A PNG per plane (measured and fitted rate
-and the residual of every window) goes next to the first log (``--plot DIR``: there, with a
-Rerun recording; ``--no-plot``: none).
-
-Overrides: ``--window T0:T1`` (repeatable) windows by hand, ``--window-s`` / ``--after-s`` the
-step and recovery lengths, ``--offset-deg X`` / ``--estimate-offset``, ``--input
-model|actual``, ``--use-velocity`` / ``--no-velocity``, ``--initial VEHICLE:SET``,
-``--delay-s T`` / ``--estimate-delay``, ``--method lsq|nelder-mead``, ``--free …`` (``--free
-Izz`` unties the inertia from the initial acceleration), ``--fix NAME[=VALUE] …``,
-``--prior-weight W``, ``--speeds 1.0 1.5 2.0`` (sets carried to other speeds, written with
-``--out`` as ``NAME_1_0`` …), ``--pitch-from-yaw``, ``--initial-velocity fit``,
-``--initial-state fit``, ``--speed-law buildup``, ``--json``. ``--out FILE`` writes the fitted
-set into a copy of the vehicle file (not when the fit is not trusted). Progress goes to stderr.
-``auv sysid --bench`` times a four-window fit on synthetic data instead.
+``auv sysid LOG… [--plane yaw|pitch]`` with no other option finds the steps and their
+recoveries, chooses the zero offset, the input and the velocity from the data, fits, prints the
+defaults it applied, the report and whether the fit can be trusted (exit status 3 when not),
+and writes a PNG per plane next to the first log. What the defaults do and every override
+(``--window``, ``--offset-deg``, ``--free``, ``--speeds``, ``--out`` ...): docs/sysid.md
+("The command"). ``auv sysid --bench`` times a four-window fit on synthetic data instead.
 """
 
 from __future__ import annotations

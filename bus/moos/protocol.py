@@ -1,30 +1,10 @@
 """The MOOS wire format of core-moos 10: messages, packets and the opening handshake.
 
-Everything is little-endian. A **string** is an ``int32`` byte count and the bytes (no NUL).
-A **message** (``CMOOSMsg``)::
-
-    int32  length        bytes of the whole message, this field included
-    int32  id            the poster's message counter (-1 when unset, -2 server requests)
-    char   type          N notify, R register, U unregister, * / wildcard (un)register,
-                         T timing, i data (handshake), W welcome, K poison, . null, Q request
-    char   data type     D double, S string, B binary
-    string source, source aux, originating community, key
-    double time          MOOS time of the post (s)
-    double value, value2 (value2: the DB's requested outgoing delay in timing replies)
-    string string value  (the text of S, the bytes of B)
-
-A **packet** (``CMOOSCommPkt``) is ``int32`` total bytes (header included), ``int32`` number
-of messages, one byte "compressed" (always 0), then the messages back to back.
-
-The handshake: the client sends the 32-byte protocol name (:data:`PROTOCOL`, NUL padded),
-then a packet with one ``i`` message whose key is ``asynchronous`` and whose string is the
-client's name; the MOOSDB answers with a packet whose message is ``W`` (welcome: the string
-``asynchronous``, the community, ``hostname=...`` as aux, the DB's MOOS time) or ``K``
-(poison: the reason, e.g. a client of that name exists already).
-
-:class:`PacketReader` takes bytes as they come off the socket and returns whole packets. It
-checks every length against what is left and against :data:`MAX_PACKET_BYTES`, so that bytes
-from a broken or hostile peer raise :class:`ProtocolError` and nothing else.
+The byte layout (little-endian ``CMOOSMsg`` and ``CMOOSCommPkt``, the ``i``/``W``/``K``
+handshake after the 32-byte :data:`PROTOCOL` name) is written out in docs/moos.md ("The
+bytes"). :class:`PacketReader` takes bytes as they come off the socket and returns whole
+packets; it checks every length against what is left and against :data:`MAX_PACKET_BYTES`, so
+that bytes from a broken or hostile peer raise :class:`ProtocolError` and nothing else.
 """
 
 from __future__ import annotations

@@ -1,27 +1,9 @@
 """The whole identification of one plane: windows → initial acceleration → fit → trust.
 
-:func:`identify` strings the modules together the way §9.3 does it:
-
-1. rates differentiated from the angles where a log has none (:mod:`~vehicle.sysid.differentiate`);
-   step windows of every log (:mod:`~vehicle.sysid.windows`), screened; each window's input
-   (the logged duct angle, else the actuator model of the command);
-2. the speed of the fit: the mean forward speed of the accepted windows (§9.3 held U at the
-   measured 1.3 m/s), and the initial set carried there with the T9.3 speed law
-   (:mod:`~vehicle.sysid.speeds`) unless told not to;
-3. the initial angular acceleration per deflection (:mod:`~vehicle.sysid.accel`);
-4. the fit over all accepted windows (:mod:`~vehicle.sysid.fit`), the inertia following
-   ``I − I_added = N_δ/α`` unless it is freed or fixed;
-5. standard errors, undeterminable directions, ±10 % sensitivity (:mod:`~vehicle.sysid.trust`);
-6. the fitted set, and the same carried to other speeds;
-7. the verdict (:mod:`~vehicle.sysid.verdict`): physical, stable as the data show, poles
-   pinned to ±25 %.
-
-What was left to the tool (the zero offset, the windows, the input, the velocity) is chosen
-here from the vehicle file and the data (:mod:`~vehicle.sysid.options`), and
-:attr:`Identification.defaults` says, one phrase each, what was chosen.
-
-The result holds everything the report needs; nothing is printed here except through the
-``progress`` callback.
+:func:`identify` strings the modules together the way §9.3 does it (the seven stages are
+listed in docs/sysid.md, "The stages of identify"). What was left to the tool is chosen from
+the vehicle file and the data (:mod:`vehicle.sysid.options`) and :attr:`Identification.defaults`
+says what was chosen. Nothing is printed here except through the ``progress`` callback.
 """
 
 from __future__ import annotations

@@ -1,27 +1,11 @@
 """How far to trust a fit: standard errors, sensitivity singular values, undeterminable directions.
 
-All of it is linearised about the fitted unknowns ``x`` (relative parameter changes, see
-:mod:`vehicle.sysid.fit`), with the sensitivity matrix ``J = ∂(residual, deg/s)/∂x``:
-
-- ``s² = Σ e² / (N − P)`` estimates the noise (it assumes white residuals; with coloured
-  residuals the errors below are optimistic);
-- singular values ``σ_j`` of J (reported divided by √N: the change of the RMS error, deg/s, per
-  unit relative change along the direction ``v_j``), the standard error along ``v_j`` is
-  ``s/σ_j``;
-- *structural* directions: those no record of this kind can reveal. Rate data alone show only
-  the transfer function from the deflection to the rate; its coefficients are computed for the
-  free parameters and the null space of their Jacobian is what no input can pin down (with the
-  DVL velocity the velocity transfer function joins). Named generators — scaling a whole
-  equation of motion — are recognised and printed by name;
-- *data* directions: measurable in principle but not by these data (``s/σ_j`` above
-  ``weak_stderr``, default 0.25, i.e. ±25 % along the direction is within one standard error);
-- a parameter whose unit vector leans on a direction the data do not see at all (σ_j below
-  ``rcond`` σ_max) gets no finite standard error (``None``); one that leans on a weakly seen
-  direction gets a large one. Standard errors of identifiable combinations (the transfer
-  function's poles and zeros) are still meaningful and are computed by :func:`tf_stderr`.
-
-:func:`sensitivity` is the T9.6 table: the change of the mean squared rate error when each
-parameter alone is moved ±10 % from its fitted value.
+Linearised about the fitted unknowns ``x`` (relative parameter changes, :mod:`vehicle.sysid.fit`)
+with the sensitivity matrix ``J = ∂(residual, deg/s)/∂x``: the noise estimate, the singular
+directions of J, the *structural* directions no record of this kind can reveal and the *data*
+directions these data do not pin (docs/sysid.md, "How far to trust a fit");
+:func:`tf_stderr` gives the errors of the identifiable combinations and :func:`sensitivity` the
+T9.6 ±10 % table.
 """
 
 from __future__ import annotations

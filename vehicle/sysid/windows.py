@@ -1,29 +1,13 @@
 """Step windows of a recorded identification mission, and the screens that reject bad ones.
 
-Where the steps are is :mod:`vehicle.sysid.steps` (markers, loop flags, command sources, or the
-deflection signals alone); ``--window T0:T1`` gives windows by hand instead (``hand``).
-
-How long a window is. With ``window_s`` and ``after_s`` given, a window is the first
-``window_s`` seconds of a step (§9.3 used the first 5–10 s), cut at the step's end; with
-``after_s`` it goes on past the step's end into the closed-loop recovery (the logged command,
-now the controller's, still drives the model) for up to ``after_s`` seconds, stopping short of
-the next step of either plane. Left to choose (None, the identification's defaults), a window
-is the whole step and up to :data:`vehicle.sysid.extent.AUTO_AFTER_S` seconds of its recovery
-*while the record stays in the linear range* (:func:`vehicle.sysid.extent.linear_until`:
-speed, fin saturation, surface, roll); a step that leaves it is used alone, its first
-:data:`vehicle.sysid.extent.MIN_STEP_S` seconds at least (the thesis's windows). Each window
-says why it ends where it does (``note``). The recovery carries most of the information on the
-poles: the heading loop swings the rudder to its limit to take the vehicle back, a second,
-larger input of the other sign (see docs/sysid.md for the Cramér–Rao figures).
-
-The screens then reject, with the reason, windows that are too short, lack data, whose command
-was not held, that were disturbed in the other plane (its rate or command moved), or that
-rolled too much (windows given by hand only for missing data). A large change of speed is
-reported as a warning (:func:`warnings`): the plane model holds U constant, but a turn at full
-rudder always slows the vehicle (1.5 → 1.3 m/s in the field, §9.3), so such windows are kept
-and fitted at the mean speed.
-
-Input is plain data: ``signals`` maps variable names to :class:`vehicle.sysid.signals.Signal`.
+Where the steps are is :mod:`vehicle.sysid.steps`; ``--window T0:T1`` gives windows by hand
+instead (``hand``). A window is a step and, unless told otherwise, its closed-loop recovery
+while the record stays linear (:func:`vehicle.sysid.extent.linear_until`); each says why it
+ends where it does (``note``). The screens reject, with the reason, windows too short, without
+data, with a command not held, disturbed in the other plane, or rolled too much; a large speed
+change is a warning (:func:`warnings`). How long a window is and why the recovery matters:
+docs/sysid.md ("Step windows"). Input is plain data: ``signals`` maps variable names to
+:class:`vehicle.sysid.signals.Signal`.
 """
 
 from __future__ import annotations

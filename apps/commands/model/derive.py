@@ -4,24 +4,11 @@
                      [--csf C|schoenherr] [--cross-terms tables|physical]
                      [--template NAME|PATH] [--name NAME] [--out FILE] [--json]
 
-``--midbody`` is the cylindrical mid-body inserted at the Gertler hull's maximum radius (m):
-0.377 is the short Caribou, 1.427 the extended (field-test) one. The command derives the
-geometry, mass properties and every coefficient of T4.2–T4.5 (see :mod:`vehicle.hull.coeffs`)
-plus a linear set built up at ``--speed`` and writes a complete vehicle file in the schema of
-``vehicle/model/vehicles/caribou_extended.yaml`` — every derived number with its formula as a
-comment —
-to ``--out`` (or prints it). ``--json`` prints ``{"coefficients": {...}, "geometry": {...}, ...}``
-instead; its ``basis`` says for every coefficient whether it is ``from formula`` (reproduces
-T4.2–T4.5 within 10 %, sign included), has the ``table sign`` (or, with ``--cross-terms
-physical``, the ``formula sign``) or is an ``addition`` to the tables (K_up, roll damping);
-``inferred_data`` lists the data the formulas need that the thesis does not print (c_sf, the
-strip integrals' aft limit), ``other_cross_terms`` the coefficients of the other sign choice.
-The file written is loaded back with :func:`vehicle.model.files.load_vehicle` before the
-command reports success.
-
-``--cross-terms``: the sign of the added-mass first moments and of the cross terms where the
-thesis's formulas and tables disagree, ``tables`` (default, T4.2–T4.5) or ``physical`` (eq. 4.19);
-why the tables' are the default: docs/model.md ("Added mass").
+Derives the geometry, mass properties and every coefficient of T4.2–T4.5
+(:mod:`vehicle.hull.coeffs`) plus a linear set at ``--speed``, and writes a complete vehicle
+file (every derived number with its formula as a comment), loaded back with
+:func:`vehicle.model.files.load_vehicle` before success is reported. The options, the JSON
+``basis`` and the sign choice of ``--cross-terms``: docs/model.md ("auv model derive").
 """
 
 from __future__ import annotations
