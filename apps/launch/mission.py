@@ -1,25 +1,10 @@
 """Mission files: YAML with line numbers, ``extends``, ``-D`` overrides, full validation.
 
-A mission names the vehicle, the clock, the apps with their configuration and the helm's plan::
-
-    name: rudder_steps
-    vehicle: caribou_extended        # given to every app that has a `vehicle` key
-    gains: A1                        # given to the heading, pitch and depth apps
-    lat_origin: 42.358456            # datum of NAV_X/NAV_Y (LatOrigin/LongOrigin), given to
-    long_origin: -71.087589          #   the MOOS bridge (NAV_LAT/NAV_LONG)
-    seed: 1                          # given to the simulator
-    clock: {mode: lockstep, tick: 0.1}
-    timeout_s: 900                   # community seconds
-    apps:
-      sim:     {start_depth_m: 4, start_heading_deg: 280, start_thrust_pct: 58}
-      heading: {}
-      helm:    {plan: [...]}
-      logger:  {}
-
-``extends: other.yaml`` starts from another mission (relative path), merged key by key (a
-cycle of extends is an error). ``-D key.path=value`` overrides any value (``value`` is read as
-YAML). Everything is validated before any process starts: every error names the file, the
-line, the key and what was expected, and raises :class:`MissionError`.
+A mission names the vehicle, the clock, the apps with their configuration and the helm's plan
+(an annotated example: docs/missions.md, "A mission file"). ``extends: other.yaml`` starts from
+another mission, merged key by key; ``-D key.path=value`` overrides any value (read as YAML).
+Everything is validated before any process starts: every error names the file, the line, the
+key and what was expected, and raises :class:`MissionError`.
 """
 
 from __future__ import annotations

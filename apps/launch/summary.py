@@ -1,26 +1,13 @@
 """Per-leg summary of a run: depth, heading and pitch errors after settling (from the log).
 
-Legs are cut at the helm's HELM_LEG markers (the last one ends at MISSION_DONE or the end of
-the log); a live goal change (HELM_UPDATE) is such a marker too, and its row is the rest of the
-leg on the new goals, marked ``(upd N)``. In each leg the first ``settle_s`` seconds (at most
-half the leg) are left out, then:
-
-- depth error NAV_DEPTH − goal (m), when the depth loop was on;
-- heading error angle180(NAV_HEADING − goal) (deg), when the heading loop was on;
-- pitch error NAV_PITCH − DESIRED_PITCH (deg), when the pitch loop was on;
-- speed error NAV_SPEED − goal (m/s), in legs flown on a speed goal (``speed_mps``, or
-  DESIRED_SPEED in an external leg);
-
-each as RMS and maximum absolute value, plus the band (max − min, the thesis's ± figures of
-T11.1 are half of it). In an ``external`` leg the goals are the ones that arrived on the bus
-(DESIRED_HEADING, DESIRED_DEPTH, DESIRED_SPEED as logged, each sample against the newest goal
-before it); a leg whose goals never arrived shows "-".
-
-This module is the log half of a flown mission's figures: it cuts the arrays out of the log and
-hands them to the pure figures of :mod:`vehicle.design.flown` (which defines them). Besides the
-legs, :func:`goal_steps` gives each goal change's overshoot and settling, :func:`allstops` the
-helm's all-stops. ``auv launch``'s summary, ``auv batch``'s table, the tuner's step check and
-``auv forward-design``'s comparison all read their figures here.
+Legs are cut at the helm's HELM_LEG markers (a live HELM_UPDATE is one too, its row marked
+``(upd N)``); after the first ``settle_s`` seconds of each leg, the depth, heading, pitch and
+speed errors of the loops that were on, as RMS, maximum and band (the rules: docs/missions.md,
+"The summary of a run"). This is the log half of a flown mission's figures: it cuts the arrays
+out of the log for the pure figures of :mod:`vehicle.design.flown`; :func:`goal_steps` gives
+each goal change's overshoot and settling, :func:`allstops` the helm's all-stops.
+``auv launch``, ``auv batch``, the tuner's step check and ``auv forward-design`` read their
+figures here.
 """
 
 from __future__ import annotations

@@ -1,26 +1,11 @@
 """What to fly instead when a fit is refused: step sizes and lengths derived from what the data
 lacked.
 
-A refusal (:mod:`vehicle.sysid.verdict`) says *that* a record does not pin a plane; an
-engineer with a vehicle in the water needs to know what to fly next. :func:`advise` reads it
-off the record and the fit:
-
-- **length**: a step response shows a pole's gain only after a few of its time constants;
-  each window (step and usable recovery) should last ``3 τ`` (95 % of the slow mode's
-  response), ``τ = 1/|Re p|`` of the slowest stable pole of the initial and fitted models
-  (the slower taken: the refused fit may be wrong). Fewer than two windows that long: too
-  short;
-- **size**: a step that left the linear range while it was held (speed off by 10 % or more,
-  :mod:`vehicle.sysid.extent`) after ``t`` seconds at an effective deflection ``δ`` (the
-  command with the fit's zero offset) was too large. The turn's drag, and so the early loss of
-  speed, grows as ``δ²`` and about linearly in time, so a step of
-  ``δ √(t / T)`` stays in range for the needed length ``T``; the smallest over the windows is
-  the advice. A step asking for more than the fin's limit is saturated: at most the limit;
-- **signal**: the rate's response to a step (its RMS about the window's mean, the noise taken
-  out in quadrature) should stand at least :data:`MIN_SNR` times above the rate noise; a
-  smaller one asks for steps larger in proportion (at least ``δ · MIN_SNR · noise/signal``).
-
-The command layer (``auv sysid``) names the missions whose steps meet the advice.
+:func:`advise` reads off the record and the fit how long each window should last (``3 τ`` of
+the slowest pole), how large a step may be to stay in the linear range (``δ √(t / T)``), and
+how large it must be to stand :data:`MIN_SNR` times above the rate noise; the reasoning is in
+docs/sysid.md ("Advice after a refusal"). The command layer (``auv sysid``) names the missions
+whose steps meet the advice.
 """
 
 from __future__ import annotations

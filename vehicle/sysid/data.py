@@ -1,26 +1,11 @@
 """What the fit needs of each window: a uniform grid, the measured rate, the modelled duct angle.
 
-For every accepted window:
-
-- a grid ``t0, t0 + h, …`` up to the window's end at the common sample period h (the median
-  spacing of the plane's rate samples over all windows);
-- the measured rate (and, when logged, the DVL body velocity) in bus units, interpolated onto
-  the grid (exact when the samples sit on it);
-- the duct angle the actuator model makes of the logged command: ``DESIRED_*`` held between
-  posts, through :class:`vehicle.sim.actuator.Tailcone` (clip, rate limit, 4th-order §7 model) at a
-  fine step, starting ``warmup_s`` before the window from the steady state of the command then.
-  The rudder zero offset is *not* included (the fit adds it: it may be a free parameter).
-  ``input="actual"`` uses the logged ``ACTUAL_*`` angles instead, referred to the command's
-  zero: the median of ``ACTUAL_* −`` (actuator model of the command) over the window
-  (``readback``) is taken off, so that the offset the fit adds (or is given) means the same
-  with either input — the duct's true zero relative to the command, whether the readback shows
-  it (a simulator) or not (a stepper counting from its wrong zero). Without a command in the
-  log, the readback's own zero is the reference;
-- the initial state ``[v, r]`` / ``[w, q, θ]`` in model units from the data: the mean of the
-  samples in the ``pre_s`` seconds up to the step's start (the rate, ``NAV_V`` / ``NAV_W`` when
-  logged, else 0, and ``NAV_PITCH``).
-
-:func:`stack` pads the windows to one length for the batched simulation, with a mask.
+For every accepted window: a grid at the common sample period, the measured rate (and DVL
+velocity) interpolated onto it, the duct angle the actuator model makes of the logged command
+(or the logged ``ACTUAL_*`` referred to the command's zero, ``input="actual"``; the rudder
+zero offset is the fit's), and the initial state from the samples before the step (the
+details: docs/sysid.md, "The fit's data"). :func:`stack` pads the windows to one length for
+the batched simulation, with a mask.
 """
 
 from __future__ import annotations

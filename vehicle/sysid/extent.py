@@ -1,26 +1,11 @@
 """How far past a step's first seconds the record stays in the range a linear plane model covers.
 
-The default windows (:func:`vehicle.sysid.windows.find_windows` with ``window_s`` and
-``after_s`` left to choose) use the whole step and its closed-loop recovery — most of what a
-step mission holds on the poles is in the recovery, when the loop swings the fin back — but
-only while the record stays in the linear range. :func:`linear_until` finds the first moment
-it does not, and says why:
-
-- **speed**: the forward speed (``NAV_U``, else ``NAV_SPEED``, averaged over 1 s) departs from
-  its value at the step's start by more than ``speed_fraction`` (10 %): the plane model's
-  coefficients scale with U, and a turn at full rudder slows the vehicle by a third;
-- **fin saturation**: the command has sat at the fin's limit for more than ``saturated_s``
-  (10 s, as long as a step) at a stretch: the loop has lost control and the vehicle is turning
-  or pitching hard, where the quadratic damping dominates (shorter stretches at the limit are
-  modelled: the actuator model clips);
-- **surface**: ``NAV_DEPTH`` shallower than ``min_depth_m`` (0.5 m, about one hull diameter):
-  surface suction and waves, and the depth loop against the surface;
-- **roll**: ``|NAV_ROLL|`` above ``max_roll_deg`` (5°): the planes couple.
-
-Thresholds are :class:`LinearRange`; variables missing from the log are not checked. The
-other test of a window, that nothing in the other plane disturbed it, has its thresholds here
-too (:class:`ScreenLimits`, applied by :func:`vehicle.sysid.windows.screen_windows`): both are
-limits on what a record may hold for one linear plane model to describe it.
+:func:`linear_until` finds the first moment the record leaves it, and says why: **speed** off by
+more than 10 %, **fin saturation** longer than a step, near the **surface**, or too much
+**roll** (the thresholds, :class:`LinearRange`, and why each: docs/sysid.md, "The linear
+range"). Variables missing from the log are not checked. The thresholds of the other-plane
+screen (:class:`ScreenLimits`, applied by :func:`vehicle.sysid.windows.screen_windows`) are here
+too: both limit what a record may hold for one linear plane model to describe it.
 """
 
 from __future__ import annotations

@@ -1,24 +1,11 @@
 """Where the identification steps of a log are: the rules that find them.
 
 A step is a stretch where one plane's loop was open and its fin held at a constant deflection.
-The rules, in order of preference (the first that finds any step of the plane wins):
-
-1. ``marker``: the helm's ``SYSID_STEP`` strings, ``event=start,plane=yaw,index=1,
-   deflection_deg=-10,duration_s=10`` at the step's start and ``event=end,plane=yaw,index=1``
-   at its end (the message time is the event time);
-2. ``flag``: the plane's control flag set to ``"false"`` (yaw: ``HEADING_CONTROL``; pitch:
-   ``PITCH_CONTROL``, else ``DEPTH_CONTROL``) until it is ``"true"`` again; when the command
-   variable records its sources, the step starts at the first command after the flag went
-   false that the controller did not post;
-3. ``source``: runs of ``DESIRED_RUDDER`` / ``DESIRED_ELEVATOR`` samples posted by an app other
-   than the controller (the app that posted most of them);
-4. ``signal``: the signals alone (:func:`from_signals`), for logs of other vehicles that have
-   neither markers nor loop flags nor command sources: the deflection command (or, without
-   one, the measured deflection ``ACTUAL_*``) jumps out of a working loop and is then held
-   constant for at least :data:`HELD_S` seconds while the other plane's command keeps moving.
-
-Each rule returns plain dicts ``{"start", "end", "index", "deflection_deg", "duration_s",
-"origin"}`` (times in s; ``end`` None when the log stops inside the step).
+The rules, in order of preference (the first that finds any step of the plane wins): the helm's
+``marker`` (``SYSID_STEP``), the control ``flag``, the command ``source``, or the ``signal``
+alone (:func:`from_signals`, for logs of other vehicles); each in full: docs/sysid.md ("Where
+the steps are"). Each rule returns plain dicts ``{"start", "end", "index", "deflection_deg",
+"duration_s", "origin"}`` (times in s; ``end`` None when the log stops inside the step).
 """
 
 from __future__ import annotations

@@ -1,26 +1,12 @@
 """Synthetic step missions: what a logged rudder/elevator step identification would look like.
 
-A known "truth" linear set (e.g. T9.3 C1_3) is flown through the §9 step procedure:
-
-- yaw and pitch planes as in :mod:`vehicle.linear.plane` (``[v, r, ψ]``; ``[w, q, θ, depth]`` with
-  depth rate ``U θ``), integrated exactly (zero-order hold of the duct angle) at ``dt``;
-- the tailcone of :class:`vehicle.actuator.Tailcone` (clip, 15 °/s, 4th-order duct models) with
-  the field's −6° rudder zero offset, stepped at ``dt``;
-- closed loops between the steps at the sample rate: heading PID, pitch PD inside a depth PI
-  (:mod:`vehicle.control`, gain set B of T10.1 by default), acting on the *measured* (noisy)
-  values;
-- a yaw step: heading loop off, the rudder held at δ for ``duration_s`` (pitch/depth loops on);
-  a pitch step: pitch and depth loops off, the elevator held (heading loop on); then
-  ``hold_s`` back under control;
-- bus variables at ``sample_dt`` in MOOS units (:mod:`vehicle.model.frames` signs) with Gaussian
-  noise on rates, velocities and angles from a seeded generator, the control flags, the
-  commands (posted by the controller, or by the helm during a step) and the helm's
-  ``SYSID_STEP`` markers.
-
-The result is a ``dict`` of :class:`vehicle.sysid.signals.Signal` (with sources), and
+A known "truth" linear set (e.g. T9.3 C1_3) is flown through the §9 step procedure: the plane
+models integrated exactly (zero-order hold), the tailcone with the field's −6° rudder zero
+offset, the T10.1 loops between the steps acting on noisy measurements, and the bus variables
+in MOOS units with the helm's ``SYSID_STEP`` markers (the full list: docs/sysid.md,
+"Synthetic step missions"). The result is a ``dict`` of :class:`vehicle.sysid.signals.Signal`;
 :func:`messages` flattens it into time-ordered ``(t, name, value, source)`` tuples for a log
-writer. Disturbances (extra command added to one plane over a time span, as a wave or a
-controller kick would) exercise the window screens.
+writer. Disturbances exercise the window screens.
 """
 
 from __future__ import annotations

@@ -1,24 +1,11 @@
 """Whether a fit is a success: no silent garbage.
 
-A fit that brings the RMS down can still be useless. :func:`judge` rejects one that is
-
-- **unphysical**: an inertia, or an inertia or mass less its added part (``Izz − N_ṙ``,
-  ``m − Y_v̇``; pitch ``Iyy − M_q̇``, ``m − Z_ẇ``), that is not positive; an added mass or
-  inertia of the wrong sign (Y_v̇, N_ṙ, Z_ẇ, M_q̇ > 0);
-- **unstable where the data do not show it**: a pole of the fitted plane in the right half
-  plane, unless the data pin it there (its real part more than two standard errors above 0)
-  and it is fast enough to show within the windows (it at least doubles over the longest);
-- **a mass term driven to zero**: an inertia (free, or tied to its control derivative) or an
-  added mass left at the fit's lower bound, 5 % of its initial value — the fit wanted it
-  smaller still, toward zero or the wrong sign, and only the bound stopped it (an inertia of
-  23 kg·m² for a 632 kg vehicle 3.6 m long). Other coefficients at a bound are warned of
-  (:func:`at_bounds`), not failed;
-- **not pinned**: a pole (the heading's free integrator aside) whose standard error — the
-  Cramér–Rao bound of these data at their noise (:func:`vehicle.sysid.trust.tf_stderr`) —
-  is above ``limit`` (25 %) of its magnitude.
-
-The command line says so in its last line and exits with status 3; ``auv forward-design``
-stops before tuning on it.
+:func:`judge` rejects a fit that is **unphysical** (a rigid-body inertia or mass, or an added
+mass of the wrong sign), **unstable where the data do not show it**, has **a mass term driven
+to zero** (at the fit's lower bound), or is **not pinned** (a pole's standard error above
+``limit``, 25 %); other coefficients at a bound are warned of (:func:`at_bounds`). Each rule
+in full: docs/sysid.md ("The verdict"). The command line exits with status 3 on a refusal;
+``auv forward-design`` stops before tuning on it.
 """
 
 from __future__ import annotations
