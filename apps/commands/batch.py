@@ -1,20 +1,9 @@
 """``auv batch MISSION --runs N``: a Monte Carlo batch of in-process missions on Dask.
 
-``auv batch MISSION --runs N [--seed-start S] [--vary KEY=DIST …] [-D KEY=VALUE …]
-[--workers W | --scheduler tcp://HOST:8786] [--out DIR] [--format parquet|csv] [--rrd]
-[--keep-logs] [--retry-errors]``
-
-Each run flies the mission with the apps in one process (``auv launch --inproc``), with seed
-``S + run`` and its draws of every ``--vary`` (grammar: :mod:`apps.batch.vary`). The table of
-every flight's figures (:mod:`apps.batch.figures`) is ``DIR/flights.parquet`` (or ``.csv``);
-the percentiles are printed and written to ``DIR/summary.json``, the distributions drawn in
-``DIR/distributions.png``. The same command again continues the batch: the flights in the
-table are not flown again (``--runs`` may grow). The default ``DIR`` is
-``runs/batch-<mission>-<hash of the spec>``, so the same batch finds its table.
-
-Batch flights do not write logs (``--keep-logs``: the ``.alog``; ``--rrd``: the ``.rrd`` as
-well, which costs more than the rest of the logger); every flight is reproducible from its
-seed and draws (its folder keeps ``mission.json`` and its vehicle copy).
+Each run flies the mission in one process with seed ``S + run`` and its draws of every
+``--vary`` (:mod:`apps.batch.vary`); the table of figures (:mod:`apps.batch.figures`), the
+percentiles and the distributions go to ``DIR``, and the same command again continues the
+batch. The options and the files: docs/batch.md ("auv batch").
 """
 
 from __future__ import annotations

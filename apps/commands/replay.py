@@ -1,22 +1,11 @@
 """``auv replay LOG [--web] [--save OUT.rrd]``: look at a run in the Rerun viewer.
 
-- ``auv replay run.rrd`` opens the native viewer on the file; ``auv replay run.alog`` first
-  converts it (vehicle layout of :mod:`apps.logger.recording`, ``send_columns``) to a temporary
-  ``.rrd`` that is removed when the viewer closes.
-- ``--web`` serves the web viewer instead, bound to 127.0.0.1 only (the ``rerun`` CLI binds
-  0.0.0.0 unless told otherwise), prints its URL on stdout and serves until stopped (Ctrl-C or
-  SIGTERM, which also stop the viewer server). The finished recording is served as a file over
-  HTTP (``?url=http://127.0.0.1:<port>/<run>.rrd``, :class:`FileServer`), so the viewer opens
-  it as a recording, whole and at once, rather than as a live stream through a gRPC proxy.
-- ``--save OUT.rrd`` converts (an ``.rrd`` is copied) and opens nothing. The ``.rrd`` is then
-  read back and compared with the log, variable by variable (samples, kind, sources, times,
-  values): whatever Rerun dropped or changed is printed and the exit status is 1. Times beyond
-  the ns timeline and text that is not UTF-8 are stored so that nothing is dropped (see
-  :mod:`bus.logs.rrd`).
-
-The viewer is the ``rerun`` binary itself (see
-:func:`bus.logs.rrd.layout.rerun_binary`; ``$RERUN_CLI_PATH``
-overrides it), run in its own process group so that stopping ``auv replay`` stops it too.
+An ``.rrd`` opens in the native viewer; an ``.alog`` is first converted to a temporary ``.rrd``
+(:mod:`apps.logger.recording`). ``--web`` serves the web viewer on 127.0.0.1 only, the
+recording as a file over HTTP (:class:`FileServer`); ``--save`` converts, reads back and
+compares, exit status 1 when Rerun dropped or changed anything. The viewer is the ``rerun``
+binary (:func:`bus.logs.rrd.layout.rerun_binary`) in its own process group. Each mode in full:
+docs/logs.md ("auv replay").
 """
 
 from __future__ import annotations

@@ -1,21 +1,12 @@
-"""Numerical steps of the forward design loop (``auv forward-design``).
+"""Numerical steps of the forward design loop (``auv forward-design``), as pure functions.
 
-The command (:mod:`apps.commands.forward_design`) flies the step missions, identifies the planes
-with :mod:`vehicle.sysid`, tunes gains with :mod:`vehicle.design.objective` and compares them in
-closed loop (:mod:`vehicle.design.performance`). What it needs between those steps, as pure
-functions:
-
-- :func:`rescale_moment`: the fitted set moved along the one direction rate data cannot see
-  (a plane's whole moment equation scaled together, which leaves the deflection → rate
-  transfer function and the initial acceleration α of §9.3 as they were), so that a fit that
-  ended at a non-physical inertia gets a chosen one with no effect on the responses;
-- :func:`tuning_sets`: the sets the tuner must satisfy: the fit carried to the mission speed
-  (the nominal one, first) and to the other speeds (T9.3's speed law);
-- :func:`robustness_set`: the fit with a poorly fitted plane replaced by the start model's (the
-  design must hold on both when the identification cannot be trusted alone);
-- :func:`plane_key_numbers`: the figures of a plane model worth a line in the report;
-- :func:`speed_robustness`: per gain set and linear set, whether every loop is stable and its
-  smallest margins (the report's robustness across speeds, 1.0–2.0 m/s).
+Between the steps of the command (:mod:`apps.commands.forward_design`):
+:func:`rescale_moment` (a fit moved along the direction rate data cannot see, to a chosen
+inertia), :func:`tuning_sets` (the fit carried to the tuning speeds, T9.3),
+:func:`robustness_set` (a poorly fitted plane replaced by the start model's),
+:func:`plane_key_numbers` (the report's figures of a plane) and :func:`speed_robustness`
+(stability and margins per gain set and speed, 1.0–2.0 m/s). Why each: docs/forward_design.md
+("The numerical steps").
 """
 
 from __future__ import annotations

@@ -1,20 +1,10 @@
 """What each closed-loop pole of a loop is: an ordinary mode, a pole cancelled by a zero, or an
 integrator at the origin (for reports that must not leave a pole at 0 beside "stable").
 
-A closed-loop pole ``p`` of ``1 + L = 0`` (:class:`vehicle.design.analysis.Loop`) is
-
-- **cancelled in the loop** when ``p`` is a root of both the numerator and the denominator of
-  ``L``: feedback cannot move it, and the loop's transfer functions have it cancelled. The
-  thesis's pitch PD written as ``(Kd s² + Kp s + Ki)/s`` with ``Ki = 0`` gives one at 0 (and the
-  depth loop inherits it through the closed pitch loop): a pole the published tables list, but
-  not a mode of the PD the apps fly;
-- **cancelled by a zero of the reference path** when ``p`` is a root of the numerator of
-  ``T = R/(1 + L)``: a real mode that the reference does not excite (a disturbance does);
-- **an integrator** when it lies at the origin uncancelled: the loop is then only marginally
-  stable (a constant disturbance there drifts for ever);
-- otherwise an ordinary mode.
-
-Roots are matched within ``tol · max(1, |p|)``.
+A pole of ``1 + L = 0`` (:class:`vehicle.design.analysis.Loop`) is *cancelled in the loop*
+(a root of L's numerator and denominator), *cancelled by a zero of the reference path*, *an
+integrator* (at the origin, uncancelled) or an ordinary mode; roots are matched within
+``tol · max(1, |p|)``. Each kind and where it comes from: docs/design.md ("Kinds of pole").
 """
 
 from __future__ import annotations

@@ -1,20 +1,10 @@
 """Speed sets and the robustness report of ``auv design --tune`` / ``--robustness``.
 
-Speed sets (``--speeds`` tokens):
-
-- ``NAME``: a linear set of the vehicle file (T9.3: ``C1_0``, ``C1_5``, ``C2_0`` ...);
-- ``U`` (a number, m/s): the nominal set carried to U by the T9.3 speed law
-  (:func:`vehicle.sysid.speeds.carry`, control forces ∝ U), named ``<nominal>@U``;
-- ``buildup:U``: the vehicle file's own analytic linear model at U (T5.3/T5.4 build-up of
-  the nonlinear coefficients at trim thrust, duct control forces ∝ U², the plant the
-  nonlinear simulator flies), named ``buildup@U``.
-
-Robustness (per gain set, per speed set, per loop): closed-loop poles, dominant pair with
-damping and natural frequency, slowest mode, −3 dB bandwidth and gain/phase margins from the
-exact analysis of :mod:`vehicle.design.analysis` (the pitch PD's feedback structure
-``goals.pitch_path``; heading's reference as flown), plus the step figures of the flown
-reference path and the trim figures of :mod:`vehicle.design.polys`: the steady error
-left by a clamped integral and the time to take up the stated bias into the §8 band.
+Speed sets (``--speeds`` tokens): ``NAME`` (a set of the vehicle file, T9.3), ``U`` (the
+nominal set carried to U m/s by the T9.3 speed law, ``<nominal>@U``) or ``buildup:U`` (the
+analytic model at U, T5.3/T5.4, ``buildup@U``). Robustness per gain set, speed set and loop:
+the figures of :mod:`vehicle.design.analysis` plus the step and trim figures of
+:mod:`vehicle.design.polys` (docs/design.md, "Speed sets and robustness").
 """
 
 from __future__ import annotations

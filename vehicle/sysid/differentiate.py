@@ -1,24 +1,12 @@
 """Rates differentiated from logged angles, for logs without a rate variable.
 
-The thesis's MOOS computed its rates from positions (§12); MOOS-IvP communities log
-``NAV_HEADING`` and ``NAV_PITCH`` but seldom a body rate. :func:`with_derived_rates` adds
-``NAV_YAW_RATE`` from ``NAV_HEADING`` (unwrapped: 359° → 1° is +2°, not −358°) and
-``NAV_PITCH_RATE`` from ``NAV_PITCH`` when the log lacks them.
-
-The derivative is a centred least-squares slope over ``±m`` samples (a Savitzky–Golay first
-derivative), m the samples in :data:`DEFAULT_HALF_WIDTH_S` (0.3 s: 3 at 10 Hz): zero phase, so
-no delay, and for evenly spaced samples its value at ``t_k`` is
-
-    Σ_j w_j ψ_{k+j},  w_j = j / (h Σ_i i²),  j = −m … m,
-
-which is exactly a symmetric smoothing of the true rate (ψ_{k+j} − ψ_{k−j} = ∫ r over
-``±j h``). :attr:`Derivation.kernel` is that smoothing written on the rate samples
-(trapezoidal rule), unit gain at zero frequency; the fit passes the model's rate through the
-same kernel (:class:`vehicle.sysid.problem.Problem`), so the smoothing costs no bias, and the
-first and last ``m`` samples of each window, where the kernel would reach outside it, carry no
-weight. The white noise of the angle, σ_ψ, becomes rate noise ``σ_ψ √(Σ w_j²)``
-(:attr:`Derivation.noise`), correlated over the kernel, so the fit's standard errors are then a
-little optimistic (docs/sysid.md has the figures).
+MOOS-IvP communities log ``NAV_HEADING`` and ``NAV_PITCH`` but seldom a body rate (the thesis's
+MOOS computed its rates from positions, §12). :func:`with_derived_rates` adds
+``NAV_YAW_RATE`` (from the unwrapped heading) and ``NAV_PITCH_RATE`` when the log lacks them,
+as a centred least-squares slope over ``±m`` samples (Savitzky–Golay, zero phase, m from
+:data:`DEFAULT_HALF_WIDTH_S`). :attr:`Derivation.kernel` is the smoothing that slope makes of
+the true rate; the fit passes the model's rate through the same kernel, so it costs no bias.
+The weights, the kernel and the noise figures: docs/sysid.md ("Rates from angles").
 """
 
 from __future__ import annotations

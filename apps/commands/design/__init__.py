@@ -1,20 +1,9 @@
 """``auv design``: closed-loop analysis, gain tuning and robustness (§8).
 
-- ``auv design --vehicle V --set SET --gains GAINS [--json] [--plot DIR]``: per loop the
-  closed-loop poles, the dominant (slowest oscillatory) pair with its damping ratio and natural
-  frequency, the −3 dB bandwidth, the slowest pole and the gain and phase margins; ``--plot``
-  writes one root-locus PNG per loop. Loop structure: :mod:`vehicle.design.analysis`.
-- ``auv design --vehicle V --set SET --tune [--name NEW] [--out FILE] [--speeds S1,S2,...]
-  [--json] [--plot DIR]``: tune heading PID, pitch PD and depth PI on SET with the goals also
-  checked at the speed sets (:mod:`vehicle.design.objective`, :mod:`vehicle.design.search`),
-  print the new gain set (default name ``T_<SET>``) and the robustness table of the new gains,
-  B and A1; ``--out`` writes a copy of the vehicle file with the new set.
-- ``auv design --robustness --gains G1,G2 [--set SET] [--sets S1,S2,...] [--json]``: the
-  robustness table alone (:mod:`vehicle.design.robust`), flagging unstable speeds.
-
-Speed-set tokens: a set name of the file, a speed (the nominal set carried there by the T9.3
-law) or ``buildup:U`` (the vehicle's own analytic model at U). Progress of ``--tune`` goes
-to stderr.
+Three modes: analysis of one gain set on one linear set (``--plot``: root loci), ``--tune``
+(heading PID, pitch PD, depth PI, :mod:`vehicle.design.search`) and ``--robustness``
+(:mod:`vehicle.design.robust`). The options, the speed-set tokens and the output of each:
+docs/design.md ("auv design").
 """
 
 from __future__ import annotations

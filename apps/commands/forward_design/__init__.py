@@ -2,16 +2,8 @@
 
 ``auv forward-design [--truth VEHICLE_OR_SET] [--out DIR] [--json] [-D [MISSION:]KEY=VALUE …]``
 
-From a start model and gain set (``--start``, ``--gains``; model A and A1), on the simulator
-running the truth (default: the nonlinear Caribou with the missions' field faults and noise):
-fly the step missions, identify the yaw and pitch planes with ``auv sysid``'s windows (a fit
-the identification does not trust stops the design, exit 1), carry the fit to the mission and
-robustness speeds (T9.3's speed law), tune new gains on those sets in the thesis's loop
-structure (:func:`vehicle.design.search.tune`, goals sized from the step missions' trims and
-noise, overshoot checked on the §9 steps flown by the apps), then fly ``straight_run``,
-``heading_change`` and ``depth_change`` with both gain sets and print the comparison
-(:mod:`vehicle.design.performance`). Every mission flies with the apps in this process.
-
+Flies the step missions on the truth, identifies the planes, tunes new gains on the fit and
+compares both gain sets on the §11 missions, every mission with the apps in this process.
 Modules: :mod:`.missions` (flying, progress, errors), :mod:`.pipeline` (the steps),
 :mod:`.report` (the table and ``summary.md``), :mod:`.censored` (ratios of censored figures).
 The method step by step, the report folder and the JSON: ``docs/forward_design.md``.

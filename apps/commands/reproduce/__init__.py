@@ -1,24 +1,10 @@
 """``auv reproduce t11``: the thesis's field comparison (T11.1) flown on the field twin.
 
-Flies the §11 closed-loop missions (``straight_run``, ``heading_change``, ``depth_change``) on
-``caribou_field`` (the Caribou as the field tests flew it: its faults and 2003 sensors, see
-``vehicle/model/vehicles/caribou_field.yaml``) with controller A1 and with controller B (T10.1),
-in this process (:func:`apps.launch.flights.fly`), and prints T11.1's figures beside the
-thesis's:
-
-- the **band** of a signal is half its peak-to-peak (T11.1's "held heading ±2.0°");
-- over the **controlled part** of a mission: each leg of the plan after its first ``--settle-s``
-  seconds (the transient of a goal change left out; the first leg after ``--startup-s``, at most
-  half of it: the missions start untrimmed, with the −6° rudder offset still to be taken up by
-  the integrators, where the field runs of §11 started from a vehicle already under control),
-  the heading and depth as errors from the leg's goal (:func:`apps.launch.summary.leg_summary`),
-  the pitch as measured;
-- a mission's figure is its worst leg; the T11.1 figure is the worst of the three missions.
-
-Aims printed as checks: every figure within a factor 1.5 of the thesis's, and A1's pitch and
-depth bands at least three times B's ("improved performance about five times", abstract).
-``--png`` writes one figure per controller in the layout of Fig. 11.3/11.4 (thrust, rudder,
-elevator, depth×10; attitude; rates) of the straight run (:mod:`apps.commands.reproduce.figure`).
+Flies the §11 closed-loop missions on ``caribou_field`` with controllers A1 and B (T10.1), in
+this process (:func:`apps.launch.flights.fly`), and prints T11.1's bands beside the
+thesis's, with the aims as checks; ``--png`` writes the straight run in the layout of
+Fig. 11.3/11.4 (:mod:`apps.commands.reproduce.figure`). How the figures are taken and the aims:
+docs/field_twin.md ("How auv reproduce t11 measures").
 """
 
 from __future__ import annotations
