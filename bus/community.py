@@ -2,20 +2,9 @@
 
 :class:`Community` is one app's membership: ``notify`` posts a variable, ``register`` subscribes
 to a name or wildcard pattern, ``fetch_mail`` returns the mail received since the last call in
-time order. MOOSDB semantics kept without a database process:
-
-- **Latest value on register.** Every member answers queries for the latest value of each
-  variable it posted or received; a member that registers late asks the others and gets the
-  newest value of each matching variable at once, with its original time and source.
-- **Types fixed by first write.** The first value seen of a variable fixes its kind; later
-  values of another kind are rejected (counted, warned), as are undecodable payloads,
-  oversized values and, unless the registration allows them, NaN/inf.
-- **Liveliness.** Each member declares a token ``auv/<c>/alive/<app>``; :meth:`watch_alive`
-  reports joins and deaths (a killed process in milliseconds, a hung one within the lease).
-
-Rendezvous: with no ``connect`` given, the first member of a community listens on the
-community port on loopback; later members listen on a free loopback port and connect to it;
-gossip then joins everyone in a full mesh (which survives the death of the first member).
+time order. The MOOSDB semantics are kept without a database process (the latest value on
+register, types fixed by the first write, liveliness tokens), and the first member of a
+community takes the rendezvous port: docs/bus.md ("A community without a MOOSDB").
 """
 
 from __future__ import annotations
