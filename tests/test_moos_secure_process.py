@@ -20,11 +20,6 @@ from bus.netconf import NetConfig, security_from_file
 pytestmark = [pytest.mark.moos, pytest.mark.process, pytest.mark.slow]
 
 
-@pytest.mark.skip(reason="on the shared 2-core VM an app of a secure mission stops by itself "
-                         "seconds into the run (its stop event set, no exception; the older "
-                         "test_secure_mission_a_rogue_cannot_move_the_rudder shows the same "
-                         "on base code under load): the rights are checked in "
-                         "tests/test_moos_border.py until that is found")
 def test_secure_bridge_brings_the_goals_and_cannot_move_a_fin(moosdb, tmp_path):
     posts = ["--post", "DESIRED_HEADING=300", "--post", "DESIRED_DEPTH=5",
              "--post", "DESIRED_THRUST=58"]
@@ -64,7 +59,9 @@ def test_secure_bridge_brings_the_goals_and_cannot_move_a_fin(moosdb, tmp_path):
     assert p.returncode == 0 and summary["ok"] and summary["ended"] == "true", summary
     log = load_log(out / "moos_heading_change.alog")
     for name in ("DESIRED_HEADING", "DESIRED_DEPTH"):  # blocked before issue 27
-        assert set(log[name].sources) == {"moosbridge:moos-client"}, name
+        # a goal stamped before time 0 keeps its own time in the aux (";t=…", issue 27)
+        assert {src.split(";")[0] for src in log[name].sources} == {"moosbridge:moos-client"}, \
+            name
     assert "DRIVE" in set(log["HELM_STATE"].values)
     assert set(log["DESIRED_RUDDER"].sources) <= {"heading", "helm"}
     assert set(log["DESIRED_ELEVATOR"].sources) <= {"pitch", "helm"}
