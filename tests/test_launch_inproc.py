@@ -50,7 +50,7 @@ def alog_lines(run_dir: Path, stem: str) -> list[str]:
 
 def test_every_mission_is_in_the_identity_test():
     assert len(MISSIONS) >= 10 and "tailcone_bench" in MISSIONS
-    assert REAL_TIME_ONLY == ["moos_heading_change"]
+    assert REAL_TIME_ONLY == ["moos_heading_change", "moos_ivp_helm"]  # the MOOS bridge: real time
     assert shortened("rudder_steps") == []
     assert "apps.helm.plan.0.duration_s=15" in shortened("straight_run")
 
