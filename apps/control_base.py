@@ -64,12 +64,17 @@ class ControllerApp(App):
         """The vehicle file loads and names the gain set."""
         cls._gain_set(config)
 
-    @classmethod
-    def _gain_set(cls, c):
+    @staticmethod
+    def _vehicle(c):
+        """The vehicle file of config ``c``; a file that does not load is a ValueError."""
         try:
-            veh = load_vehicle(c.vehicle)
+            return load_vehicle(c.vehicle)
         except (OSError, ValueError) as exc:
             raise ValueError(f"vehicle: {exc}") from None
+
+    @classmethod
+    def _gain_set(cls, c):
+        veh = cls._vehicle(c)
         if c.gains not in veh.gain_sets:
             raise ValueError(f"gains: unknown gain set {c.gains!r} in {veh.name} "
                              f"(known: {', '.join(veh.gain_sets)})")

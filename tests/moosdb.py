@@ -25,16 +25,22 @@ BUILD = SHARED / "tools" / "build-moosdb"
 MAIL = re.compile(r"^MAIL (\S+) (\S+) (\S+) ([DSB]) (.*)$")
 
 
+def built(script: Path, what: str, timeout: float) -> Path:
+    """The folder of binaries that ``script`` (a ``../shared/tools`` build script) prints last;
+    skips where ``../shared`` is missing and fails on a failed build."""
+    if not script.exists():
+        pytest.skip(f"no {script} (the shared folder beside this clone): the tests need it to "
+                    f"build {what}")
+    r = subprocess.run([str(script)], capture_output=True, text=True, timeout=timeout)
+    if r.returncode != 0 or not r.stdout.strip():
+        pytest.fail(f"{script.name} failed ({r.returncode}): {r.stderr[-3000:]}")
+    return Path(r.stdout.strip().splitlines()[-1])
+
+
 @pytest.fixture(scope="session")
 def moos_bin() -> Path:
     """The folder of MOOSDB and moos-client (built on first use)."""
-    if not BUILD.exists():
-        pytest.skip(f"no {BUILD} (the shared folder beside this clone): the MOOS tests need "
-                    "it to build a real MOOSDB")
-    r = subprocess.run([str(BUILD)], capture_output=True, text=True, timeout=1200)
-    if r.returncode != 0 or not r.stdout.strip():
-        pytest.fail(f"build-moosdb failed ({r.returncode}): {r.stderr[-3000:]}")
-    return Path(r.stdout.strip().splitlines()[-1])
+    return built(BUILD, "a real MOOSDB", timeout=1200)
 
 
 class MoosDB:

@@ -13,7 +13,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from moosdb import SHARED, MoosDB
+from moosdb import SHARED, MoosDB, built
 
 from bus.children import terminate
 
@@ -24,13 +24,7 @@ DOCS = Path(__file__).parents[1] / "docs" / "moos"
 @pytest.fixture(scope="session")
 def moosivp_bin() -> Path:
     """The folder of the MOOS-IvP binaries (built on first use: 6-10 minutes on 2 cores)."""
-    if not BUILD.exists():
-        pytest.skip(f"no {BUILD} (the shared folder beside this clone): the MOOS-IvP tests "
-                    "need it to build pHelmIvP and the others")
-    r = subprocess.run([str(BUILD)], capture_output=True, text=True, timeout=2400)
-    if r.returncode != 0 or not r.stdout.strip():
-        pytest.fail(f"build-moos-ivp failed ({r.returncode}): {r.stderr[-3000:]}")
-    return Path(r.stdout.strip().splitlines()[-1])
+    return built(BUILD, "pHelmIvP and the others", timeout=2400)
 
 
 class MoosIvp:

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from apps.control_base import ControllerApp, ControllerConfig
 from bus.app import Interface, VarSpec
 from vehicle.control import SpeedPI
-from vehicle.model.files import load_vehicle
 from vehicle.model.propulsion import thrust_for_speed
 
 
@@ -57,10 +56,7 @@ class SpeedApp(ControllerApp):
 
     @classmethod
     def _gain_set(cls, c):
-        try:
-            veh = load_vehicle(c.vehicle)
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"vehicle: {exc}") from None
+        veh = cls._vehicle(c)
         return veh, veh.speed_loop
 
     def make_law(self) -> None:
