@@ -40,7 +40,7 @@ def _round(pytest_args: list[str]) -> tuple[int, float, str, list[str]]:
     lines = proc.stdout.splitlines()
     failed = [ln.split(" ", 1)[1].split(" - ")[0] for ln in lines
               if ln.startswith(("FAILED ", "ERROR "))]
-    counts = next((ln.strip("= ") for ln in reversed(lines)
+    counts = next((re.sub(r" in [\d.]+s.*$", "", ln.strip("= ")) for ln in reversed(lines)
                    if re.search(r"\d+ (passed|failed)", ln)), "no summary")
     return proc.returncode, wall, counts, failed
 
