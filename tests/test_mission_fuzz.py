@@ -147,3 +147,12 @@ def test_bad_numbers_on_the_command_line_exit_2(argv, what):
         main(argv)
     assert exc.value.code == 2
     assert f"argument {what}" in err.getvalue(), err.getvalue()
+
+
+def test_a_moos_bin_without_moosdb_exits_2_with_one_line(tmp_path):
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        rc = main(["bench", "moos", "--moos-bin", str(tmp_path)])
+    assert rc == 2
+    lines = err.getvalue().strip().splitlines()
+    assert len(lines) == 1 and "--moos-bin" in lines[0] and "no MOOSDB" in lines[0], lines

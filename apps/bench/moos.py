@@ -29,6 +29,7 @@ import uuid
 from pathlib import Path
 
 from apps.bench.bus import percentile
+from apps.errors import UsageError
 from bus.argtypes import PORT
 from bus.children import terminate
 from bus.netconf import free_port
@@ -38,11 +39,11 @@ BUILD_SCRIPT = ROOT / ".." / "shared" / "tools" / "build-moosdb"
 
 
 def find_moosdb(moos_bin: str | None = None, progress=print) -> Path:
-    """The MOOSDB executable (see the module docstring); RuntimeError if there is none."""
+    """The MOOSDB executable (see the module docstring); UsageError (exit 2) if none."""
     if moos_bin:
         p = Path(moos_bin) / "MOOSDB"
         if not p.is_file():
-            raise RuntimeError(f"--moos-bin {moos_bin}: no MOOSDB there")
+            raise UsageError(f"--moos-bin {moos_bin}: no MOOSDB there (expected {p})")
         return p
     on_path = shutil.which("MOOSDB")
     if on_path:
@@ -52,8 +53,8 @@ def find_moosdb(moos_bin: str | None = None, progress=print) -> Path:
         r = subprocess.run([str(BUILD_SCRIPT)], capture_output=True, text=True)
         if r.returncode == 0 and r.stdout.strip():
             return Path(r.stdout.strip().splitlines()[-1]) / "MOOSDB"
-        raise RuntimeError(f"build-moosdb failed: {r.stderr.strip()[-500:]}")
-    raise RuntimeError("no MOOSDB: give --moos-bin DIR, put MOOSDB on the PATH, or keep "
+        raise UsageError(f"build-moosdb failed: {r.stderr.strip()[-500:]}")
+    raise UsageError("no MOOSDB: give --moos-bin DIR, put MOOSDB on the PATH, or keep "
                        "../shared/tools/build-moosdb beside this clone")
 
 
