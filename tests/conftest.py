@@ -12,7 +12,9 @@ import uuid
 from pathlib import Path
 
 import pytest
-from moosdb import moos_bin, moosdb  # noqa: F401  (fixtures of the tests marked moos)
+from moosdb import BACKGROUND, moos_bin, moosdb  # noqa: F401  (fixtures of the tests marked moos)
+from moosdb import BUILD as MOOSDB_BUILD
+from moosivp import BUILD as MOOSIVP_BUILD
 from moosivp import moosivp_bin  # noqa: F401  (fixture of the tests marked moosivp)
 
 from bus.children import terminate
@@ -20,6 +22,24 @@ from bus.netconf import free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 BUSAPPS = str(ROOT / "tests" / "busapps.py")
+
+
+def pytest_collection_modifyitems(session, config, items) -> None:
+    """The tests that need a MOOS build run last, and the builds start now in the background
+    (``moosdb.BackgroundBuild``): on a fresh machine the 6-10 minutes of building overlap the
+    rest of the suite instead of adding to it."""
+    needs = {"moos": MOOSDB_BUILD, "moosivp": MOOSIVP_BUILD}
+    later = [i for i in items if any(i.get_closest_marker(m) for m in needs)]
+    if not later:
+        return
+    ids = {id(i) for i in later}
+    items[:] = [i for i in items if id(i) not in ids] + later
+    wanted = {m for i in later for m in needs if i.get_closest_marker(m)}
+    BACKGROUND.start([needs[m] for m in ("moos", "moosivp") if m in wanted])
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    BACKGROUND.stop()
 
 
 class Procs:

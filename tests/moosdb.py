@@ -8,7 +8,9 @@ the MOOS tests skip with that reason; where it exists, a failed build fails them
 
 from __future__ import annotations
 
+import os
 import re
+import signal
 import socket
 import subprocess
 import time
@@ -35,6 +37,44 @@ def built(script: Path, what: str, timeout: float) -> Path:
     if r.returncode != 0 or not r.stdout.strip():
         pytest.fail(f"{script.name} failed ({r.returncode}): {r.stderr[-3000:]}")
     return Path(r.stdout.strip().splitlines()[-1])
+
+
+class BackgroundBuild:
+    """The ``../shared/tools`` build scripts run one after another in a niced background
+    process while the tests that need none of them run.
+
+    On a fresh machine building MOOSDB and the MOOS-IvP apps takes 6-10 minutes on 2 cores;
+    run before the MOOS tests, it would add that to the suite's time. Niced, it takes only the
+    CPU the other tests leave idle. The scripts take a lock and reuse a finished build, so the
+    fixtures simply call them again: they wait for the background build or return at once.
+    """
+
+    def __init__(self) -> None:
+        self.proc: subprocess.Popen | None = None
+
+    def start(self, scripts: list[Path]) -> None:
+        """Start the scripts that exist, in order (nothing when none does)."""
+        scripts = [s for s in scripts if s.exists()]
+        if not scripts or self.proc is not None:
+            return
+        chain = " && ".join(f"'{s}' >/dev/null" for s in scripts)
+        self.proc = subprocess.Popen(["nice", "-n", "15", "bash", "-c", chain],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                     start_new_session=True)
+
+    def stop(self) -> None:
+        """End the background build (only that process group) if it is still running; the
+        next run resumes it where make stopped."""
+        if self.proc is not None and self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGTERM)
+                self.proc.wait(10)
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                os.killpg(self.proc.pid, signal.SIGKILL)
+        self.proc = None
+
+
+BACKGROUND = BackgroundBuild()
 
 
 @pytest.fixture(scope="session")
