@@ -183,7 +183,9 @@ SECTIONS = (
                                "(RK4, 100 Hz).")),
     Section("bus", "Bus latency", False,
             bench("bus", about="one-way latency between two processes over Zenoh, "
-                               "throughput and a 100,000-message burst.")),
+                               "throughput and a 100,000-message burst, beside the same "
+                               "ping-pong between two C++ libMOOS clients through a MOOSDB "
+                               "(`moos_*`; built on first use).")),
     Section("mission", "Missions as processes", False,
             bench("mission", about="rudder_steps in lockstep, every app its own process: "
                                    "real-time factor of the whole run and of its running "

@@ -7,7 +7,9 @@ processes, so one-way times are measured directly, not halved round trips):
 - **latency**: ``round_trips`` ping–pong exchanges of one double (PING → PONG); every leg's
   one-way time from ``notify`` in one process to the mail callback in the other;
 - **throughput**: 50,000 doubles posted as fast as possible, received-count / elapsed;
-- **burst**: ``burst`` doubles posted back to back; lost = posted − received.
+- **burst**: ``burst`` doubles posted back to back; lost = posted − received;
+- **the MOOS baseline**: the same ping-pong between two C++ libMOOS clients through a real
+  MOOSDB, after each latency draw (:mod:`apps.bench.moos_baseline`).
 
 Publishers use reliable transport with blocking congestion control, so a burst is throttled by
 the receiver rather than dropped.
@@ -77,25 +79,56 @@ def echo_main(community: str, port: int) -> int:
 
 
 def run_bench(round_trips: int = 5000, burst: int = 100_000, throughput_msgs: int = 50_000,
-              progress: bool = True, placements: int = 3) -> dict[str, float]:
+              progress: bool = True, placements: int = 3, moos: bool = True,
+              moos_bin: str | None = None) -> dict[str, float]:
     """Measure with the OS placing the two processes (the headline figures), and with both
     pinned to one core (``*_one_core``: the same work without cross-core wake-ups, which on
-    this 2-vCPU VM cost 30–100 µs per message).
+    this 2-vCPU VM cost 30–100 µs per message); beside them the MOOS baseline.
 
     Where the OS puts the two processes' threads is a draw that moves the median by tens of
     µs, so the latency is measured with ``placements`` fresh echo processes and the one-way
     samples of all of them are pooled for ``p50_us``/``p90_us``/``p99_us``/``max_us``; each
     draw's median is in ``p50_us_runs``. Throughput and burst come from the first.
 
+    With ``moos``, each draw is followed by the same ping-pong between two C++ libMOOS clients
+    through a real MOOSDB (:mod:`apps.bench.moos_baseline`; the MOOSDB as ``auv bench moos``
+    finds it), pooled the same way: ``moos_p50_us``…, ``moos_p50_us_runs`` and
+    ``p50_over_moos`` (our p50 / MOOS's). Where there is no MOOSDB, ``moos`` says why.
+
     Returns the keys of :func:`measure` plus ``p50_us_runs``, ``p50_us_one_core``,
-    ``p99_us_one_core``.
+    ``p99_us_one_core`` and the MOOS keys.
     """
+    from apps.bench import moos_baseline
+
+    def say(text: str) -> None:
+        if progress:
+            print(f"bench bus: {text}", file=sys.stderr, flush=True)
+
+    moosdb, why = None, ""
+    if moos:
+        try:
+            moosdb = moos_baseline.find_moosdb(moos_bin, say)
+            moos_baseline.build_pingpong(moosdb)
+        except RuntimeError as exc:
+            moosdb, why = None, str(exc)
+    moos_samples: list[float] = []
+    moos_runs: list[float] = []
+
+    def moos_draw() -> None:
+        if moosdb is not None:
+            say("the MOOS baseline (C++ libMOOS client -> MOOSDB -> client)")
+            more = moos_baseline.measure_moos(moosdb, round_trips)
+            moos_samples.extend(more)
+            moos_runs.append(round(percentile(more, 50), 1))
+
     res = measure(round_trips, burst, throughput_msgs, progress)
     pooled, runs = list(res.pop("_samples")), [res["p50_us"]]
+    moos_draw()
     for _ in range(max(0, placements - 1)):
         more = measure(round_trips, 1000, 1000, progress)["_samples"]
         pooled += more
         runs.append(round(percentile(more, 50), 1))
+        moos_draw()
     res.update({"p50_us": round(percentile(pooled, 50), 1),
                 "p90_us": round(percentile(pooled, 90), 1),
                 "p99_us": round(percentile(pooled, 99), 1),
@@ -111,6 +144,14 @@ def run_bench(round_trips: int = 5000, burst: int = 100_000, throughput_msgs: in
             os.sched_setaffinity(0, saved)
         res["p50_us_one_core"] = one["p50_us"]
         res["p99_us_one_core"] = one["p99_us"]
+    if moos_samples:
+        res.update({"moos_p50_us": round(percentile(moos_samples, 50), 1),
+                    "moos_p90_us": round(percentile(moos_samples, 90), 1),
+                    "moos_p99_us": round(percentile(moos_samples, 99), 1),
+                    "moos_p50_us_runs": moos_runs,
+                    "p50_over_moos": round(res["p50_us"] / percentile(moos_samples, 50), 2)})
+    else:
+        res["moos"] = f"not measured: {why}" if moos else "not measured (--no-moos)"
     return res
 
 

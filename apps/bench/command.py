@@ -21,6 +21,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.add_argument("--round-trips", type=COUNT, default=5000, help="round trips for latency")
     b.add_argument("--burst", type=COUNT, default=100_000, help="messages in the burst")
+    b.add_argument("--no-moos", action="store_true",
+                   help="leave out the MOOS baseline (C++ libMOOS clients through a MOOSDB)")
+    b.add_argument("--moos-bin", default=None, metavar="DIR",
+                   help="folder of MOOSDB (default: PATH, else ../shared/tools/build-moosdb)")
     m = sub.add_parser("mission", help="lockstep real-time factor of a mission, all apps as "
                                        "processes")
     m.add_argument("name", nargs="?", default="rudder_steps")
@@ -74,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
     if args.what == "bus":
         from apps.bench.bus import run_bench
 
-        res = run_bench(round_trips=args.round_trips, burst=args.burst, progress=not args.json)
+        res = run_bench(round_trips=args.round_trips, burst=args.burst, progress=not args.json,
+                        moos=not args.no_moos, moos_bin=args.moos_bin)
     elif args.what == "mission" and args.inproc:
         from apps.bench.mission import bench_inproc, bench_mission
 

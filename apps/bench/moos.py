@@ -29,32 +29,10 @@ import uuid
 from pathlib import Path
 
 from apps.bench.bus import percentile
+from apps.bench.moos_baseline import ROOT, find_moosdb
 from bus.argtypes import PORT
 from bus.children import terminate
 from bus.netconf import free_port
-
-ROOT = Path(__file__).resolve().parents[2]
-BUILD_SCRIPT = ROOT / ".." / "shared" / "tools" / "build-moosdb"
-
-
-def find_moosdb(moos_bin: str | None = None, progress=print) -> Path:
-    """The MOOSDB executable (see the module docstring); RuntimeError if there is none."""
-    if moos_bin:
-        p = Path(moos_bin) / "MOOSDB"
-        if not p.is_file():
-            raise RuntimeError(f"--moos-bin {moos_bin}: no MOOSDB there")
-        return p
-    on_path = shutil.which("MOOSDB")
-    if on_path:
-        return Path(on_path)
-    if BUILD_SCRIPT.exists():
-        progress(f"MOOSDB from {BUILD_SCRIPT.resolve()} (built once, then cached)")
-        r = subprocess.run([str(BUILD_SCRIPT)], capture_output=True, text=True)
-        if r.returncode == 0 and r.stdout.strip():
-            return Path(r.stdout.strip().splitlines()[-1]) / "MOOSDB"
-        raise RuntimeError(f"build-moosdb failed: {r.stderr.strip()[-500:]}")
-    raise RuntimeError("no MOOSDB: give --moos-bin DIR, put MOOSDB on the PATH, or keep "
-                       "../shared/tools/build-moosdb beside this clone")
 
 
 # -- the receivers (each its own process) ---------------------------------------------------
