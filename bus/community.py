@@ -10,6 +10,7 @@ community takes the rendezvous port: docs/bus.md ("A community without a MOOSDB"
 from __future__ import annotations
 
 import contextlib
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -17,7 +18,15 @@ from dataclasses import replace
 
 from bus import history, liveliness, wire
 from bus.member import Member
-from bus.netconf import DEFAULT_PORT, NetConfig, make_zenoh_config, rendezvous_endpoint
+from bus.netconf import (
+    DEFAULT_PORT,
+    NetConfig,
+    listening,
+    make_zenoh_config,
+    rendezvous_endpoint,
+    socket_dir,
+    unix_endpoint,
+)
 from bus.wire import Message
 
 _OPEN_LOCK = threading.Lock()
@@ -65,6 +74,8 @@ class Community(Member):
         master, which hands them over with :meth:`deliver_tick`).
     """
 
+    _sockets = 0  # members of this process with a Unix socket of their own (for its name)
+
     def __init__(
         self,
         app: str,
@@ -108,7 +119,10 @@ class Community(Member):
         self._joined = True
         if not net.connect and net.config_file is None:
             rv = rendezvous_endpoint(self.port)
-            first = replace(net, listen=(rv,))
+            # on one machine, Unix sockets beside the TCP ones: a hop costs ~25 µs less
+            sockets = socket_dir() if net.listen == NetConfig.listen else None
+            rv_unix = unix_endpoint(sockets, self.community, self.port) if sockets else None
+            first = replace(net, listen=(rv, rv_unix) if rv_unix else (rv,))
             with _OPEN_LOCK:
                 try:
                     self._session = zenoh.open(make_zenoh_config(first))
@@ -116,7 +130,16 @@ class Community(Member):
                 except Exception as exc:  # the port is taken: someone else is first
                     if "in use" not in str(exc).lower() and "bind" not in str(exc).lower():
                         raise
-                    self._session = zenoh.open(make_zenoh_config(replace(net, connect=(rv,))))
+                    joiner = replace(net, connect=(rv,))
+                    if rv_unix:
+                        # our own socket first: peers that meet by gossip take the first
+                        # locator that answers
+                        Community._sockets += 1
+                        own = unix_endpoint(sockets, self.community, self.port,
+                                            f"{os.getpid()}-{Community._sockets}")
+                        joiner = replace(net, listen=(own, *net.listen),
+                                         connect=(rv_unix,) if listening(rv_unix) else (rv,))
+                    self._session = zenoh.open(make_zenoh_config(joiner))
         else:
             self._session = zenoh.open(make_zenoh_config(net))
         s = self._session

@@ -11,9 +11,12 @@ Why each: docs/deployment.md ("Session configurations").
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import os
 import socket
+import tempfile
 from dataclasses import dataclass, field
 
 #: Default community rendezvous port base (MOOS's 9000 style; Zenoh's own default is 7447).
@@ -232,3 +235,48 @@ def rendezvous_endpoint(port: int) -> str:
     if not 1 <= port <= 65535:
         raise ValueError(f"port must be in [1, 65535], got {port}")
     return f"tcp/127.0.0.1:{port}"
+
+
+def socket_dir() -> str | None:
+    """This user's folder (mode 700) for the community's Unix sockets; None where there are none.
+
+    ``$XDG_RUNTIME_DIR/auv`` when set, else ``<tmp>/auv-<uid>``. None on systems without Unix
+    sockets, or when the folder cannot be made private (the links then stay on TCP).
+    """
+    if not hasattr(socket, "AF_UNIX") or os.name != "posix":
+        return None
+    base = os.environ.get("XDG_RUNTIME_DIR")
+    path = os.path.join(base, "auv") if base else os.path.join(tempfile.gettempdir(),
+                                                                f"auv-{os.getuid()}")
+    try:
+        os.makedirs(path, mode=0o700, exist_ok=True)
+        st = os.stat(path)
+    except OSError:
+        return None
+    if st.st_uid != os.getuid() or st.st_mode & 0o077:
+        return None  # someone else's, or open to others: not ours to listen in
+    return path
+
+
+def unix_endpoint(directory: str, community: str, port: int, member: str = "") -> str:
+    """A Unix-socket endpoint in ``directory`` for ``community`` on ``port``.
+
+    With ``member`` empty, the community's rendezvous socket (beside its TCP rendezvous port);
+    else one member's own socket. The name is a hash, so any community name fits the 107-byte
+    limit of a socket path.
+    """
+    tag = hashlib.sha256(f"{community}:{port}".encode()).hexdigest()[:16]
+    name = f"{tag}-{member}.sock" if member else f"{tag}.sock"
+    return f"unixsock-stream/{os.path.join(directory, name)}"
+
+
+def listening(endpoint: str) -> bool:
+    """Whether something accepts connections on a ``unixsock-stream/PATH`` endpoint now."""
+    path = endpoint.split("/", 1)[1]
+    if not os.path.exists(path):
+        return False
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s, contextlib.suppress(OSError):
+        s.settimeout(1.0)
+        s.connect(path)
+        return True
+    return False

@@ -112,3 +112,46 @@ def test_select_runtime_compact_for_peers_and_clients_user_value_wins():
     assert select_runtime("client", env) == "()"  # the user's choice is kept
     env = {"ZENOH_RUNTIME": COMPACT_RUNTIME}  # the user's own, unmarked: a router keeps it
     assert select_runtime("router", env) == COMPACT_RUNTIME
+
+
+def test_unix_endpoints_are_short_distinct_and_stable():
+    from bus.netconf import unix_endpoint
+
+    long_name = "c" * 300
+    rv = unix_endpoint("/run/user/1000/auv", long_name, 9300)
+    assert rv == unix_endpoint("/run/user/1000/auv", long_name, 9300)  # every member agrees
+    assert rv.startswith("unixsock-stream//run/user/1000/auv/") and rv.endswith(".sock")
+    assert len(rv.split("/", 1)[1]) < 108  # the limit of a Unix socket path
+    others = {unix_endpoint("/d", long_name, 9301), unix_endpoint("/d", long_name + "x", 9300),
+              unix_endpoint("/d", long_name, 9300, "123-1"),
+              unix_endpoint("/d", long_name, 9300, "123-2"), unix_endpoint("/d", long_name, 9300)}
+    assert len(others) == 5
+
+
+def test_socket_dir_is_private_or_refused(tmp_path, monkeypatch):
+    import os
+    import stat
+
+    from bus.netconf import socket_dir
+
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
+    d = socket_dir()
+    assert d == str(tmp_path / "auv")
+    assert stat.S_IMODE(os.stat(d).st_mode) == 0o700
+    os.chmod(d, 0o777)  # open to others: not a place to listen in
+    assert socket_dir() is None
+
+
+def test_listening_tells_a_live_socket_from_a_stale_file(tmp_path):
+    import socket
+
+    from bus.netconf import listening
+
+    path = tmp_path / "s.sock"
+    assert not listening(f"unixsock-stream/{path}")
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+        s.bind(str(path))
+        assert not listening(f"unixsock-stream/{path}")  # bound, not listening
+        s.listen(1)
+        assert listening(f"unixsock-stream/{path}")
+    assert not listening(f"unixsock-stream/{path}")  # the file is left behind: stale
