@@ -2,11 +2,13 @@
 
 The defaults keep every byte on the machine: peer mode, no multicast scouting, listening on
 ``tcp/127.0.0.1`` only, connecting to the community's rendezvous endpoint (:mod:`bus.community`),
-a 2 s link lease. ``connect``/``listen`` point at a router, ``config_file`` loads a Zenoh JSON5
-config, ``security`` adds authentication and access control; :data:`COMPACT_RUNTIME` runs
-Zenoh's receive and network work on one thread and transmit on another (with transmit on the
-same thread a blocking put waiting for the queue stalled a tick, and a stop, by 5–10 s).
-Why each: docs/deployment.md ("Session configurations").
+a 2 s link lease; members on one machine link through Unix sockets in a private folder
+(:func:`socket_dir`, :func:`unix_endpoint`). ``connect``/``listen`` point at a router,
+``config_file`` loads a Zenoh JSON5 config, ``security`` adds authentication and access
+control; :data:`COMPACT_RUNTIME` runs Zenoh's receive and network work on one thread and
+transmit on another (with transmit on the same thread a blocking put waiting for the queue
+stalled a tick, and a stop, by 5–10 s). Why each: docs/deployment.md ("Session
+configurations").
 """
 
 from __future__ import annotations
