@@ -72,6 +72,8 @@ def build_pingpong(moosdb: Path) -> Path:
     exe = bin_dir / f"auv-moos-pingpong-{digest}"
     if exe.is_file():
         return exe
+    if shutil.which("g++") is None:
+        raise RuntimeError("no g++ to compile the MOOS baseline's client (apt-get install g++)")
     inc = [f"-I{src / d / 'include'}" for d in _LIBMOOS_DIRS]
     inc += [f"-I{src / 'include'}", f"-I{cache / 'build' / 'Core' / 'libMOOS' / 'include'}"]
     tmp = exe.with_suffix(".tmp")
