@@ -25,6 +25,7 @@ from bus.netconf import (
     make_zenoh_config,
     rendezvous_endpoint,
     socket_dir,
+    sweep_stale,
     unix_endpoint,
 )
 from bus.wire import Message
@@ -134,6 +135,7 @@ class Community(Member):
                     if rv_unix:
                         # our own socket first: peers that meet by gossip take the first
                         # locator that answers
+                        sweep_stale(sockets)
                         Community._sockets += 1
                         own = unix_endpoint(sockets, self.community, self.port,
                                             f"{os.getpid()}-{Community._sockets}")

@@ -272,6 +272,31 @@ def unix_endpoint(directory: str, community: str, port: int, member: str = "") -
     return f"unixsock-stream/{os.path.join(directory, name)}"
 
 
+def sweep_stale(directory: str) -> int:
+    """Remove the sockets of members that died without closing (SIGKILL); returns how many.
+
+    A listening Zenoh member holds a lock on ``<socket>.lock``; a socket whose lock nobody
+    holds is stale. Only members' own sockets (``<hash>-<pid>-<n>.sock``) are swept: a
+    rendezvous socket is replaced by the next first member's bind.
+    """
+    import fcntl
+
+    removed = 0
+    for name in os.listdir(directory):
+        if not name.endswith(".sock") or name.count("-") != 2:
+            continue
+        sock = os.path.join(directory, name)
+        with contextlib.suppress(OSError), open(sock + ".lock", "a") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                continue  # its member is alive
+            os.unlink(sock)
+            os.unlink(sock + ".lock")
+            removed += 1
+    return removed
+
+
 def listening(endpoint: str) -> bool:
     """Whether something accepts connections on a ``unixsock-stream/PATH`` endpoint now."""
     path = endpoint.split("/", 1)[1]

@@ -155,3 +155,18 @@ def test_listening_tells_a_live_socket_from_a_stale_file(tmp_path):
         s.listen(1)
         assert listening(f"unixsock-stream/{path}")
     assert not listening(f"unixsock-stream/{path}")  # the file is left behind: stale
+
+
+def test_sweep_removes_dead_members_sockets_only(tmp_path):
+    import fcntl
+
+    from bus.netconf import sweep_stale
+
+    for name in ("aaaa-111-1", "aaaa-222-1", "aaaa"):  # two members' sockets, a rendezvous
+        (tmp_path / f"{name}.sock").touch()
+        (tmp_path / f"{name}.sock.lock").touch()
+    with open(tmp_path / "aaaa-222-1.sock.lock", "a") as held:  # a live member holds its lock
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert sweep_stale(str(tmp_path)) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "aaaa-222-1.sock", "aaaa-222-1.sock.lock", "aaaa.sock", "aaaa.sock.lock"]
