@@ -2,18 +2,23 @@
 
 The defaults keep every byte on the machine: peer mode, no multicast scouting, listening on
 ``tcp/127.0.0.1`` only, connecting to the community's rendezvous endpoint (:mod:`bus.community`),
-a 2 s link lease. ``connect``/``listen`` point at a router, ``config_file`` loads a Zenoh JSON5
-config, ``security`` adds authentication and access control; :data:`COMPACT_RUNTIME` runs
-Zenoh's receive and network work on one thread and transmit on another (with transmit on the
-same thread a blocking put waiting for the queue stalled a tick, and a stop, by 5–10 s).
-Why each: docs/deployment.md ("Session configurations").
+a 2 s link lease; members on one machine link through Unix sockets in a private folder
+(:func:`socket_dir`, :func:`unix_endpoint`). ``connect``/``listen`` point at a router,
+``config_file`` loads a Zenoh JSON5 config, ``security`` adds authentication and access
+control; :data:`COMPACT_RUNTIME` runs Zenoh's receive and network work on one thread and
+transmit on another (with transmit on the same thread a blocking put waiting for the queue
+stalled a tick, and a stop, by 5–10 s). Why each: docs/deployment.md ("Session
+configurations").
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import os
 import socket
+import tempfile
 from dataclasses import dataclass, field
 
 #: Default community rendezvous port base (MOOS's 9000 style; Zenoh's own default is 7447).
@@ -232,3 +237,73 @@ def rendezvous_endpoint(port: int) -> str:
     if not 1 <= port <= 65535:
         raise ValueError(f"port must be in [1, 65535], got {port}")
     return f"tcp/127.0.0.1:{port}"
+
+
+def socket_dir() -> str | None:
+    """This user's folder (mode 700) for the community's Unix sockets; None where there are none.
+
+    ``$XDG_RUNTIME_DIR/auv`` when set, else ``<tmp>/auv-<uid>``. None on systems without Unix
+    sockets, or when the folder cannot be made private (the links then stay on TCP).
+    """
+    if not hasattr(socket, "AF_UNIX") or os.name != "posix":
+        return None
+    base = os.environ.get("XDG_RUNTIME_DIR")
+    path = os.path.join(base, "auv") if base else os.path.join(tempfile.gettempdir(),
+                                                                f"auv-{os.getuid()}")
+    try:
+        os.makedirs(path, mode=0o700, exist_ok=True)
+        st = os.stat(path)
+    except OSError:
+        return None
+    if st.st_uid != os.getuid() or st.st_mode & 0o077:
+        return None  # someone else's, or open to others: not ours to listen in
+    return path
+
+
+def unix_endpoint(directory: str, community: str, port: int, member: str = "") -> str:
+    """A Unix-socket endpoint in ``directory`` for ``community`` on ``port``.
+
+    With ``member`` empty, the community's rendezvous socket (beside its TCP rendezvous port);
+    else one member's own socket. The name is a hash, so any community name fits the 107-byte
+    limit of a socket path.
+    """
+    tag = hashlib.sha256(f"{community}:{port}".encode()).hexdigest()[:16]
+    name = f"{tag}-{member}.sock" if member else f"{tag}.sock"
+    return f"unixsock-stream/{os.path.join(directory, name)}"
+
+
+def sweep_stale(directory: str) -> int:
+    """Remove the sockets of members that died without closing (SIGKILL); returns how many.
+
+    A listening Zenoh member holds a lock on ``<socket>.lock``; a socket whose lock nobody
+    holds is stale. Only members' own sockets (``<hash>-<pid>-<n>.sock``) are swept: a
+    rendezvous socket is replaced by the next first member's bind.
+    """
+    import fcntl
+
+    removed = 0
+    for name in os.listdir(directory):
+        if not name.endswith(".sock") or name.count("-") != 2:
+            continue
+        sock = os.path.join(directory, name)
+        with contextlib.suppress(OSError), open(sock + ".lock", "a") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                continue  # its member is alive
+            os.unlink(sock)
+            os.unlink(sock + ".lock")
+            removed += 1
+    return removed
+
+
+def listening(endpoint: str) -> bool:
+    """Whether something accepts connections on a ``unixsock-stream/PATH`` endpoint now."""
+    path = endpoint.split("/", 1)[1]
+    if not os.path.exists(path):
+        return False
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s, contextlib.suppress(OSError):
+        s.settimeout(1.0)
+        s.connect(path)
+        return True
+    return False

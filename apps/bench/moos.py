@@ -29,33 +29,11 @@ import uuid
 from pathlib import Path
 
 from apps.bench.bus import percentile
+from apps.bench.moos_baseline import ROOT, find_moosdb
 from apps.errors import UsageError
 from bus.argtypes import PORT
 from bus.children import terminate
 from bus.netconf import free_port
-
-ROOT = Path(__file__).resolve().parents[2]
-BUILD_SCRIPT = ROOT / ".." / "shared" / "tools" / "build-moosdb"
-
-
-def find_moosdb(moos_bin: str | None = None, progress=print) -> Path:
-    """The MOOSDB executable (see the module docstring); UsageError (exit 2) if none."""
-    if moos_bin:
-        p = Path(moos_bin) / "MOOSDB"
-        if not p.is_file():
-            raise UsageError(f"--moos-bin {moos_bin}: no MOOSDB there (expected {p})")
-        return p
-    on_path = shutil.which("MOOSDB")
-    if on_path:
-        return Path(on_path)
-    if BUILD_SCRIPT.exists():
-        progress(f"MOOSDB from {BUILD_SCRIPT.resolve()} (built once, then cached)")
-        r = subprocess.run([str(BUILD_SCRIPT)], capture_output=True, text=True)
-        if r.returncode == 0 and r.stdout.strip():
-            return Path(r.stdout.strip().splitlines()[-1]) / "MOOSDB"
-        raise UsageError(f"build-moosdb failed: {r.stderr.strip()[-500:]}")
-    raise UsageError("no MOOSDB: give --moos-bin DIR, put MOOSDB on the PATH, or keep "
-                       "../shared/tools/build-moosdb beside this clone")
 
 
 # -- the receivers (each its own process) ---------------------------------------------------
@@ -115,7 +93,10 @@ def run_bench(rate_hz: float = 1000.0, count: int = 5000, burst: int = 10_000,
 
     from bus.moos.client import MoosClient
 
-    moosdb = find_moosdb(moos_bin, say)
+    try:
+        moosdb = find_moosdb(moos_bin, say)
+    except RuntimeError as exc:  # no MOOSDB to measure against: the user's to fix
+        raise UsageError(str(exc)) from None
     db_port, z_port = free_port(), free_port()
     community = "benchmoos" + uuid.uuid4().hex[:8]
     tmp = Path(tempfile.mkdtemp(prefix="auv-bench-moos-"))
