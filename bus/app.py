@@ -130,6 +130,11 @@ class App:
         """Post a variable at the current community time."""
         return self.community.notify(name, value, self.t, aux)
 
+    def notify_many(self, items) -> int:
+        """Post each ``(name, value)`` of ``items`` (doubles, mostly) at the current community
+        time, in order (:meth:`bus.member.Member.notify_many`); returns how many were posted."""
+        return self.community.notify_many(items, self.t)
+
     def register(self, pattern: str, **kw: Any) -> None:
         """Register for a variable name or pattern (see
         :meth:`bus.community.Community.register`)."""

@@ -20,6 +20,7 @@ watchers see it go. Nothing here imports Zenoh.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import operator
 import time
 import traceback
@@ -31,6 +32,7 @@ from bus.member import Member
 from bus.wire import Message, WireError
 
 _APP = operator.itemgetter(0)
+_SOURCE = operator.attrgetter("source")
 
 
 class LocalMember(Member):
@@ -51,12 +53,23 @@ class LocalMember(Member):
                          frame_mode=True, period=period)
         self.hub = hub
         self._mail_event = _NoEvent()
-        #: The frames relayed to this member since its last tick (:class:`LocalLockstep`).
-        self._inbox: list[tuple[str, list[Message]]] = []
+        #: The posts relayed to this member since its last tick, in relay order
+        #: (:class:`LocalLockstep` holds its ``append``).
+        self._inbox: list[Message] = []
 
     def _take_inbox(self) -> list[tuple[str, list[Message]]]:
-        inbox, self._inbox = self._inbox, []
-        return inbox
+        """The posts relayed since the last call as frames ``[(app, [Message, ...]), ...]``:
+        one for a member whose every post goes to the mail (the frame's app matters only to
+        the routes), else one per run of posts of one app (an in-memory post's source is the
+        app whose frame it is in)."""
+        inbox = self._inbox
+        if not inbox:
+            return []
+        msgs = inbox.copy()
+        inbox.clear()
+        if not self._callbacks and not self.writers:
+            return [("", msgs)]
+        return [(app, list(g)) for app, g in itertools.groupby(msgs, _SOURCE)]
 
     # -- posting -------------------------------------------------------------------------
     def _post_double(self, name: str, value: float, t: float) -> bool:
@@ -205,8 +218,10 @@ class LocalLockstep:
         self._periods: list[int] = []
         #: The frames of the tick being run, [(app, [Message, ...]), ...].
         self._frames: list[tuple[str, list[Message]]] = []
-        #: Variable name -> the members registered for it (rebuilt on every registration).
-        self._index: dict[str, list[LocalMember]] = {}
+        #: Variable name -> the ``append`` of the inbox of each member registered for it, and
+        #: the members (rebuilt on every registration).
+        self._index: dict[str, list[Callable[[Message], None]]] = {}
+        self._members: dict[str, list[LocalMember]] = {}
         self._recorders: list[LocalMember] = []
         self._watchers: list[Callable[[str, bool, float], None]] = []
         #: App -> (tick time, exception, traceback text) of an app whose tick raised.
@@ -263,13 +278,14 @@ class LocalLockstep:
         return sorted(n for n, e in self._entries.items() if not e.dead)
 
     # -- relaying ------------------------------------------------------------------------
-    def _targets(self, name: str) -> list[LocalMember]:
+    def _targets(self, name: str) -> list[Callable[[Message], None]]:
         members = [e.member for e in self._entries.values() if not e.dead]
         if self.observer is not None:
             members.append(self.observer)
         members += self._recorders
-        out = self._index[name] = [m for m in members if m._route_name(name) is not None]
-        return out
+        out = self._members[name] = [m for m in members if m._route_name(name) is not None]
+        adds = self._index[name] = [m._inbox.append for m in out]
+        return adds
 
     def _relay(self) -> None:
         """File the frames of the tick just run, sorted by app as the master sorts them, into
@@ -277,30 +293,23 @@ class LocalLockstep:
         frames, self._frames = sorted(self._frames, key=_APP), []
         index = self._index
         for app, msgs in frames:
-            per: dict[LocalMember, list[Message]] = {}
             for m in msgs:
                 if type(m) is tuple:  # a finite double of the common path: (name, v, t, seq)
-                    targets = index.get(m[0])
-                    if targets is None:
-                        targets = self._targets(m[0])
-                    if not targets:
+                    adds = index.get(m[0])
+                    if adds is None:
+                        adds = self._targets(m[0])
+                    if not adds:
                         continue  # nobody registered for it: no message to make
                     m = Message(m[0], m[1], "D", m[2], app, "", m[3])
                 else:
-                    targets = index.get(m.name)
-                    if targets is None:
-                        targets = self._targets(m.name)
+                    adds = index.get(m.name)
+                    if adds is None:
+                        adds = self._targets(m.name)
                     if (m.kind != "D" or not -_INF < m.time < _INF) and \
-                            not _carried(m, targets):
+                            not _carried(m, self._members[m.name]):
                         continue
-                for mem in targets:
-                    got = per.get(mem)
-                    if got is None:
-                        per[mem] = [m]
-                    else:
-                        got.append(m)
-            for mem, got in per.items():
-                mem._inbox.append((app, got))
+                for add in adds:
+                    add(m)
 
     # -- ticking -------------------------------------------------------------------------
     def step(self) -> None:

@@ -84,7 +84,6 @@ class Member(TickReceiver, Mailbox):
         self._name_time: dict[str, float] = {}
         self.stats: collections.Counter[str] = collections.Counter()
         self.warnings: collections.deque[str] = collections.deque(maxlen=50)
-        self.sent_counts: collections.Counter[str] = collections.Counter()
 
     # -- posting -------------------------------------------------------------------------
     def notify(self, name: str, value: float | str | bytes, t: float | None = None,
@@ -106,7 +105,6 @@ class Member(TickReceiver, Mailbox):
             # the common post (a double of a known double variable)
             tt = self.time_fn() if t is None else float(t)
             if math.isfinite(value) and math.isfinite(tt) and self._post_double(name, value, tt):
-                self.sent_counts[name] += 1
                 self.stats["sent"] += 1
                 return True
         self._prepare(name)
@@ -119,9 +117,28 @@ class Member(TickReceiver, Mailbox):
         self._seq += 1
         self._post(Message(name, value, kind, self.time_fn() if t is None else float(t),
                            self.app, aux, self._seq))
-        self.sent_counts[name] += 1
         self.stats["sent"] += 1
         return True
+
+    def notify_many(self, items, t: float | None = None) -> int:
+        """:meth:`notify` of each ``(name, value)`` of ``items``, in order, all at community
+        time ``t`` (default: now); returns how many were posted. The common post (a finite
+        double of a known double variable) is checked here, counted once per call."""
+        tt = self.time_fn() if t is None else float(t)
+        types, post, isfinite = self._types, self._post_double, math.isfinite
+        fast = slow = 0
+        finite_t = isfinite(tt)
+        try:
+            for name, value in items:
+                if type(value) is float and finite_t and types.get(name) == "D" and \
+                        isfinite(value) and post(name, value, tt):
+                    fast += 1
+                elif self.notify(name, value, tt):  # counted there
+                    slow += 1
+        finally:
+            if fast:
+                self.stats["sent"] += fast
+        return fast + slow
 
     def _prepare(self, name: str) -> None:
         """Before a post on the general path: check a name not seen yet (raises WireError)."""

@@ -169,6 +169,10 @@ class HelmApp(App):
         with self._post_lock:  # never taken on Zenoh's thread: it cannot hang the app
             return super().notify(name, value, aux)
 
+    def notify_many(self, items) -> int:
+        with self._post_lock:
+            return super().notify_many(items)
+
     def _external_problem(self, t: float, leg: External) -> tuple[str | None, bool | None]:
         """(reason, latch) of :func:`apps.helm.external.external_problem`; keeps the drive."""
         v = external_problem(t, leg, self.seq.index, self.seq.leg_t0, dict(self.outside),

@@ -119,7 +119,11 @@ class LoggerApp(App):
         msgs, self._pending = self._pending, []
         if self.alog is None:
             self.alog = AlogWriter(self.alog_path, logstart=self.time_origin * self.warp)
-        self.alog.write_many(self._alog_item(m) for m in msgs)
+        if self._early:
+            self.alog.write_many([self._alog_item(m) for m in msgs])
+        else:  # nothing stamped before time 0 (every message but a relayed MOOS one's)
+            self.alog.write_many([(m.name, m.time, m.value, m.source, m.aux or None)
+                                  for m in msgs])
         if self.rec is None and self.view is None:
             return
         items = [(m.name, m.time, m.value, f"{m.source}:{m.aux}" if m.aux else m.source)

@@ -21,6 +21,7 @@ The live logger feeds each message as it comes; a whole log is fed in message or
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
 import rerun as rr
@@ -75,6 +76,7 @@ def _level(name: str, value: str) -> str:
     return "INFO"
 
 
+_NAME = operator.itemgetter(0)
 #: The numeric variables the derived entities read.
 _USED = frozenset((*POSE_VARS, "NAV_HEADING", "DESIRED_HEADING", STEP_VAR))
 
@@ -115,6 +117,19 @@ class Derived:
         self.names.add(name)
         if type(value) is float and name not in _USED:
             return  # a number no derived entity uses (most of the bus)
+        self._take(name, t, value, src)
+
+    def feed_many(self, items: list) -> None:
+        """:meth:`feed` of each ``(name, t, value, src)``, in order; the names are noted in
+        bulk, and only the messages a derived entity reads are looked at one by one."""
+        self.names.update(map(_NAME, items))
+        take = self._take
+        for name, t, value, src in items:
+            if name in _USED or type(value) is not float:
+                take(name, t, value, src)
+
+    def _take(self, name: str, t: float, value: object, src: str) -> None:
+        """:meth:`feed` of a message that may be used (its name noted already)."""
         if isinstance(value, str):
             if name not in QUIET and self._texts.get(name) != value:
                 self._texts[name] = value

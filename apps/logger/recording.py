@@ -117,9 +117,8 @@ class Recording:
 
     def log_many(self, items) -> None:
         """:meth:`log_message` for each ``(name, t, value, src)`` (one poll at the end)."""
-        items = list(items)
-        for name, t, value, src in items:
-            self.derived.feed(name, t, value, src)
+        items = items if type(items) is list else list(items)
+        self.derived.feed_many(items)
         self.writer.log_many(items)
 
     def log_log(self, log: Log) -> None:

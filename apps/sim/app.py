@@ -7,6 +7,7 @@ that is out of range is clamped by the actuator (±15°) or to [0, 100] % of thr
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -96,6 +97,9 @@ NAV_VARS = (
     _v("ACTUAL_ELEVATOR", "deg", 0.0, "duct elevator angle"),
     _v("ACTUAL_THRUST", "%", 58.0, "propeller command in use"),
 )
+
+
+_SIX = itertools.repeat(6)  # round(v, 6): the posted values' decimals
 
 
 class SimApp(App):
@@ -194,8 +198,8 @@ class SimApp(App):
                             frames.deflection_to_model(cmd["DESIRED_RUDDER"]),
                             frames.deflection_to_model(cmd["DESIRED_ELEVATOR"]))
         self._last_t = t
-        for k, v in self.plant.nav(self.rng).items():
-            self.notify(k, round(v, 6))
+        nav = self.plant.nav(self.rng)
+        self.notify_many(zip(nav, map(round, nav.values(), _SIX), strict=True))
 
     def status(self) -> dict:
         return {"model": self.config.model, "sim_t": round(self.plant.t, 3),

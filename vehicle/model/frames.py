@@ -188,7 +188,7 @@ def deflection_to_bus(rad):
 
 def state_to_nav(state) -> dict[str, float]:
     """Bus NAV_* values (MOOS units, see the module table) of a model state, shape (12,)."""
-    x, y, z, phi, theta, psi, u, v, w, p, q, r = (float(s) for s in state)
+    x, y, z, phi, theta, psi, u, v, w, p, q, r = np.asarray(state, dtype=float).tolist()
     return {
         "NAV_X": x,
         "NAV_Y": y,

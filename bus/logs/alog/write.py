@@ -74,8 +74,9 @@ class AlogWriter:
         self.mark_datatype = bool(mark_datatype)
         self.fsync = bool(fsync)
         self.lines = 0
-        #: (name, src, aux) -> the checked, padded name and source fields of a line.
-        self._mids: dict[tuple, str] = {}
+        #: (name, src, aux) -> the printf format of a double's line (its checked, padded name
+        #: and source fields between the time's and the value's).
+        self._lines: dict[tuple, str] = {}
         self._blog_fd: int | None = None
         self._blog_pos = 0
         self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
@@ -139,26 +140,29 @@ class AlogWriter:
         :func:`_write_all` completes).
         """
         parts = []
-        mids = self._mids
+        append = parts.append
+        lines = self._lines
         td, dd = self.time_decimals, self.double_decimals
-        # the double line as printf formats it (the same text as f"{t:<W.df}", 3x faster)
-        line = f"%-{TIME_WIDTH}.{td}f %s%-{DOUBLE_WIDTH}.{dd}f \n"
+        plain, isfinite = not self.mark_datatype, math.isfinite
         for name, t, value, src, aux in items:
-            if type(value) is float and type(t) is float and not self.mark_datatype \
-                    and math.isfinite(t):  # the common line: a double
-                mid = mids.get((name, src, aux))
-                if mid is None:
+            if type(value) is float and type(t) is float and plain and isfinite(t):
+                # the common line: a double, as printf formats it (the same text as
+                # f"{t:<W.df}", 3x faster), its name and source fields checked once
+                line = lines.get((name, src, aux))
+                if line is None:
                     mid = format_fields(0.0, name, src, aux)[TIME_WIDTH + 1:]
-                    if len(mids) < 100_000:
-                        mids[(name, src, aux)] = mid
-                parts.append(line % (t, mid, value))
+                    line = f"%-{TIME_WIDTH}.{td}f {mid.replace('%', '%%')}" \
+                           f"%-{DOUBLE_WIDTH}.{dd}f \n"
+                    if len(lines) < 100_000:
+                        lines[(name, src, aux)] = line
+                append(line % (t, value))
                 continue
             fields = format_fields(t, name, src, aux, time_decimals=td)
             if isinstance(value, (bytes, bytearray, memoryview)):
-                parts.append(fields + self._write_binary(fields, bytes(value)) + "\n")
+                append(fields + self._write_binary(fields, bytes(value)) + "\n")
             else:
-                parts.append(fields + format_value(value, double_decimals=self.double_decimals,
-                                                   mark_datatype=self.mark_datatype) + "\n")
+                append(fields + format_value(value, double_decimals=self.double_decimals,
+                                             mark_datatype=self.mark_datatype) + "\n")
         if parts:
             self._emit("".join(parts))
             self.lines += len(parts)

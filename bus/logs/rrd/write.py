@@ -194,9 +194,20 @@ class RrdWriter:
         if self._rec is None:
             raise ValueError("RrdWriter is closed")
         buf = self._buf
+        seq = self.seq
         n = 0
         try:
             for name, t, value, src in items:
+                if type(value) is float and type(t) is float and type(src) is str:
+                    b = buf.get((name, "double"))  # the common message, as it comes
+                    if b is None:
+                        b = buf[(name, "double")] = _Buffer()
+                    b.times.append(t)
+                    b.values.append(value)
+                    b.sources.append(src)
+                    b.seqs.append(seq + n)
+                    n += 1
+                    continue
                 if type(value) is float:
                     kind = "double"
                 elif isinstance(value, (bytes, bytearray, memoryview)):
