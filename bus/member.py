@@ -122,23 +122,37 @@ class Member(TickReceiver, Mailbox):
 
     def notify_many(self, items, t: float | None = None) -> int:
         """:meth:`notify` of each ``(name, value)`` of ``items``, in order, all at community
-        time ``t`` (default: now); returns how many were posted. The common post (a finite
-        double of a known double variable) is checked here, counted once per call."""
+        time ``t`` (default: now); returns how many were posted. The common posts (finite
+        doubles of known double variables) are checked here and sent in runs
+        (:meth:`_post_doubles`), counted once per run."""
         tt = self.time_fn() if t is None else float(t)
-        types, post, isfinite = self._types, self._post_double, math.isfinite
-        fast = slow = 0
+        types, isfinite = self._types, math.isfinite
         finite_t = isfinite(tt)
-        try:
-            for name, value in items:
-                if type(value) is float and finite_t and types.get(name) == "D" and \
-                        isfinite(value) and post(name, value, tt):
-                    fast += 1
-                elif self.notify(name, value, tt):  # counted there
-                    slow += 1
-        finally:
-            if fast:
-                self.stats["sent"] += fast
-        return fast + slow
+        run: list[tuple[str, float]] = []
+        n = 0
+        for name, value in items:
+            if type(value) is float and finite_t and types.get(name) == "D" and isfinite(value):
+                run.append((name, value))
+                continue
+            if run:
+                n += self._post_doubles(run, tt)
+                run = []
+            n += self.notify(name, value, tt)
+        if run:
+            n += self._post_doubles(run, tt)
+        return n
+
+    def _post_doubles(self, run: list[tuple[str, float]], t: float) -> int:
+        """Send a run of common posts (:meth:`_post_double`; those it cannot send take
+        :meth:`notify`'s general path), count them; returns how many were posted."""
+        n = 0
+        for name, value in run:
+            if self._post_double(name, value, t):
+                self.stats["sent"] += 1
+                n += 1
+            else:
+                n += self.notify(name, value, t)
+        return n
 
     def _prepare(self, name: str) -> None:
         """Before a post on the general path: check a name not seen yet (raises WireError)."""

@@ -166,6 +166,36 @@ def test_names_and_patterns_are_checked_as_on_zenoh():
         LocalLockstep("test", 0.0)
 
 
+def test_notify_many_posts_what_notify_posts_one_by_one():
+    """A run of posts through notify_many gives the receiver the same messages (values,
+    kinds, order, sequence numbers) and the poster the same counts as notify one by one: a
+    double of a known double variable, a first post, a string, NaN, a kind mismatch."""
+    items = [("A", 1.5), ("B", 2.0), ("S", "text"), ("A", math.nan), ("A", "x"), ("B", 3.25),
+             ("C", 4)]
+    got = {}
+    for way in ("one", "many"):
+        lock = LocalLockstep("test", 0.1)
+        poster, rec = lock.member("p"), lock.add_recorder(("*",))
+        poster.notify("A", 0.5, 0.0)  # A is known as a double before the run
+        if way == "one":
+            posted = sum(poster.notify(n, v, 0.1) for n, v in items)
+        else:
+            posted = poster.notify_many(items, 0.1)
+        lock._frames.append(("p", poster.take_frame()))
+        lock.finish()
+        msgs = [(m.name, m.value, m.kind, m.time, m.seq) for m in rec.fetch_mail()]
+        got[way] = (posted, poster.stats["sent"], poster.stats["rejected_type"], msgs)
+    assert got["many"][0] == got["one"][0] == 6  # ("A", "x") rejected: A is a double
+    assert got["many"][1:3] == got["one"][1:3] == (7, 1)
+    one, many = got["one"][3], got["many"][3]
+    assert len(many) == len(one) == 7 and all(
+        a[:2] == b[:2] or (math.isnan(a[1]) and math.isnan(b[1])) for a, b in zip(one, many,
+                                                                                 strict=True))
+    assert [m[2:] for m in many] == [m[2:] for m in one]
+    assert [m[4] for m in many] == [1, 2, 3, 4, 5, 6, 7] and many[-1][:3] == ("C", 4.0, "D")
+    assert math.isnan(many[4][1]) and many[3][:3] == ("S", "text", "S")
+
+
 def test_the_in_memory_community_does_not_import_zenoh():
     import subprocess
 
