@@ -11,6 +11,7 @@ memory, and without the logger the other apps fly exactly the same (none reads i
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import time
 import traceback
@@ -25,6 +26,10 @@ _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
+#: (path, text) of a vehicle file -> its parsed YAML (vehicle_copy copies it before editing).
+_SOURCES: dict[tuple[str, str], object] = {}
+
+
 @dataclasses.dataclass(frozen=True)
 class Job:
     """What a worker gets: the batch spec, the flight and its folder."""
@@ -37,8 +42,13 @@ class Job:
 def vehicle_copy(src: Path, edits: list[tuple[tuple[str, ...], object]], dest: Path) -> Path:
     """Write ``src`` with ``edits`` ((path in the file, value), …) to ``dest`` (comments go;
     the header names the source and the changes)."""
-    data = yaml.load(src.read_text(encoding="utf-8"), Loader=_LOADER)  # noqa: S506 - safe
-    changed = data
+    text = src.read_text(encoding="utf-8")
+    parsed = _SOURCES.get((str(src), text))
+    if parsed is None:  # a worker's flights perturb one file: parsed once per worker
+        if len(_SOURCES) >= 8:
+            _SOURCES.clear()
+        parsed = _SOURCES[(str(src), text)] = yaml.load(text, Loader=_LOADER)  # noqa: S506
+    changed = copy.deepcopy(parsed)
     for path, value in edits:
         node = changed
         for k in path[:-1]:
