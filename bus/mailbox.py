@@ -72,9 +72,13 @@ class Mailbox:
         them (a rejection is counted and warned). A carrier that cannot deliver a duplicate
         or a history reply (:mod:`bus.local`) needs only these of :meth:`_admit`'s checks."""
         types, out = self._types, []
+        append = out.append
         for m in msgs:
             name, kind = m.name, m.kind
             fixed = types.get(name)
+            if fixed == kind and (kind != "D" or _isfinite(m.value)):
+                append(m)  # the common message: of its variable's kind, finite
+                continue
             if fixed is None:
                 fixed = types[name] = kind
             if fixed != kind:
