@@ -199,9 +199,9 @@ class LocalLockstep:
     """The lockstep clock of one in-memory community (see the module docstring).
 
     The relay routes each post once, to the members registered for its name (each member's
-    inbox holds the frames since its last tick, with only its posts), instead of every
-    member reading every post: what the regular expression of a Zenoh member's frame scan
-    does at C speed (:func:`bus.wire.frame_scanner`).
+    inbox holds only its posts since its last tick, handed to it as frames), instead of
+    every member reading every post: what the regular expression of a Zenoh member's frame
+    scan does at C speed (:func:`bus.wire.frame_scanner`).
 
     Parameters
     ----------
