@@ -261,11 +261,12 @@ def test_write_many_writes_the_same_lines_as_write(tmp_path):
     items = []
     for i in range(300):
         name = ["NAV_X", "A_LONG_VARIABLE_NAME_OVER_20", "HELM_STATE"][i % 3]
+        texts = (f"text {i}", "50 % of %s", "two\nlines", "crlf\r\nend", "", "r\r")
         value = (float(rng.normal() * 10.0 ** int(rng.integers(-6, 12))) if i % 4
-                 else f"text {i}" if i % 8 else int(rng.integers(-5, 5)))
+                 else texts[i // 4 % len(texts)] if i % 8 else int(rng.integers(-5, 5)))
         t = float(i * 0.1 + rng.uniform(0, 1e4 if i % 50 == 0 else 1))
         items.append((name, t, value, ["sim", "a_source_longer_than_15"][i % 2],
-                      None if i % 5 else "aux"))
+                      ["aux", None, "", "a%b", None][i % 5]))
     one, many = AlogWriter(tmp_path / "one.alog", logstart=0.0, opened="x", log_file="f"), \
         AlogWriter(tmp_path / "many.alog", logstart=0.0, opened="x", log_file="f")
     for it in items:

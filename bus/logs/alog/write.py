@@ -75,7 +75,8 @@ class AlogWriter:
         self.fsync = bool(fsync)
         self.lines = 0
         #: (name, src, aux) -> the printf format of a double's line (its checked, padded name
-        #: and source fields between the time's and the value's).
+        #: and source fields between the time's and the value's); (name, src, aux, str) ->
+        #: that of a text line.
         self._lines: dict[tuple, str] = {}
         self._blog_fd: int | None = None
         self._blog_pos = 0
@@ -155,6 +156,17 @@ class AlogWriter:
                            f"%-{DOUBLE_WIDTH}.{dd}f \n"
                     if len(lines) < 100_000:
                         lines[(name, src, aux)] = line
+                append(line % (t, value))
+                continue
+            if type(value) is str and type(t) is float and plain and isfinite(t):
+                line = lines.get((name, src, aux, str))  # a text line, its fields checked once
+                if line is None:
+                    mid = format_fields(0.0, name, src, aux)[TIME_WIDTH + 1:]
+                    line = f"%-{TIME_WIDTH}.{td}f {mid.replace('%', '%%')}%s \n"
+                    if len(lines) < 100_000:
+                        lines[(name, src, aux, str)] = line
+                if "\n" in value or "\r" in value:
+                    value = value.replace("\r\n", " ").replace("\n", " ").replace("\r", " ")
                 append(line % (t, value))
                 continue
             fields = format_fields(t, name, src, aux, time_decimals=td)
