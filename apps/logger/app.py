@@ -17,7 +17,6 @@ time kept in the source's aux, ``src:aux;t=-25.900``; APPCAST counts them (``bef
 
 from __future__ import annotations
 
-import operator
 import os
 import time
 from dataclasses import dataclass, field
@@ -25,8 +24,6 @@ from pathlib import Path
 
 from bus.app import App, BaseConfig, Interface, VarSpec
 from bus.logs.alog.write import AlogWriter
-
-_TIME = operator.attrgetter("time")
 
 
 @dataclass(frozen=True)
@@ -103,8 +100,6 @@ class LoggerApp(App):
     def on_new_mail(self, msgs) -> None:
         self._pending.extend(msgs)
         self.logged += len(msgs)
-        if not msgs or min(map(_TIME, msgs)) >= 0.0:
-            return  # nothing stamped before time 0 (every message but a relayed MOOS one's)
         for m in msgs:
             if m.time < 0.0:
                 now = self.t if self.community.frame_mode else \
