@@ -84,7 +84,6 @@ class Member(TickReceiver, Mailbox):
         self._name_time: dict[str, float] = {}
         self.stats: collections.Counter[str] = collections.Counter()
         self.warnings: collections.deque[str] = collections.deque(maxlen=50)
-        self.sent_counts: collections.Counter[str] = collections.Counter()
 
     # -- posting -------------------------------------------------------------------------
     def notify(self, name: str, value: float | str | bytes, t: float | None = None,
@@ -106,7 +105,6 @@ class Member(TickReceiver, Mailbox):
             # the common post (a double of a known double variable)
             tt = self.time_fn() if t is None else float(t)
             if math.isfinite(value) and math.isfinite(tt) and self._post_double(name, value, tt):
-                self.sent_counts[name] += 1
                 self.stats["sent"] += 1
                 return True
         self._prepare(name)
@@ -119,9 +117,42 @@ class Member(TickReceiver, Mailbox):
         self._seq += 1
         self._post(Message(name, value, kind, self.time_fn() if t is None else float(t),
                            self.app, aux, self._seq))
-        self.sent_counts[name] += 1
         self.stats["sent"] += 1
         return True
+
+    def notify_many(self, items, t: float | None = None) -> int:
+        """:meth:`notify` of each ``(name, value)`` of ``items``, in order, all at community
+        time ``t`` (default: now); returns how many were posted. The common posts (finite
+        doubles of known double variables) are checked here and sent in runs
+        (:meth:`_post_doubles`), counted once per run."""
+        tt = self.time_fn() if t is None else float(t)
+        types, isfinite = self._types, math.isfinite
+        finite_t = isfinite(tt)
+        run: list[tuple[str, float]] = []
+        n = 0
+        for name, value in items:
+            if type(value) is float and finite_t and types.get(name) == "D" and isfinite(value):
+                run.append((name, value))
+                continue
+            if run:
+                n += self._post_doubles(run, tt)
+                run = []
+            n += self.notify(name, value, tt)
+        if run:
+            n += self._post_doubles(run, tt)
+        return n
+
+    def _post_doubles(self, run: list[tuple[str, float]], t: float) -> int:
+        """Send a run of common posts (:meth:`_post_double`; those it cannot send take
+        :meth:`notify`'s general path), count them; returns how many were posted."""
+        n = 0
+        for name, value in run:
+            if self._post_double(name, value, t):
+                self.stats["sent"] += 1
+                n += 1
+            else:
+                n += self.notify(name, value, t)
+        return n
 
     def _prepare(self, name: str) -> None:
         """Before a post on the general path: check a name not seen yet (raises WireError)."""
