@@ -296,3 +296,39 @@ def test_a_mass_term_at_its_floor_fails_other_bounds_are_warned_of(flights):
     floor, other = at_bounds(prob, x, prob.params(x)[0])
     assert floor == [f"Izz {0.05 * ident.base['Izz']:.4g}"]
     assert other == ["Yv -5700"]  # 10× set A's −570
+
+
+def test_a_rate_differenced_from_the_angle_is_made_again_from_the_angle():
+    # the 2003 MOOS sensors (vehicle.sim.sensors, caribou_field's): the posted yaw and pitch
+    # rates are backward differences of the posted 10 Hz heading and pitch (§12)
+    from vehicle.model.params import Sensors
+    from vehicle.sim.sensors import NavSensors
+    from vehicle.sysid.differentiate import is_backward_difference
+
+    nav = NavSensors(Sensors(rates="differenced", sample_hz=10.0, delay=0.2))
+    rng = np.random.default_rng(4)
+    t = np.round(np.arange(0.0, 60.0, 0.1), 3)
+    psi = (355.0 + 1.5 * t + 4.0 * np.sin(0.4 * t)) % 360.0  # crosses north
+    theta = 3.0 * np.sin(0.3 * t)
+    posted = [nav.publish(float(tk), {"NAV_HEADING": float((h + 0.1 * rng.normal()) % 360.0),
+                                      "NAV_PITCH": float(p + 0.1 * rng.normal()),
+                                      "NAV_YAW_RATE": 0.0, "NAV_PITCH_RATE": 0.0})
+              for tk, h, p in zip(t, psi, theta, strict=True)]
+    sig = {k: _cmd(t, np.round([p[k] for p in posted], 4))
+           for k in ("NAV_HEADING", "NAV_PITCH", "NAV_YAW_RATE", "NAV_PITCH_RATE")}
+    assert is_backward_difference(sig["NAV_YAW_RATE"], sig["NAV_HEADING"], "yaw")
+    assert is_backward_difference(sig["NAV_PITCH_RATE"], sig["NAV_PITCH"], "pitch")
+    out, made = with_derived_rates(sig)
+    assert set(made) == {"yaw", "pitch"} and made["yaw"].replaced
+    assert "is the backward difference of NAV_HEADING" in made["yaw"].describe()
+    # the centred slope has a seventh of the differenced rate's noise (0.1° of angle noise:
+    # √2 / 0.1 s = 1.41 deg/s against 0.1 √(2·14) / 2.8 = 0.19 deg/s)
+    true = 1.5 + 1.6 * np.cos(0.4 * (t - 0.2))  # the posted values are 0.2 s old
+    inner = slice(10, -10)
+    for rates, want in ((sig, 1.41), (out, 0.19)):
+        err = rates["NAV_YAW_RATE"].values.astype(float)[inner] - true[inner]
+        assert np.std(err) == pytest.approx(want, rel=0.2), want
+    # a measured rate (its own noise) is kept
+    measured = _cmd(t, 1.5 + 1.6 * np.cos(0.4 * t) + 0.1 * rng.normal(size=t.size))
+    assert not is_backward_difference(measured, sig["NAV_HEADING"], "yaw")
+    assert with_derived_rates({**sig, "NAV_YAW_RATE": measured})[1].keys() == {"pitch"}

@@ -176,3 +176,24 @@ def test_recovery_is_screened_for_the_other_plane_not_for_a_held_command():
     assert screen_windows(kicked, find_windows(kicked, "yaw"))[0].accepted
     w = screen_windows(kicked, find_windows(kicked, "yaw", after_s=15.0))
     assert "DESIRED_ELEVATOR moved 9.0°" in w[0].rejected
+
+
+def test_the_other_plane_is_judged_against_what_it_does_outside_the_windows():
+    # a loop working against sensor noise or an ever-present fault (the stepper's swings,
+    # §11.1) moves its fin as much between the steps as inside them: not a disturbance
+    sig = _log()
+    t = sig["DESIRED_ELEVATOR"].times
+    jitter = 5.0 * np.sign(np.sin(2 * np.pi * t / 7.0))  # 1 s mean spans ~10°
+    busy = {**sig, "DESIRED_ELEVATOR": _sig(t, jitter, ["pMarinePID"] * t.size)}
+    w = screen_windows(busy, find_windows(busy, "yaw"))
+    assert w[0].accepted, w[0].rejected
+    # the same command with a 9° kick inside the step: 9° more than its background
+    kick = jitter + np.where((t > 23.0) & (t < 30.0), 9.0, 0.0)
+    kicked = {**sig, "DESIRED_ELEVATOR": _sig(t, kick, ["pMarinePID"] * t.size)}
+    w = screen_windows(kicked, find_windows(kicked, "yaw"))
+    assert "disturbed in the pitch plane: DESIRED_ELEVATOR moved 19.0°" in w[0].rejected
+    assert "more than the 10.0° it moves outside the windows" in w[0].rejected
+    # without a quiet stretch (a record that starts at the step) the limit is absolute
+    early = {k: Signal(v.times, v.values, v.sources) for k, v in busy.items()}
+    w = screen_windows(early, find_windows(early, "yaw", after_s=60.0))
+    assert "DESIRED_ELEVATOR moved" in w[0].rejected

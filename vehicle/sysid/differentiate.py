@@ -3,9 +3,12 @@
 MOOS-IvP communities log ``NAV_HEADING`` and ``NAV_PITCH`` but seldom a body rate (the thesis's
 MOOS computed its rates from positions, §12). :func:`with_derived_rates` adds
 ``NAV_YAW_RATE`` (from the unwrapped heading) and ``NAV_PITCH_RATE`` when the log lacks them,
-as a centred least-squares slope over ``±m`` samples (Savitzky–Golay, zero phase, m from
-:data:`DEFAULT_HALF_WIDTH_S`). :attr:`Derivation.kernel` is the smoothing that slope makes of
-the true rate; the fit passes the model's rate through the same kernel, so it costs no bias.
+or when the logged rate is only the backward difference of the logged angle (the 2003 MOOS
+community's rates, §12: no more information than the angle, √2/Δt times its noise and half a
+sample late; :func:`is_backward_difference`), as a centred least-squares slope over ``±m``
+samples (Savitzky–Golay, zero phase, m from :data:`DEFAULT_HALF_WIDTH_S`).
+:attr:`Derivation.kernel` is the smoothing that slope makes of the true rate; the fit passes
+the model's rate through the same kernel, so it costs no bias.
 The weights, the kernel and the noise figures: docs/sysid.md ("Rates from angles").
 """
 
@@ -19,7 +22,7 @@ import numpy as np
 from vehicle.sysid.signals import ANGLE_VAR, RATE_VAR, Signal
 
 __all__ = ["Derivation", "DEFAULT_HALF_WIDTH_S", "derivative", "rate_kernel",
-           "with_derived_rates", "half_width"]
+           "with_derived_rates", "half_width", "is_backward_difference"]
 
 #: Half-width of the derivative (s): m = this over the sample period, at least 1.
 DEFAULT_HALF_WIDTH_S = 0.3
@@ -49,10 +52,14 @@ class Derivation:
     kernel: np.ndarray
     noise: float
     angle_noise: float
+    replaced: bool = False
 
     def describe(self) -> str:
         """One line for the report."""
-        return (f"{self.rate_var} differentiated from {self.angle_var} (centred least-squares "
+        why = (f" (the logged {self.rate_var} is the backward difference of "
+               f"{self.angle_var})" if self.replaced else "")
+        return (f"{self.rate_var}{why} differentiated from {self.angle_var} (centred "
+                f"least-squares "
                 f"slope over ±{self.half_width} samples, zero phase; the model's rate is "
                 f"smoothed alike): noise {self.noise:.3g} deg/s from {self.angle_noise:.3g}° "
                 f"on the angle")
@@ -105,9 +112,34 @@ def _white_noise(values: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d3 - np.median(d3))) / math.sqrt(20.0))
 
 
+def is_backward_difference(rate: Signal, angle: Signal, plane: str,
+                           tol_dps: float = 2e-3, share: float = 0.95) -> bool:
+    """Whether the logged ``rate`` is ``(angle_k − angle_{k−1}) / Δt`` of the logged
+    ``angle`` (heading differences wrapped to ±180°) at ``share`` of the angle's samples,
+    within ``tol_dps`` deg/s plus the log's rounding of the angle (1e-4° over Δt)."""
+    if len(rate) < 8 or len(angle) < 8:
+        return False
+    t = angle.times.astype(float)
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    t, a = t[keep], angle.values.astype(float)[keep]
+    d = np.diff(a)
+    if plane == "yaw":
+        d = (d + 180.0) % 360.0 - 180.0
+    dt = np.diff(t)
+    back = d / dt
+    rt, rv = rate.times.astype(float), rate.values.astype(float)
+    k = np.searchsorted(rt, t[1:])
+    ok = (k < rt.size) & (np.abs(rt[np.minimum(k, rt.size - 1)] - t[1:]) < 1e-6)
+    if ok.sum() < share * back.size:
+        return False
+    err = np.abs(rv[k[ok]] - back[ok])
+    return bool(np.mean(err <= tol_dps + 2e-4 / dt[ok]) >= share)
+
+
 def with_derived_rates(signals: dict[str, Signal], half_width_s: float = DEFAULT_HALF_WIDTH_S
                        ) -> tuple[dict[str, Signal], dict[str, Derivation]]:
-    """``signals`` with each missing plane rate differentiated from its angle (over
+    """``signals`` with each missing plane rate, or one that is only the backward difference
+    of its angle (:func:`is_backward_difference`), differentiated from its angle (over
     ±``half_width_s`` seconds).
 
     Returns the new mapping (the input is not changed) and, per plane that needed it, the
@@ -118,7 +150,10 @@ def with_derived_rates(signals: dict[str, Signal], half_width_s: float = DEFAULT
         angle_var = ANGLE_VAR[plane]
         have = signals.get(rate_var)
         angle = signals.get(angle_var)
-        if (have is not None and len(have) >= 2) or angle is None or len(angle) < 8:
+        if angle is None or len(angle) < 8:
+            continue
+        replaced = have is not None and len(have) >= 2
+        if replaced and not is_backward_difference(have, angle, plane):
             continue
         t = angle.times.astype(float)
         keep = np.concatenate([[True], np.diff(t) > 0])  # one sample per time stamp
@@ -132,5 +167,6 @@ def with_derived_rates(signals: dict[str, Signal], half_width_s: float = DEFAULT
         sigma = _white_noise(a)
         noise = sigma * math.sqrt(sum((j / (h * s)) ** 2 for j in range(-m, m + 1)))
         out[rate_var] = Signal(t, rate)
-        made[plane] = Derivation(rate_var, angle_var, m, rate_kernel(m), noise, sigma)
+        made[plane] = Derivation(rate_var, angle_var, m, rate_kernel(m), noise, sigma,
+                                 replaced)
     return out, made

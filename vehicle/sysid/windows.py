@@ -32,6 +32,9 @@ __all__ = ["Window", "find_windows", "screen_windows", "warnings"]
 
 #: Seconds after a step's start before its command must be held (posting order slack).
 HELD_GRACE_S = 0.5
+#: Seconds at the start of a record left out of the other plane's background (the loops
+#: take up their trims then).
+STARTUP_S = 30.0
 _PLANE_WORD = {"yaw": "rudder", "pitch": "elevator"}
 
 
@@ -244,13 +247,15 @@ def _inside(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
     return sig.values[sel].astype(float) if sel.any() else None
 
 
-def _mean_1s(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
-    """The samples of ``sig`` in ``[t0, t1]`` after a 1 s moving mean: the other plane's
-    command and rate are screened for the work its loop does and the motion it makes (over
-    seconds), not for the tick-to-tick jitter sensor noise puts on them — with rates
-    differenced from attitude (the 2003 MOOS sensors, §12) A1's elevator jitters over 15° peak
-    to peak while the vehicle flies level, and the tailcone's own dynamics filter that out of
-    the deflection."""
+def _moving_mean(sig: Signal | None, t0: float, t1: float,
+                 width_s: float = 1.0) -> np.ndarray | None:
+    """The samples of ``sig`` in ``[t0, t1]`` after a ``width_s`` moving mean (s).
+
+    The other plane is screened for the motion it makes and the deflection its fin holds
+    (over seconds), not for the tick-to-tick jitter sensor noise puts on them: with rates
+    differenced from attitude (the 2003 MOOS sensors, §12) A1's elevator jitters over 15°
+    peak to peak while the vehicle flies level (docs/sysid.md, "Step windows").
+    """
     if sig is None:
         return None
     sel = (sig.times >= t0) & (sig.times <= t1)
@@ -260,7 +265,7 @@ def _mean_1s(sig: Signal | None, t0: float, t1: float) -> np.ndarray | None:
     if v.size < 3:
         return v
     dt = float(np.median(np.diff(t)))
-    k = min(v.size, max(1, int(round(1.0 / dt)))) if dt > 0.0 else 1
+    k = min(v.size, max(1, int(round(width_s / dt)))) if dt > 0.0 else 1
     box = np.ones(k)
     return np.convolve(v, box, mode="valid") / k
 
@@ -287,14 +292,44 @@ def screen_windows(signals: dict[str, Signal], windows: list[Window],
         Same order; ``rejected`` holds the first reason found ('' if accepted).
     """
     limits = ScreenLimits() if limits is None else limits
+    background = {name: _quiet_spread(signals, name, windows)
+                  for name in {DESIRED_VAR[OTHER_PLANE[w.plane]] for w in windows}}
     out = []
     for w in windows:
-        out.append(dataclasses.replace(w, rejected=_reason(signals, w, window_s, limits)))
+        out.append(dataclasses.replace(w, rejected=_reason(signals, w, window_s, limits,
+                                                           background)))
     return out
 
 
+def _quiet_spread(signals: dict[str, Signal], name: str, windows: list[Window]) -> float:
+    """How far ``name`` (the other plane's command, 1 s mean) moves outside the windows.
+
+    The central 95 % range (deg) of its 1 s mean over the record outside every window and
+    after the first :data:`STARTUP_S` s (the loops taking up their trims), 0 when there is
+    no such stretch: the background against which a window's own span is judged. A loop
+    working against sensor noise or a fault that is always there (the stepper's swings,
+    §11.1) moves its fin as much between the steps as inside them; only what a window adds
+    to that disturbs it.
+    """
+    sig = signals.get(name)
+    if sig is None or len(sig) < 3:
+        return 0.0
+    edges = sorted((w.t0, w.end) for w in windows)
+    start, parts = float(sig.times[0]) + STARTUP_S, []
+    for a, b in [*edges, (math.inf, math.inf)]:
+        if a - start >= 1.0:
+            m = _moving_mean(sig, start, min(a, float(sig.times[-1])))
+            if m is not None and m.size >= 3:
+                parts.append(m)
+        start = max(start, b)
+    if not parts:
+        return 0.0
+    lo, hi = np.percentile(np.concatenate(parts), [2.5, 97.5])
+    return float(hi - lo)
+
+
 def _reason(signals: dict[str, Signal], w: Window, window_s: float | None,
-            lim: ScreenLimits) -> str:
+            lim: ScreenLimits, background: dict[str, float]) -> str:
     plane, other = w.plane, OTHER_PLANE[w.plane]
     rate = _inside(signals.get(RATE_VAR[plane]), w.t0, w.end)
     if rate is None or rate.size < 5:
@@ -315,18 +350,20 @@ def _reason(signals: dict[str, Signal], w: Window, window_s: float | None,
         return (f"{_PLANE_WORD[plane]} command not held: it moved {span:.2f}° "
                 f"(limit {lim.held_tolerance_deg:g}°)")
     end = w.end  # the other plane and the roll are screened over the recovery too
-    cross = _mean_1s(signals.get(RATE_VAR[other]), w.t0, end)
+    cross = _moving_mean(signals.get(RATE_VAR[other]), w.t0, end)
     if cross is not None and cross.size > 1:
         rms = float(np.sqrt(np.mean((cross - cross.mean()) ** 2)))
         if rms > lim.max_cross_rate_dps:
             return (f"disturbed in the {other} plane: {RATE_VAR[other]} RMS {rms:.2f} deg/s "
                     f"about its mean (limit {lim.max_cross_rate_dps:g})")
-    cross_cmd = _mean_1s(signals.get(DESIRED_VAR[other]), w.t0, end)
+    cross_cmd = _moving_mean(signals.get(DESIRED_VAR[other]), w.t0, end)
     if cross_cmd is not None and cross_cmd.size > 1:
         span = float(np.ptp(cross_cmd))
-        if span > lim.max_cross_deflection_deg:
+        quiet = background.get(DESIRED_VAR[other], 0.0)
+        if span - quiet > lim.max_cross_deflection_deg:
             return (f"disturbed in the {other} plane: {DESIRED_VAR[other]} moved {span:.1f}° "
-                    f"(limit {lim.max_cross_deflection_deg:g}°)")
+                    f"({span - quiet:.1f}° more than the {quiet:.1f}° it moves outside the "
+                    f"windows; limit {lim.max_cross_deflection_deg:g}°)")
     roll = _inside(signals.get("NAV_ROLL"), w.t0, end)
     if roll is not None and float(np.max(np.abs(roll))) > lim.max_roll_deg:
         return f"rolled {float(np.max(np.abs(roll))):.1f}° (limit {lim.max_roll_deg:g}°)"
