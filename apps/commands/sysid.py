@@ -57,6 +57,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                           "logged command times (default 0; |T| <= 0.05)")
     lat.add_argument("--estimate-delay", action="store_true",
                      help="fit the input latency too")
+    p.add_argument("--latency-s", type=float, default=0.0, metavar="S",
+                   help="the navigation data were logged S s after the commands they answer "
+                        "(the 2003 MOOS posting delays, §12; default 0)")
+    p.add_argument("--find-latency", action="store_true",
+                   help="find the navigation latency by the fit over 0-0.4 s")
+    p.add_argument("--position-check", action="store_true",
+                   help="the rudder stepper makes the vehicle file's position check (§11.1); "
+                        "its phase is found by the fit unless --check-phase-s holds it")
+    p.add_argument("--check-phase-s", type=float, default=None, metavar="S",
+                   help="log time of the position checks, modulo their period (s)")
     p.add_argument("--method", choices=("lsq", "nelder-mead"), default="lsq",
                    help="least squares with the Jacobian (default) or the thesis's simplex")
     p.add_argument("--max-iter", type=COUNT, default=None, metavar="N",
@@ -245,7 +255,11 @@ def run(args: argparse.Namespace) -> int:
                    speed_law=args.speed_law, speeds=tuple(args.speeds),
                    fit_initial_velocity=args.initial_velocity == "fit",
                    fit_initial_state=args.initial_state == "fit",
-                   pitch_from_yaw=args.pitch_from_yaw)
+                   pitch_from_yaw=args.pitch_from_yaw, position_check=args.position_check,
+                   check_phase_s=args.check_phase_s,
+                   latency_s=None if args.find_latency else args.latency_s)
+    if opts.latency_s is not None and opts.latency_s < 0:
+        raise UsageError(f"--latency-s {args.latency_s:g}: expected 0 or more seconds")
     logs = _load(args.logs)
     try:
         ident = identify(logs, veh, initial, opts, progress=_Progress(args.quiet or False))

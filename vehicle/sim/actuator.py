@@ -222,14 +222,22 @@ class Tailcone:
         self._s = np.zeros(self._e0 + 2 + len(self._elevator.A))
         self.reset()
 
-    def reset(self, rudder: float = 0.0, elevator: float = 0.0) -> None:
-        """Settle both axes at commanded angles (rad) and restart the position-check clock."""
+    def reset(self, rudder: float = 0.0, elevator: float = 0.0, check_step: int = 0,
+              moved: bool = False) -> None:
+        """Settle both axes at commanded angles (rad) and restart the position-check clock.
+
+        ``check_step``: steps already counted on that clock (the first check comes after
+        ``period − check_step`` steps); ``moved``: whether the command counts as moved since
+        the last check (a loop at work).
+        """
         s, e0 = self._s, self._e0
         for at, ax, value in ((_S_AXES, self._rudder, rudder), (e0, self._elevator, elevator)):
             value = clip(value, self.limit)
             x, out = ax.settled(value)
             s[at], s[at + 1], s[at + 2:at + 2 + len(x)] = value, out, x
-        s[0] = s[1] = s[3] = 0.0  # step count, swing left, moved
+        s[0] = float(check_step % self.check_every)  # step count
+        s[1] = 0.0                # swing left
+        s[3] = 1.0 if moved else 0.0
         s[2] = rudder             # the last command
 
     @property

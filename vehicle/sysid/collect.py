@@ -57,7 +57,9 @@ def gather(logs, vehicle, o: Options, say):
         inp = input_choice(o, plane, s, w.t0 - 5.0, w.end)
         deriv = derivations.get(plane, {}).get(label)
         try:
-            d = prepare_window(s, w, vehicle.actuator, h, input=inp, derivation=deriv)
+            d = prepare_window(s, w, vehicle.actuator, h, input=inp, derivation=deriv,
+                               check_phase_s=o.check_phase_s if o.position_check else None,
+                               latency_s=o.latency_s or 0.0)
         except (KeyError, ValueError) as exc:
             raise SysidError(f"{w.label}: cannot prepare the window ({exc})") from None
         data.append(d)

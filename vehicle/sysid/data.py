@@ -133,7 +133,8 @@ def common_period(signals_list: list[dict[str, Signal]], windows: list) -> float
 
 
 def actuator_response(actuator, plane: str, cmd_times: np.ndarray, cmd_values_rad: np.ndarray,
-                      t_start: float, grid: np.ndarray, derivatives: bool = False):
+                      t_start: float, grid: np.ndarray, derivatives: bool = False,
+                      check_phase_s: float | None = None):
     """Duct angle (rad, no zero offset) at the ``grid`` times for a held command history.
 
     Parameters
@@ -150,6 +151,10 @@ def actuator_response(actuator, plane: str, cmd_times: np.ndarray, cmd_values_ra
 
     derivatives : bool
         Also return the first and second time derivatives (rad/s, rad/s²) at ``grid``.
+    check_phase_s : float, optional
+        The rudder's stepper makes its position check (``actuator.position_check``: a swing
+        every ``period_s``, §11.1) at log times ``check_phase_s + n · period_s`` (s); the
+        command counts as moved before ``t_start`` (a loop at work). None: no check.
 
     Returns
     -------
@@ -159,11 +164,14 @@ def actuator_response(actuator, plane: str, cmd_times: np.ndarray, cmd_values_ra
     span = float(grid[-1] - t_start)
     steps = max(1, int(math.ceil(span / _FINE_STEP - 1e-9)))
     dt = span / steps if span > 0 else _FINE_STEP
-    act = Tailcone(actuator, dt, rudder_zero_offset_deg=0.0, position_check=False)
+    check = check_phase_s is not None and plane == "yaw"
+    act = Tailcone(actuator, dt, rudder_zero_offset_deg=0.0, position_check=check)
     tau = t_start + dt * np.arange(steps + 1)
     held = hold_previous(cmd_times, cmd_values_rad, tau)
     first = float(held[0])
-    act.reset(first if plane == "yaw" else 0.0, first if plane == "pitch" else 0.0)
+    k0 = int(round((t_start - check_phase_s) / dt)) if check else 0
+    act.reset(first if plane == "yaw" else 0.0, first if plane == "pitch" else 0.0,
+              check_step=k0, moved=check)
     out = np.empty(steps + 1)
     out[0] = act.rudder if plane == "yaw" else act.elevator
     for j in range(steps):
@@ -197,7 +205,8 @@ def _pre_value(sig: Signal | None, t0: float, pre_s: float, convert, default: fl
 
 def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
                    warmup_s: float = 5.0, pre_s: float = PRE_S, input: str = "model",
-                   derivation=None) -> WindowData:
+                   derivation=None, check_phase_s: float | None = None,
+                   latency_s: float = 0.0) -> WindowData:
     """Arrays of one accepted window (see the module docstring).
 
     Parameters
@@ -216,6 +225,12 @@ def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
         Duct angle from the actuator model of the command, or the logged ``ACTUAL_*``.
     derivation : vehicle.sysid.differentiate.Derivation, optional
         The plane's rate was differentiated from its angle.
+    check_phase_s : float, optional
+        The rudder's position check runs at these log times (:func:`actuator_response`);
+        the warm-up then covers a period at least, so the check sees the command's history.
+    latency_s : float
+        The navigation data are this much later than the commands (s): the command history
+        (and the checks) are moved later by it before the actuator model.
     """
     plane = window.plane
     n = int(math.floor((window.end - window.t0) / h + 1e-6)) + 1
@@ -231,9 +246,13 @@ def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
     modelled = None
     if cmd_sig is not None:
         cmd_rad = deflection_to_model(cmd_sig.values.astype(float))
-        command = hold_previous(cmd_sig.times, cmd_rad, grid)
-        modelled = actuator_response(actuator, plane, cmd_sig.times, cmd_rad,
-                                     window.t0 - warmup_s, grid, derivatives=True)
+        cmd_t = cmd_sig.times.astype(float) + latency_s
+        command = hold_previous(cmd_t, cmd_rad, grid)
+        if check_phase_s is not None:
+            warmup_s = max(warmup_s, actuator.position_check.period + 1.0)
+        modelled = actuator_response(actuator, plane, cmd_t, cmd_rad,
+                                     window.t0 - warmup_s, grid, derivatives=True,
+                                     check_phase_s=check_phase_s)
     readback = None
     if input == "actual":
         act_sig = signals.get(ACTUAL_VAR[plane])

@@ -40,6 +40,7 @@ from vehicle.sysid.options import (
     window_phrase,
 )
 from vehicle.sysid.problem import DELAY, DELAY_LIMIT, OFFSET, FitSettings, Problem, is_input
+from vehicle.sysid.scan import find_timings
 from vehicle.sysid.signals import VELOCITY_VAR, Signal
 from vehicle.sysid.trust import Trust, assess, sensitivity, tf_stderr
 from vehicle.sysid.verdict import Verdict, at_bounds, judge, pole_stderr
@@ -232,9 +233,10 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
     if plane not in pm.PLANE_PARAMS:
         raise SysidError(f"unknown plane {plane!r}; expected yaw or pitch")
     say = progress or (lambda stage, info: None)
+    o, timing = find_timings(identify, logs, vehicle, initial_set, o, say)
     windows, good, data, h, warnings, derivations = gather(logs, vehicle, o, say)
     st = stack(data, h)
-    defaults = []
+    defaults = list(timing)
     estimate_offset, offset0, phrase = offset_choice(o, vehicle)
     use_velocity, vphrase = velocity_choice(o, data)
     defaults += [p for p in (phrase, window_phrase(o), input_phrase(o, data)) if p]

@@ -109,6 +109,17 @@ class Options:
         0.1 s command jump of ~1° moves it by ~0.05 deg/s) more than a line through the
         second before can follow. Overrides ``fit_initial_velocity``.
     limits : ScreenLimits
+    position_check : bool
+        The rudder's stepper makes the vehicle file's position check (§11.1: a swing every
+        ``actuator.position_check.period_s``, not while the command is held): the actuator
+        model makes the swings too, at ``check_phase_s`` (yaw plane).
+    check_phase_s : float or None
+        Log time (s, modulo the period) of the checks; None: found by the fit's RMS
+        (:func:`vehicle.sysid.scan.best_phase`).
+    latency_s : float or None
+        How much later than the commands the navigation data were logged (s, ≥ 0: the
+        commands are moved this much later before the actuator model); None: found by the
+        fit's RMS over 0-0.4 s (:func:`vehicle.sysid.scan.best_latency`).
     """
 
     plane: str = "yaw"
@@ -137,6 +148,9 @@ class Options:
     limits: ScreenLimits = ScreenLimits()
     rate_half_width_s: float = DEFAULT_HALF_WIDTH_S
     linear: LinearRange = LinearRange()
+    position_check: bool = False
+    check_phase_s: float | None = None
+    latency_s: float | None = 0.0
 
 
 def free_list(plane: str, free=(), fix=(), estimate_offset: bool = False,
