@@ -40,10 +40,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--position-check", action="store_true",
                    help="also the stepper's periodic −10° rudder swing (the other field fault)")
     off = p.add_mutually_exclusive_group()
-    off.add_argument("--offset-deg", type=number(-45, 45, units='deg'), default=-6.0, metavar="X",
-                     help="rudder zero offset held in the yaw fit (default −6, §9.2)")
+    off.add_argument("--offset-deg", type=number(-45, 45, units='deg'), default=None,
+                     metavar="X",
+                     help="rudder zero offset held in the yaw fit (default: fitted, as the "
+                          "field found its −6°, §9.2)")
     off.add_argument("--estimate-offset", action="store_true",
-                     help="fit the rudder zero offset too")
+                     help="fit the rudder zero offset (the default)")
     p.add_argument("--yaw-window-s", type=float,
                    default=None, metavar="S",
                    help="seconds of each rudder step fitted (default: auv sysid's windows, "

@@ -70,6 +70,27 @@ def truth_overrides(args, start_veh) -> tuple[list[str], str]:
     return [f"apps.sim.vehicle={veh.path}"], f"nonlinear {veh.name}"
 
 
+def truth_stepper(args, start_veh) -> tuple[bool, bool]:
+    """What the truth's log cannot state but the identification must model: whether its
+    rudder stepper makes the position check in the missions' ``field_faults`` (or
+    ``--position-check``), and whether its navigation data reach the log late (a ``sensors``
+    section with a delay). The timings themselves are found by the fit
+    (:mod:`vehicle.sysid.scan`)."""
+    from apps.commands.vehicles import resolve_vehicle
+
+    t = args.truth
+    if ":" in t and not Path(t).exists():
+        veh = resolve_vehicle(split_set(t, "--truth")[0])
+    elif t in start_veh.linear_sets:
+        veh = start_veh
+    else:
+        veh = resolve_vehicle(t)
+    preset = veh.actuator.presets.get("field_faults")
+    check = bool(args.position_check or (preset is not None and preset.position_check))
+    sensors = getattr(veh, "sensors", None)
+    return check, bool(sensors is not None and sensors.delay > 0.0)
+
+
 def defines(items: list[str]) -> dict[str, list[str]]:
     out: dict[str, list[str]] = {m: [] for m in MISSIONS}
     for item in items:

@@ -28,6 +28,7 @@ from apps.commands.forward_design.missions import (
     signals,
     split_set,
     truth_overrides,
+    truth_stepper,
 )
 from apps.commands.forward_design.report import (
     CLOSED_LOOP,
@@ -75,9 +76,14 @@ def _window_check(mission, logs, veh, seed, opts, ident, window: float) -> list[
             f"({alt.result.rms_after / alt.settings.rate_sigma:.1f}×) at U {alt.U:.2f} m/s"]
 
 
-def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
+def identify_planes(logs: dict, veh, start, args, out: Path, say,
+                    stepper: tuple[bool, bool] = (False, False)) -> tuple:
     """Yaw from the rudder steps (``STEP_MISSIONS[0]``), then pitch from ``elevator_steps``
     seeded with the yaw fit.
+
+    ``stepper``: the truth's rudder makes the position check (its phase is found by the fit)
+    and its navigation data are late (the latency is found by the fit);
+    :func:`apps.commands.forward_design.missions.truth_stepper`.
 
     Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
     """
@@ -88,17 +94,21 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
 
     mass = veh.linear_mass
     seed = start
+    check, late = stepper
+    timing = {"latency_s": None if late else 0.0}
     summaries, files = {}, []
     for plane, mission, window in (("yaw", STEP_MISSIONS[0], args.yaw_window_s),
                                    ("pitch", STEP_MISSIONS[1], args.pitch_window_s)):
         if plane == "yaw":
-            opts = Options(plane="yaw", window_s=window, estimate_offset=args.estimate_offset,
-                           offset_deg=None if args.estimate_offset else args.offset_deg)
+            estimate = args.estimate_offset or args.offset_deg is None
+            opts = Options(plane="yaw", window_s=window, estimate_offset=estimate,
+                           offset_deg=None if estimate else args.offset_deg,
+                           position_check=check, **timing)
         else:
             # Z_ẇ held at the start model's: rate data do not see the heave equation's scale
             # (m − Z_ẇ with Z_w, Z_q, Z_δe), which the depth loop's design does
             opts = Options(plane="pitch", window_s=window, pitch_from_yaw=True,
-                           fix={"Zwdot": None})
+                           fix={"Zwdot": None}, **timing)
         say(f"fit: {plane} plane from {mission} ("
             + (f"{window:g} s windows)" if window else "sysid's windows: each step and its "
                "recovery while the record stays linear)"))
@@ -115,7 +125,8 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
                                 f"tuning (the fit's report: {out / f'fit_{plane}.json'}). "
                                 f"{advice}")
         fitted = ident.fitted_set
-        notes = list(ident.warnings)
+        notes = [d for d in ident.defaults if d.startswith(("position check", "navigation"))]
+        notes += list(ident.warnings)
         if window is not None:  # a fixed length, checked against the data: the other one
             notes += _window_check(mission, logs, veh, seed, opts, ident, window)
         inert = "Izz" if plane == "yaw" else "Iyy"
@@ -285,19 +296,23 @@ def pipeline(args, say) -> dict:
         step_logs = {m: load(fly(m, over(m, [f"gains={args.gains}"]), out / "steps" / m,
                                    say)) for m in STEP_MISSIONS}
     # 2. identification
-    fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say)
+    stepper = truth_stepper(args, veh)
+    fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say, stepper)
     # 3. mission speed, trims, tuning sets
     logs = list(step_logs.values())
     speed_var = "NAV_U" if all("NAV_U" in lg for lg in logs) else "NAV_SPEED"
     U = round(approach_mean(logs, speed_var), 2)
     rudder = abs(approach_mean(logs, "DESIRED_RUDDER"))
-    elev = abs(approach_mean(logs, "ACTUAL_ELEVATOR"))
+    # the duct angle where the truth posts it, else the command (no elevator zero offset)
+    elev_var = "ACTUAL_ELEVATOR" if all("ACTUAL_ELEVATOR" in lg for lg in logs) else \
+        "DESIRED_ELEVATOR"
+    elev = abs(approach_mean(logs, elev_var))
     pitch = abs(approach_mean(logs, "NAV_PITCH"))
     # The heading integral must hold the trim rudder the approach legs needed (or the offset
     # held in the fit, if larger), plus the position check's −1° mean when it is on; the
     # tuner adds its own margin.
     bias = math.ceil(2.0 * (max(rudder, abs(fits["yaw"]["offset_deg"]))
-                            + (1.0 if args.position_check else 0.0))) / 2.0
+                            + (1.0 if stepper[0] else 0.0))) / 2.0
     say(f"mission speed {U:.2f} m/s ({speed_var}); trims: rudder command {rudder:.2f}°, "
         f"elevator {elev:.2f}°, pitch {pitch:.2f}° -> integral sized for a {bias:.1f}° rudder "
         "bias")
@@ -412,7 +427,7 @@ def pipeline(args, say) -> dict:
     doc = {"truth": truth_desc, "start_vehicle": veh.name, "start_set": set_name,
            "start_gains": args.gains, "gains_name": args.name,
            "faults": "field_faults (−6° rudder zero offset)" +
-                     (" + position check" if args.position_check else ""),
+                     (" + position check" if stepper[0] else ""),
            "seed": args.seed, "settle_s": args.settle_s, "mission_speed": U,
            "table": table, "details": details, "unsettled": unsettled,
            "gains_new": gains_dict(new), "gains_start": gains_dict(gains0),
