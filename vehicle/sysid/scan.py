@@ -63,7 +63,9 @@ def find_timings(identify, logs, vehicle, initial_set, o, say):
     check = o.position_check and o.plane == "yaw"
     if not (check and o.check_phase_s is None) and o.latency_s is not None:
         return o, phrases
-    quick = dataclasses.replace(o, use_velocity=False, check_phase_s=o.check_phase_s or 0.0,
+    # the rate alone and no prior: the RMS only has to rank the timings (half the time)
+    quick = dataclasses.replace(o, use_velocity=False, prior_weight=0.0,
+                                check_phase_s=o.check_phase_s or 0.0,
                                 latency_s=o.latency_s or 0.0)
 
     def rms(**change) -> float:
