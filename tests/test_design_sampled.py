@@ -36,6 +36,17 @@ def test_loop_delays_of_the_lockstep_community():
         loop_delays(0.1, 0.05)
 
 
+def test_the_navigation_latency_joins_the_inner_loops_delay():
+    from vehicle.design.goals import TuneGoals
+
+    # the field twin's 0.2 s posting delay as its fits find it (0.3 s with the 10 Hz sampling)
+    inner, depth = dt.goal_delays(TuneGoals(nav_latency_s=0.3))
+    assert (inner, depth) == (pytest.approx(0.15 + 0.3), pytest.approx(0.15))
+    assert dt.goal_delays(TuneGoals(nav_latency_s=0.3, model_delay=False)) == (0.0, 0.0)
+    with pytest.raises(ValueError, match="nav_latency_s must be in"):
+        TuneGoals(nav_latency_s=-0.1)
+
+
 def test_rate_filter_factor_matches_the_filtered_difference_of_white_noise():
     from vehicle.control import lowpass_step
     from vehicle.design.goals import rate_filter_factor

@@ -86,6 +86,10 @@ class TuneGoals:
         a measurement to the deflection; the depth loop's desired pitch a further
         ``(depth_tick + tick)/2``) as first-order Padé factors
         (:func:`vehicle.design.sampled.loop_delays`). False: the continuous loop of the thesis.
+    nav_latency_s : float
+        Age of the navigation data at the controllers beyond the community's tick (s; the
+        2003 MOOS posting delays, §12, found by the fit: :mod:`vehicle.sysid.scan`), added to
+        the modelled delay from a measurement to the deflection when ``model_delay``.
     desired_rate_tau_s : float
         Time constant (s) of the pitch app's low-pass on the desired-pitch rate the gains are
         flown with (apps/pitch ``desired_rate_tau_s``; 0 = none, the thesis's structure).
@@ -141,6 +145,7 @@ class TuneGoals:
     depth_tick: float = 0.2
     tick: float = 0.1
     model_delay: bool = True
+    nav_latency_s: float = 0.0
     desired_rate_tau_s: float = 0.0
     deflection_noise_deg: float = 1.0
     heading_noise_deg: float = 0.0
@@ -168,6 +173,7 @@ class TuneGoals:
              "depth_step, max_pitch_deg, depth_tick, heading_step_deg, deflection_noise_deg "
              "must be positive"),
             (self.heading_noise_deg >= 0.0, "heading_noise_deg must be >= 0 (0: none)"),
+            (0.0 <= self.nav_latency_s <= 5.0, "nav_latency_s must be in [0, 5] s"),
             (0.0 <= self.trim_s <= 3600.0, "trim_s must be in [0, 3600] s (0: off)"),
             (0.0 <= self.desired_rate_tau_s <= 10.0,
              "desired_rate_tau_s must be in [0, 10] s"),

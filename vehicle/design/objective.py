@@ -51,8 +51,13 @@ def _delayed(tf, delay: float) -> _TF:
 
 def goal_delays(goals: TuneGoals) -> tuple[float, float]:
     """(inner, depth) delays (s) the loops are modelled with: the sampled loop's averages
-    (:func:`vehicle.design.sampled.loop_delays`) when ``goals.model_delay``, else (0, 0)."""
-    return loop_delays(goals.tick, goals.depth_tick) if goals.model_delay else (0.0, 0.0)
+    (:func:`vehicle.design.sampled.loop_delays`) when ``goals.model_delay``, else (0, 0),
+    the inner one with the navigation data's latency ``goals.nav_latency_s`` (modelled on
+    the fin's path, it delays the depth the depth loop sees as much)."""
+    if not goals.model_delay:
+        return 0.0, 0.0
+    inner, depth = loop_delays(goals.tick, goals.depth_tick)
+    return inner + goals.nav_latency_s, depth
 
 
 def plant_polys(lin, mass, actuator, delay: float = 0.0) -> dict[str, tm.PlantPolys]:

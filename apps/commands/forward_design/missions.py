@@ -11,6 +11,8 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
+
 from apps.errors import UsageError
 
 #: The step missions flown with the start gains: yaw from the datasheet's long rudder steps
@@ -202,6 +204,52 @@ def largest_step(overrides: list[str], key: str) -> float:
     if not step > 0:
         raise UsageError(f"{name}: the plan changes no {key} goal")
     return step
+
+
+def rate_noise(logs: list) -> float:
+    """The rate noise the controllers saw (deg/s RMS, the larger plane's): each logged rate
+    against the centred slope of its angle (:mod:`vehicle.sysid.differentiate`, whose own
+    noise is taken out in quadrature) over the second half of each log's first leg. A rate
+    differenced from 10 Hz attitude (the 2003 sensors, §12) shows √2/Δt times the angle's
+    noise, 1.4 deg/s from 0.1°; NaN without rates."""
+    from apps.commands.forward_design.report import legs
+    from vehicle.sysid.differentiate import with_derived_rates
+    from vehicle.sysid.signals import ANGLE_VAR, RATE_VAR
+
+    levels = []
+    for plane, rate_var in RATE_VAR.items():
+        res = []
+        for log in logs:
+            sig = signals(log)
+            if rate_var not in sig or ANGLE_VAR[plane] not in sig:
+                continue
+            bare = {k: v for k, v in sig.items() if k != rate_var}
+            derived, made = with_derived_rates(bare)
+            lg = legs(log)[0]
+            a, b = 0.5 * (lg["t0"] + lg["t1"]), lg["t1"]
+            s_log, s_der = sig[rate_var], derived[rate_var]
+            m = (s_log.times >= a) & (s_log.times < b)
+            if m.sum() < 20:
+                continue
+            ref = np.interp(s_log.times[m], s_der.times, s_der.values.astype(float))
+            diff = s_log.values[m].astype(float) - ref
+            res.append(max(0.0, float(np.var(diff)) - made[plane].noise ** 2))
+        if res:
+            levels.append(math.sqrt(float(np.mean(res))))
+    return max(levels) if levels else math.nan
+
+
+def with_seen_rate_noise(noise: dict, logs: list, say) -> dict:
+    """``noise`` (:func:`noise_levels`) with the rate noise the step missions' rates show
+    (:func:`rate_noise`) when it is more than twice the missions' setting: differenced rates
+    (the 2003 sensors) are 14 times noisier than the setting says, while a measured rate
+    shows about 1.4 times it (the slope's smoothing of the true rate adds to the difference)."""
+    seen = rate_noise(logs)
+    if not seen > 2.0 * noise["noise_rate_dps"]:
+        return noise
+    say(f"tune: the step missions' rates carry {seen:.2f} deg/s of noise (the missions set "
+        f"{noise['noise_rate_dps']:g}): the tuner takes the measured one")
+    return {**noise, "noise_rate_dps": round(seen, 3)}
 
 
 def gains_dict(g) -> dict:

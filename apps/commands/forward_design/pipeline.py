@@ -29,6 +29,7 @@ from apps.commands.forward_design.missions import (
     split_set,
     truth_overrides,
     truth_stepper,
+    with_seen_rate_noise,
 )
 from apps.commands.forward_design.report import (
     CLOSED_LOOP,
@@ -147,6 +148,7 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say,
             "rate_noise": ident.settings.rate_sigma, "alpha": alpha,
             "adequate": bool(res.rms_after <= ADEQUATE * ident.settings.rate_sigma),
             "offset_deg": math.degrees(res.offset),
+            "latency_s": float(ident.options.latency_s or 0.0),
             "params": {k: float(v) for k, v in vars(getattr(fitted, plane)).items()},
             "key": key, "notes": notes}
         doc = to_json(ident, {"pipeline_set": summaries[plane]})
@@ -329,6 +331,9 @@ def pipeline(args, say) -> dict:
     # Fin jitter from sensor noise sets the straight-run bands near the noise floor: ask
     # for less than the start gains cause (by --noise-margin), at the missions' noise.
     noise = noise_levels(over("straight_run", [f"gains={args.gains}"]))
+    noise = with_seen_rate_noise(noise, logs, say)
+    # the navigation latency the fits found joins the modelled loop delays
+    latency = max(fits[p].get("latency_s", 0.0) for p in ("yaw", "pitch"))
     # §8: hold heading within 2° and depth within 10 cm — over the §9 changes flown here
     # (20°, 1 m) that bounds the overshoot at band/step.
     steps = {"heading": largest_step(over("heading_change"), "heading_deg"),
@@ -337,7 +342,7 @@ def pipeline(args, say) -> dict:
                  "depth": DEPTH_BAND_M / steps["depth"]}
     g0 = TuneGoals(rudder_bias_deg=bias, elevator_trim_deg=elev, pitch_trim_deg=pitch,
                    trim_speed=U, overshoot=overshoot, depth_step=steps["depth"],
-                   heading_step_deg=steps["heading"], **noise)
+                   heading_step_deg=steps["heading"], nav_latency_s=latency, **noise)
     # per fin: the rudder's own bound (its jitter is a sixth of the elevator's)
     jitter_h = deflection_noise("heading", gains0, g0)
     jitter0 = max(jitter_h, deflection_noise("depth", gains0, g0))
