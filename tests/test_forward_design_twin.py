@@ -3,10 +3,10 @@
 ``auv forward-design --truth caribou_field`` flies its step missions on the twin (the −6°
 rudder zero, the stepper's position check every 10 s, rates differenced from 10 Hz attitude
 posted 0.2 s late, no duct angle) and fits them as the command does: the rates made again from
-the angles, the swing's phase and the navigation latency found by the fit, the zero offset
-fitted (not given). Both fits must be trusted and near T9.3's day-2 sets, which the twin was
-built to linearise to. The whole command (tuning and the comparison with A1) is the benchmark
-in docs/forward_design.md.
+the angles, the rudder steps flown ±2.5° about the straight-running rudder, the swing's phase
+and the navigation latency found by the fit, the zero offset fitted (not given). Both fits
+must be trusted and near T9.3's day-2 sets, which the twin was built to linearise to. The
+whole command (tuning and the comparison with A1) is the benchmark in docs/forward_design.md.
 """
 
 from __future__ import annotations
@@ -18,8 +18,14 @@ import re
 import numpy as np
 import pytest
 
-from apps.commands.forward_design.missions import STEP_MISSIONS, fly, load
-from apps.commands.forward_design.pipeline import identify_planes
+from apps.commands.forward_design.missions import (
+    STEP_MISSIONS,
+    approach_mean,
+    fly,
+    load,
+    steps_about_trim,
+)
+from apps.commands.forward_design.pipeline import AUTO_TRIM_STEP_DEG, identify_planes
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
 from vehicle.sysid import speeds as sp
@@ -45,8 +51,15 @@ def _worst(fitted, plane, name):
 @pytest.mark.slow
 def test_both_planes_fit_trusted_on_the_field_twin(tmp_path):
     over = [f"vehicle={EXT.path}", "seed=1", f"apps.sim.vehicle={TWIN.path}", "gains=A1"]
-    logs = {m: load(fly(m, over, tmp_path / "steps" / m, lambda line: None))
-            for m in STEP_MISSIONS}
+    rudder, elevator = STEP_MISSIONS
+    logs = {elevator: load(fly(elevator, over, tmp_path / "steps" / elevator, lambda _: None))}
+    # as the command flies them: ±2.5° about the straight-running rudder (the approach's)
+    trim = approach_mean([logs[elevator]], "DESIRED_RUDDER")
+    assert trim == pytest.approx(7.0, abs=0.5)  # the −6° zero and the swings' −1° mean
+    steps = steps_about_trim(rudder, over, trim, AUTO_TRIM_STEP_DEG)
+    assert [float(x.split("=")[1]) for x in steps] == pytest.approx([trim + 2.5, trim - 2.5],
+                                                                    abs=0.01)
+    logs[rudder] = load(fly(rudder, over + steps, tmp_path / "steps" / rudder, lambda _: None))
     assert "ACTUAL_RUDDER" not in logs[STEP_MISSIONS[0]]  # §12: the duct angle inferred
     args = argparse.Namespace(yaw_window_s=None, pitch_window_s=None, estimate_offset=False,
                               offset_deg=None)
@@ -64,9 +77,9 @@ def test_both_planes_fit_trusted_on_the_field_twin(tmp_path):
     assert 0.1 <= latency <= 0.3, pitch["notes"]  # 0.2 s posting + 10 Hz sampling
     for f in (yaw, pitch):
         assert f["rms_after"] < 2.5 * f["rate_noise"], f  # not 5.8x, as without the swing
-    # T9.3 C1_3 (1.3 m/s) and C1_5: the yaw plane within 25 %, the pitch plane within 45 %
-    # (measured 21 % and 29 % at seed 1: the +15° elevator step is far from linear)
+    # T9.3 C1_3 (1.3 m/s) and C1_5: the yaw plane within 15 %, the pitch plane within 45 %
+    # (measured 8 % and 29-32 % at seed 1: the +15° elevator step is far from linear)
     for name in ("C1_3", "C1_5"):
-        assert _worst(fitted, "yaw", name) < 0.25, name
+        assert _worst(fitted, "yaw", name) < 0.15, name
         assert _worst(fitted, "pitch", name) < 0.45, name
     assert math.isfinite(yaw["alpha"])

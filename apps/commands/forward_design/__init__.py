@@ -50,6 +50,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    default=None, metavar="S",
                    help="seconds of each rudder step fitted (default: auv sysid's windows, "
                         "each step and its recovery while the record stays linear)")
+    p.add_argument("--yaw-step-deg", type=number(0, 10, units='deg'), default=None,
+                   metavar="D",
+                   help="fly the rudder steps at ±D about the straight-running rudder "
+                        "command (0: the mission's own steps; default 2.5 on a truth whose "
+                        "stepper makes the position check, else 0)")
     p.add_argument("--pitch-window-s", type=float,
                    default=None, metavar="S",
                    help="seconds of each elevator step fitted (default: auv sysid's windows)")

@@ -93,6 +93,25 @@ def truth_stepper(args, start_veh) -> tuple[bool, bool]:
     return check, bool(sensors is not None and sensors.delay > 0.0)
 
 
+def steps_about_trim(mission_name: str, overrides: list[str], trim_deg: float,
+                     step_deg: float) -> list[str]:
+    """Overrides that fly ``mission_name``'s rudder steps at ``trim_deg ± step_deg``
+    alternately (deg, the first one up): steps about the straight-running rudder, as the
+    thesis's field steps were (§9.3, steps under 10°), rather than about the command's zero,
+    which on a vehicle with a −6° zero offset makes the +5°/+7° steps ±1°."""
+    from apps.launch.mission import MissionError, load_mission
+
+    try:
+        m = load_mission(mission_name, overrides)
+    except MissionError as exc:
+        raise UsageError(str(exc)) from None
+    plan = next(a.config.plan for a in m.apps if a.kind == "helm")
+    idx = [i for i, leg in enumerate(plan) if leg.leg == "rudder_step"]
+    return [f"apps.helm.plan.{i}.rudder_deg="
+            f"{trim_deg + (step_deg if k % 2 == 0 else -step_deg):.2f}"
+            for k, i in enumerate(idx)]
+
+
 def defines(items: list[str]) -> dict[str, list[str]]:
     out: dict[str, list[str]] = {m: [] for m in MISSIONS}
     for item in items:

@@ -27,6 +27,7 @@ from apps.commands.forward_design.missions import (
     noise_levels,
     signals,
     split_set,
+    steps_about_trim,
     truth_overrides,
     truth_stepper,
     with_seen_rate_noise,
@@ -49,6 +50,10 @@ __all__ = ["pipeline", "identify_planes", "tune_gains", "worst_a1", "GOALS"]
 #: A fit is adequate when its RMS rate error is at most this many times the rate noise
 #: (the threshold of H5's model-adequacy warning in :func:`vehicle.sysid.identify.identify`).
 ADEQUATE = 2.0
+#: Rudder step (deg) about the straight-running rudder the yaw steps are flown at on a truth
+#: whose stepper makes the position check (its swings fill the recoveries; the held steps
+#: must pin the plane, and ±1° about the trim does not).
+AUTO_TRIM_STEP_DEG = 2.5
 GOALS = {"heading_band_deg": 2.0, "heading_rms_deg": 2.0, "pitch_band_deg": 2.5,
          "pitch_rms_deg": 2.5, "depth_band_m": 0.1, "depth_rms_m": 0.1, "overshoot_deg": 2.0,
          "overshoot_m": 0.1, "settling_s": 60.0}
@@ -295,8 +300,18 @@ def pipeline(args, say) -> dict:
             say(f"steps/{m}: reusing {path}")
             step_logs[m] = load(path)
     else:
-        step_logs = {m: load(fly(m, over(m, [f"gains={args.gains}"]), out / "steps" / m,
-                                   say)) for m in STEP_MISSIONS}
+        step_logs = {}
+        about = args.yaw_step_deg
+        if about is None:  # with the swings in every recovery, the held steps must tell
+            about = AUTO_TRIM_STEP_DEG if truth_stepper(args, veh)[0] else 0.0
+        for m in (STEP_MISSIONS[1], STEP_MISSIONS[0]):  # elevator first: its approach trims
+            extra = [f"gains={args.gains}"]
+            if m == STEP_MISSIONS[0] and about > 0.0:
+                trim = approach_mean([step_logs[STEP_MISSIONS[1]]], "DESIRED_RUDDER")
+                extra += steps_about_trim(m, over(m, extra), trim, about)
+                say(f"steps/{m}: rudder steps ±{about:g}° about the straight-running rudder "
+                    f"command {trim:.2f}° ({', '.join(e.split('=')[1] for e in extra[1:])}°)")
+            step_logs[m] = load(fly(m, over(m, extra), out / "steps" / m, say))
     # 2. identification
     stepper = truth_stepper(args, veh)
     fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say, stepper)
