@@ -40,14 +40,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--position-check", action="store_true",
                    help="also the stepper's periodic −10° rudder swing (the other field fault)")
     off = p.add_mutually_exclusive_group()
-    off.add_argument("--offset-deg", type=number(-45, 45, units='deg'), default=-6.0, metavar="X",
-                     help="rudder zero offset held in the yaw fit (default −6, §9.2)")
+    off.add_argument("--offset-deg", type=number(-45, 45, units='deg'), default=None,
+                     metavar="X",
+                     help="rudder zero offset held in the yaw fit (default: fitted, as the "
+                          "field found its −6°, §9.2)")
     off.add_argument("--estimate-offset", action="store_true",
-                     help="fit the rudder zero offset too")
+                     help="fit the rudder zero offset (the default)")
     p.add_argument("--yaw-window-s", type=float,
                    default=None, metavar="S",
                    help="seconds of each rudder step fitted (default: auv sysid's windows, "
                         "each step and its recovery while the record stays linear)")
+    p.add_argument("--yaw-step-deg", type=number(0, 10, units='deg'), default=None,
+                   metavar="D",
+                   help="fly the rudder steps at ±D about the straight-running rudder "
+                        "command (0: the mission's own steps; default 2.5 on a truth whose "
+                        "stepper makes the position check, else 0)")
     p.add_argument("--pitch-window-s", type=float,
                    default=None, metavar="S",
                    help="seconds of each elevator step fitted (default: auv sysid's windows)")

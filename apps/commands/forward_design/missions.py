@@ -11,6 +11,8 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
+
 from apps.errors import UsageError
 
 #: The step missions flown with the start gains: yaw from the datasheet's long rudder steps
@@ -68,6 +70,46 @@ def truth_overrides(args, start_veh) -> tuple[list[str], str]:
                  f"apps.sim.set={t}"], f"linear set {t} of {start_veh.name}")
     veh = resolve_vehicle(t)
     return [f"apps.sim.vehicle={veh.path}"], f"nonlinear {veh.name}"
+
+
+def truth_stepper(args, start_veh) -> tuple[bool, bool]:
+    """What the truth's log cannot state but the identification must model: whether its
+    rudder stepper makes the position check in the missions' ``field_faults`` (or
+    ``--position-check``), and whether its navigation data reach the log late (a ``sensors``
+    section with a delay). The timings themselves are found by the fit
+    (:mod:`vehicle.sysid.scan`)."""
+    from apps.commands.vehicles import resolve_vehicle
+
+    t = args.truth
+    if ":" in t and not Path(t).exists():
+        veh = resolve_vehicle(split_set(t, "--truth")[0])
+    elif t in start_veh.linear_sets:
+        veh = start_veh
+    else:
+        veh = resolve_vehicle(t)
+    preset = veh.actuator.presets.get("field_faults")
+    check = bool(args.position_check or (preset is not None and preset.position_check))
+    sensors = getattr(veh, "sensors", None)
+    return check, bool(sensors is not None and sensors.delay > 0.0)
+
+
+def steps_about_trim(mission_name: str, overrides: list[str], trim_deg: float,
+                     step_deg: float) -> list[str]:
+    """Overrides that fly ``mission_name``'s rudder steps at ``trim_deg ± step_deg``
+    alternately (deg, the first one up): steps about the straight-running rudder, as the
+    thesis's field steps were (§9.3, steps under 10°), rather than about the command's zero,
+    which on a vehicle with a −6° zero offset makes the +5°/+7° steps ±1°."""
+    from apps.launch.mission import MissionError, load_mission
+
+    try:
+        m = load_mission(mission_name, overrides)
+    except MissionError as exc:
+        raise UsageError(str(exc)) from None
+    plan = next(a.config.plan for a in m.apps if a.kind == "helm")
+    idx = [i for i, leg in enumerate(plan) if leg.leg == "rudder_step"]
+    return [f"apps.helm.plan.{i}.rudder_deg="
+            f"{trim_deg + (step_deg if k % 2 == 0 else -step_deg):.2f}"
+            for k, i in enumerate(idx)]
 
 
 def defines(items: list[str]) -> dict[str, list[str]]:
@@ -181,6 +223,52 @@ def largest_step(overrides: list[str], key: str) -> float:
     if not step > 0:
         raise UsageError(f"{name}: the plan changes no {key} goal")
     return step
+
+
+def rate_noise(logs: list) -> float:
+    """The rate noise the controllers saw (deg/s RMS, the larger plane's): each logged rate
+    against the centred slope of its angle (:mod:`vehicle.sysid.differentiate`, whose own
+    noise is taken out in quadrature) over the second half of each log's first leg. A rate
+    differenced from 10 Hz attitude (the 2003 sensors, §12) shows √2/Δt times the angle's
+    noise, 1.4 deg/s from 0.1°; NaN without rates."""
+    from apps.commands.forward_design.report import legs
+    from vehicle.sysid.differentiate import with_derived_rates
+    from vehicle.sysid.signals import ANGLE_VAR, RATE_VAR
+
+    levels = []
+    for plane, rate_var in RATE_VAR.items():
+        res = []
+        for log in logs:
+            sig = signals(log)
+            if rate_var not in sig or ANGLE_VAR[plane] not in sig:
+                continue
+            bare = {k: v for k, v in sig.items() if k != rate_var}
+            derived, made = with_derived_rates(bare)
+            lg = legs(log)[0]
+            a, b = 0.5 * (lg["t0"] + lg["t1"]), lg["t1"]
+            s_log, s_der = sig[rate_var], derived[rate_var]
+            m = (s_log.times >= a) & (s_log.times < b)
+            if m.sum() < 20:
+                continue
+            ref = np.interp(s_log.times[m], s_der.times, s_der.values.astype(float))
+            diff = s_log.values[m].astype(float) - ref
+            res.append(max(0.0, float(np.var(diff)) - made[plane].noise ** 2))
+        if res:
+            levels.append(math.sqrt(float(np.mean(res))))
+    return max(levels) if levels else math.nan
+
+
+def with_seen_rate_noise(noise: dict, logs: list, say) -> dict:
+    """``noise`` (:func:`noise_levels`) with the rate noise the step missions' rates show
+    (:func:`rate_noise`) when it is more than twice the missions' setting: differenced rates
+    (the 2003 sensors) are 14 times noisier than the setting says, while a measured rate
+    shows about 1.4 times it (the slope's smoothing of the true rate adds to the difference)."""
+    seen = rate_noise(logs)
+    if not seen > 2.0 * noise["noise_rate_dps"]:
+        return noise
+    say(f"tune: the step missions' rates carry {seen:.2f} deg/s of noise (the missions set "
+        f"{noise['noise_rate_dps']:g}): the tuner takes the measured one")
+    return {**noise, "noise_rate_dps": round(seen, 3)}
 
 
 def gains_dict(g) -> dict:

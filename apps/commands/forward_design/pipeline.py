@@ -27,7 +27,10 @@ from apps.commands.forward_design.missions import (
     noise_levels,
     signals,
     split_set,
+    steps_about_trim,
     truth_overrides,
+    truth_stepper,
+    with_seen_rate_noise,
 )
 from apps.commands.forward_design.report import (
     CLOSED_LOOP,
@@ -47,6 +50,10 @@ __all__ = ["pipeline", "identify_planes", "tune_gains", "worst_a1", "GOALS"]
 #: A fit is adequate when its RMS rate error is at most this many times the rate noise
 #: (the threshold of H5's model-adequacy warning in :func:`vehicle.sysid.identify.identify`).
 ADEQUATE = 2.0
+#: Rudder step (deg) about the straight-running rudder the yaw steps are flown at on a truth
+#: whose stepper makes the position check (its swings fill the recoveries; the held steps
+#: must pin the plane, and ±1° about the trim does not).
+AUTO_TRIM_STEP_DEG = 2.5
 GOALS = {"heading_band_deg": 2.0, "heading_rms_deg": 2.0, "pitch_band_deg": 2.5,
          "pitch_rms_deg": 2.5, "depth_band_m": 0.1, "depth_rms_m": 0.1, "overshoot_deg": 2.0,
          "overshoot_m": 0.1, "settling_s": 60.0}
@@ -75,9 +82,14 @@ def _window_check(mission, logs, veh, seed, opts, ident, window: float) -> list[
             f"({alt.result.rms_after / alt.settings.rate_sigma:.1f}×) at U {alt.U:.2f} m/s"]
 
 
-def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
+def identify_planes(logs: dict, veh, start, args, out: Path, say,
+                    stepper: tuple[bool, bool] = (False, False)) -> tuple:
     """Yaw from the rudder steps (``STEP_MISSIONS[0]``), then pitch from ``elevator_steps``
     seeded with the yaw fit.
+
+    ``stepper``: the truth's rudder makes the position check (its phase is found by the fit)
+    and its navigation data are late (the latency is found by the fit);
+    :func:`apps.commands.forward_design.missions.truth_stepper`.
 
     Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
     """
@@ -88,17 +100,21 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
 
     mass = veh.linear_mass
     seed = start
+    check, late = stepper
+    timing = {"latency_s": None if late else 0.0}
     summaries, files = {}, []
     for plane, mission, window in (("yaw", STEP_MISSIONS[0], args.yaw_window_s),
                                    ("pitch", STEP_MISSIONS[1], args.pitch_window_s)):
         if plane == "yaw":
-            opts = Options(plane="yaw", window_s=window, estimate_offset=args.estimate_offset,
-                           offset_deg=None if args.estimate_offset else args.offset_deg)
+            estimate = args.estimate_offset or args.offset_deg is None
+            opts = Options(plane="yaw", window_s=window, estimate_offset=estimate,
+                           offset_deg=None if estimate else args.offset_deg,
+                           position_check=check, **timing)
         else:
             # Z_ẇ held at the start model's: rate data do not see the heave equation's scale
             # (m − Z_ẇ with Z_w, Z_q, Z_δe), which the depth loop's design does
             opts = Options(plane="pitch", window_s=window, pitch_from_yaw=True,
-                           fix={"Zwdot": None})
+                           fix={"Zwdot": None}, **timing)
         say(f"fit: {plane} plane from {mission} ("
             + (f"{window:g} s windows)" if window else "sysid's windows: each step and its "
                "recovery while the record stays linear)"))
@@ -115,7 +131,8 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
                                 f"tuning (the fit's report: {out / f'fit_{plane}.json'}). "
                                 f"{advice}")
         fitted = ident.fitted_set
-        notes = list(ident.warnings)
+        notes = [d for d in ident.defaults if d.startswith(("position check", "navigation"))]
+        notes += list(ident.warnings)
         if window is not None:  # a fixed length, checked against the data: the other one
             notes += _window_check(mission, logs, veh, seed, opts, ident, window)
         inert = "Izz" if plane == "yaw" else "Iyy"
@@ -136,6 +153,7 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say) -> tuple:
             "rate_noise": ident.settings.rate_sigma, "alpha": alpha,
             "adequate": bool(res.rms_after <= ADEQUATE * ident.settings.rate_sigma),
             "offset_deg": math.degrees(res.offset),
+            "latency_s": float(ident.options.latency_s or 0.0),
             "params": {k: float(v) for k, v in vars(getattr(fitted, plane)).items()},
             "key": key, "notes": notes}
         doc = to_json(ident, {"pipeline_set": summaries[plane]})
@@ -282,22 +300,36 @@ def pipeline(args, say) -> dict:
             say(f"steps/{m}: reusing {path}")
             step_logs[m] = load(path)
     else:
-        step_logs = {m: load(fly(m, over(m, [f"gains={args.gains}"]), out / "steps" / m,
-                                   say)) for m in STEP_MISSIONS}
+        step_logs = {}
+        about = args.yaw_step_deg
+        if about is None:  # with the swings in every recovery, the held steps must tell
+            about = AUTO_TRIM_STEP_DEG if truth_stepper(args, veh)[0] else 0.0
+        for m in (STEP_MISSIONS[1], STEP_MISSIONS[0]):  # elevator first: its approach trims
+            extra = [f"gains={args.gains}"]
+            if m == STEP_MISSIONS[0] and about > 0.0:
+                trim = approach_mean([step_logs[STEP_MISSIONS[1]]], "DESIRED_RUDDER")
+                extra += steps_about_trim(m, over(m, extra), trim, about)
+                say(f"steps/{m}: rudder steps ±{about:g}° about the straight-running rudder "
+                    f"command {trim:.2f}° ({', '.join(e.split('=')[1] for e in extra[1:])}°)")
+            step_logs[m] = load(fly(m, over(m, extra), out / "steps" / m, say))
     # 2. identification
-    fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say)
+    stepper = truth_stepper(args, veh)
+    fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say, stepper)
     # 3. mission speed, trims, tuning sets
     logs = list(step_logs.values())
     speed_var = "NAV_U" if all("NAV_U" in lg for lg in logs) else "NAV_SPEED"
     U = round(approach_mean(logs, speed_var), 2)
     rudder = abs(approach_mean(logs, "DESIRED_RUDDER"))
-    elev = abs(approach_mean(logs, "ACTUAL_ELEVATOR"))
+    # the duct angle where the truth posts it, else the command (no elevator zero offset)
+    elev_var = "ACTUAL_ELEVATOR" if all("ACTUAL_ELEVATOR" in lg for lg in logs) else \
+        "DESIRED_ELEVATOR"
+    elev = abs(approach_mean(logs, elev_var))
     pitch = abs(approach_mean(logs, "NAV_PITCH"))
     # The heading integral must hold the trim rudder the approach legs needed (or the offset
     # held in the fit, if larger), plus the position check's −1° mean when it is on; the
     # tuner adds its own margin.
     bias = math.ceil(2.0 * (max(rudder, abs(fits["yaw"]["offset_deg"]))
-                            + (1.0 if args.position_check else 0.0))) / 2.0
+                            + (1.0 if stepper[0] else 0.0))) / 2.0
     say(f"mission speed {U:.2f} m/s ({speed_var}); trims: rudder command {rudder:.2f}°, "
         f"elevator {elev:.2f}°, pitch {pitch:.2f}° -> integral sized for a {bias:.1f}° rudder "
         "bias")
@@ -314,6 +346,9 @@ def pipeline(args, say) -> dict:
     # Fin jitter from sensor noise sets the straight-run bands near the noise floor: ask
     # for less than the start gains cause (by --noise-margin), at the missions' noise.
     noise = noise_levels(over("straight_run", [f"gains={args.gains}"]))
+    noise = with_seen_rate_noise(noise, logs, say)
+    # the navigation latency the fits found joins the modelled loop delays
+    latency = max(fits[p].get("latency_s", 0.0) for p in ("yaw", "pitch"))
     # §8: hold heading within 2° and depth within 10 cm — over the §9 changes flown here
     # (20°, 1 m) that bounds the overshoot at band/step.
     steps = {"heading": largest_step(over("heading_change"), "heading_deg"),
@@ -322,7 +357,7 @@ def pipeline(args, say) -> dict:
                  "depth": DEPTH_BAND_M / steps["depth"]}
     g0 = TuneGoals(rudder_bias_deg=bias, elevator_trim_deg=elev, pitch_trim_deg=pitch,
                    trim_speed=U, overshoot=overshoot, depth_step=steps["depth"],
-                   heading_step_deg=steps["heading"], **noise)
+                   heading_step_deg=steps["heading"], nav_latency_s=latency, **noise)
     # per fin: the rudder's own bound (its jitter is a sixth of the elevator's)
     jitter_h = deflection_noise("heading", gains0, g0)
     jitter0 = max(jitter_h, deflection_noise("depth", gains0, g0))
@@ -412,7 +447,7 @@ def pipeline(args, say) -> dict:
     doc = {"truth": truth_desc, "start_vehicle": veh.name, "start_set": set_name,
            "start_gains": args.gains, "gains_name": args.name,
            "faults": "field_faults (−6° rudder zero offset)" +
-                     (" + position check" if args.position_check else ""),
+                     (" + position check" if stepper[0] else ""),
            "seed": args.seed, "settle_s": args.settle_s, "mission_speed": U,
            "table": table, "details": details, "unsettled": unsettled,
            "gains_new": gains_dict(new), "gains_start": gains_dict(gains0),
