@@ -103,6 +103,12 @@ class TuneGoals:
         for both fins. The rudder's jitter is a sixth of the elevator's (A1: 0.16° vs 1.02°), so
         one bound for both leaves the heading loop free to pass more noise than the gains it
         replaces — and at the noise floor that is the straight run's heading band.
+    depth_noise_m : float
+        Bound on the RMS depth (m) the elevator's sensor-noise jitter drives through the closed
+        depth loop at the nominal set (:func:`vehicle.design.objective.depth_noise`); 0
+        (default): none. The fin-jitter bound alone leaves the loop free to trade a little
+        less jitter for a much softer depth hold (a pitch loop at its search floor): at the
+        noise floor that softness is the straight run's depth band.
     trim_s : float
         Trim-time requirement (s) at the nominal set (the mission speed, where a mission
         starts with its biases untrimmed): the heading and depth errors that the biases above
@@ -149,6 +155,7 @@ class TuneGoals:
     desired_rate_tau_s: float = 0.0
     deflection_noise_deg: float = 1.0
     heading_noise_deg: float = 0.0
+    depth_noise_m: float = 0.0
     trim_s: float = 0.0
     objective: dict = field(default_factory=lambda: dict(DEFAULT_OBJECTIVE))
 
@@ -173,6 +180,7 @@ class TuneGoals:
              "depth_step, max_pitch_deg, depth_tick, heading_step_deg, deflection_noise_deg "
              "must be positive"),
             (self.heading_noise_deg >= 0.0, "heading_noise_deg must be >= 0 (0: none)"),
+            (self.depth_noise_m >= 0.0, "depth_noise_m must be >= 0 (m; 0: none)"),
             (0.0 <= self.nav_latency_s <= 5.0, "nav_latency_s must be in [0, 5] s"),
             (0.0 <= self.trim_s <= 3600.0, "trim_s must be in [0, 3600] s (0: off)"),
             (0.0 <= self.desired_rate_tau_s <= 10.0,

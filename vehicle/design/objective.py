@@ -30,7 +30,7 @@ from vehicle.design.sampled import loop_delays, pade
 from vehicle.linear.plane import pitch_state_space, yaw_state_space
 
 __all__ = ["TuneGoals", "BOUNDS", "LOOP_ORDER", "plant_polys", "loop_polys", "SetFigures",
-           "goal_delays", "trim_time", "trim_violation", "TRIM_WEIGHT",
+           "goal_delays", "trim_time", "trim_violation", "TRIM_WEIGHT", "depth_noise",
            "set_figures", "LoopScore", "loop_score", "merit", "integral_limits", "PENALTY"]
 
 #: Weight of the constraint violations in the cost.
@@ -180,6 +180,22 @@ def trim_time(name: str, loop: tm.LoopPolys, gains, U: float, goals: TuneGoals) 
     return float(t[k] + min(max(frac, 0.0), 1.0) * (t[k + 1] - t[k]))
 
 
+def depth_noise(loop: tm.LoopPolys, gains, goals: TuneGoals) -> float:
+    """RMS depth (m) that the elevator's sensor-noise jitter drives through the depth loop.
+
+    The jitter (:func:`vehicle.design.goals.deflection_noise`, one independent sample per
+    controller tick ``T``) is taken as white at the elevator, of spectral density ``σ² T``,
+    entering where the trim bias does (after the actuator: the depth loop's input-disturbance
+    path ``d_num/char``); the figure is ``σ √T ‖d_num/char‖₂``
+    (:func:`vehicle.design.responses.h2_norm`). The actuator's lag is left out, so the figure
+    is an upper bound, but the depth path is a low-pass far below the actuator's band: the
+    ratio between two gain sets is what the goal uses. ``inf`` when the loop is unstable.
+    """
+    num, char = responses.cancel_origin(loop.d_num, loop.char, "disturbance")
+    sigma = math.radians(deflection_noise("depth", gains, goals))
+    return sigma * math.sqrt(goals.tick) * responses.h2_norm(num, char)
+
+
 #: Weight of the trim requirement's violation against the other goals' (each 1 per unit of
 #: normalised violation): ten times, so that a search that cannot meet both the trim time and
 #: the overshoot goal gives up overshoot (a few % in the steps) before trim time (every figure
@@ -267,6 +283,9 @@ def loop_score(name: str, gains, plants: list[dict], goals: TuneGoals) -> LoopSc
         if i == 0 and f.stable and name in ("heading", "depth"):
             trim_nominal = trim_time(name, lp, gains, pl["yaw"].U, goals)
             v["trim"] = trim_violation(trim_nominal, goals)
+        if i == 0 and f.stable and name == "depth" and goals.depth_noise_m > 0.0:
+            v["noise_depth"] = max(0.0, depth_noise(lp, gains, goals) / goals.depth_noise_m
+                                   - 1.0)
         for k, x in v.items():
             if x > 0.0:
                 pen += x

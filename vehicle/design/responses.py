@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
+from scipy.linalg import expm, solve_continuous_lyapunov
 from scipy.signal import tf2ss
 
 from vehicle.design.polys import LoopPolys, poly_mul, strip_origin
@@ -155,3 +155,29 @@ def trim_figures(loop: LoopPolys, d: float, band: float, t_end: float = 400.0,
     else:
         tt = float(t[outside[-1] + 1])
     return TrimFigures(float(np.max(np.abs(y))), tt, final)
+
+
+def h2_norm(num: np.ndarray, den: np.ndarray) -> float:
+    """H2 norm ``√(∫|H(jω)|² dω/2π)`` of the strictly proper, stable ``num/den``.
+
+    White noise of two-sided spectral density ``S`` through ``H`` has the output variance
+    ``S·‖H‖²`` (sampled white noise of variance ``σ²`` held for ``T`` s: ``S = σ² T``).
+    By the controllability Gramian ``A W + W Aᵀ + B Bᵀ = 0``, ``‖H‖² = C W Cᵀ``.
+
+    Returns
+    -------
+    float
+        Output units per input unit per √Hz; ``inf`` when a pole is not in the open left
+        half-plane or ``num/den`` is not strictly proper.
+    """
+    num = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    den = np.trim_zeros(np.asarray(den, dtype=float), "f")
+    if num.size == 0:
+        return 0.0
+    if num.size >= den.size:
+        return float("inf")
+    A, B, C, _D = tf2ss(num, den)
+    if not np.all(np.linalg.eigvals(A).real < 0.0):
+        return float("inf")
+    W = solve_continuous_lyapunov(A, -B @ B.T)
+    return float(np.sqrt(max(float((C @ W @ C.T)[0, 0]), 0.0)))

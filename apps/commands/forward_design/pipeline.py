@@ -203,6 +203,18 @@ def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, sa
                     popsize=popsize, progress=progress, sampled=check)
 
 
+def nominal_depth_noise(gains, lin, veh, goals) -> float:
+    """RMS depth (m) the sensor-noise elevator jitter of ``gains`` drives at the set ``lin``
+    (:func:`vehicle.design.objective.depth_noise`, the loop as the tuner models it)."""
+    from vehicle.design.objective import depth_noise, goal_delays, loop_polys, plant_polys
+
+    inner, depth = goal_delays(goals)
+    plants = plant_polys(lin, veh.linear_mass, veh.actuator, inner)
+    loop = loop_polys("depth", plants, gains, goals.pitch_path, goals.ref_path, depth,
+                      goals.desired_rate_tau_s)
+    return depth_noise(loop, gains, goals)
+
+
 def _tune_doc(tuned, goals) -> dict:
     loops = {}
     for name in ("heading", "pitch", "depth"):
@@ -366,6 +378,12 @@ def pipeline(args, say) -> dict:
     goals = dataclasses.replace(g0, deflection_noise_deg=args.noise_margin * jitter0,
                                 heading_noise_deg=args.noise_margin * jitter_h,
                                 desired_rate_tau_s=args.desired_rate_tau_s, trim_s=trim_s)
+    # ... and for less of the depth motion that jitter drives through the closed loop: less
+    # jitter through a softer depth hold can move the vehicle more (the start gains as they
+    # fly: without the desired-rate low-pass)
+    wander0 = nominal_depth_noise(gains0, next(iter(sets.values())), veh,
+                                  dataclasses.replace(goals, desired_rate_tau_s=0.0))
+    goals = dataclasses.replace(goals, depth_noise_m=args.noise_margin * wander0)
     if args.goal:
         try:
             goals = dataclasses.replace(goals, **args.goal)
@@ -376,7 +394,8 @@ def pipeline(args, say) -> dict:
         + f"; biases trimmed to the sensor noise within {goals.trim_s:g} s"
         + f"; fin jitter from sensor noise: {args.gains} {jitter0:.2f}° RMS, asking for at "
         f"most {goals.deflection_noise_deg:.2f}° (rudder: {args.gains} {jitter_h:.2f}°, at most "
-        f"{goals.heading_noise_deg:.2f}°)")
+        f"{goals.heading_noise_deg:.2f}°); depth it drives: {args.gains} {wander0:.3f} m RMS, "
+        f"at most {goals.depth_noise_m:.3f} m")
     say(f"tune: {len(sets)} sets ({', '.join(f'{k} U {v.U:.2f}' for k, v in sets.items())})")
     # 4. tuning, then 5a. the A1 closed-loop missions (every mission flies in this process)
     table, details, cl_logs = {"A1": {}, "new": {}}, {"A1": {}, "new": {}}, {}
