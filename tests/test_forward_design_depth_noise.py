@@ -110,3 +110,29 @@ def test_loop_score_reports_the_depth_noise_goal():
 def test_depth_noise_goal_rejects_a_negative_bound():
     with pytest.raises(ValueError, match="depth_noise_m must be >= 0"):
         TuneGoals(depth_noise_m=-0.01)
+
+
+@pytest.mark.slow
+def test_the_tuner_on_t93s_sets_no_longer_ends_at_the_pitch_floor():
+    # T9.3's day-2 sets themselves (not a fit) with the goals forward-design derived on the
+    # twin: without the depth-noise goal the search ends at pitch Kp 0.1 and twice A1's
+    # wander (0.078 against 0.040 m), so the fitted pitch plane is not what softens the loop.
+    from vehicle.design.search import START, tune_stage, with_values
+
+    goals = dataclasses.replace(GOALS, rudder_bias_deg=8.5, elevator_trim_deg=0.279,
+                                pitch_trim_deg=1.99, trim_speed=1.43,
+                                overshoot={"heading": 0.1, "depth": 0.1},
+                                deflection_noise_deg=2.26, trim_s=200.0)
+    inner = goal_delays(goals)[0]
+    plants = [plant_polys(VEH.linear_sets[k], VEH.linear_mass, VEH.actuator, inner)
+              for k in ("C1_3", "C1_0", "C2_0")]
+    a1_goals = dataclasses.replace(goals, desired_rate_tau_s=0.0)
+    _, la = _depth_loop(A1, a1_goals)
+    wa = depth_noise(la, A1, a1_goals)
+    base = with_values(START, {"heading": {"kp": 0.48, "kd": 1.48, "ki": 0.0115}})
+    st = tune_stage(("pitch", "depth"), base, plants,
+                    dataclasses.replace(goals, depth_noise_m=0.8 * wa), maxiter=10, popsize=6)
+    gains = with_values(base, st.values)
+    _, lp = _depth_loop(gains, goals)
+    assert gains.pitch.kp > 0.3
+    assert depth_noise(lp, gains, goals) < 1.1 * wa
