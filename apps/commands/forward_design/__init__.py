@@ -67,7 +67,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(default: the start model's plane joins the sets then)")
     p.add_argument("--noise-margin", type=float, default=0.8, metavar="F",
                    help="the new gains may pass at most F times the start gains' sensor-noise "
-                        "fin jitter (default 0.8)")
+                        "fin jitter, and drive at most F times their depth wander from it "
+                        "(default 0.8)")
     p.add_argument("--desired-rate-tau-s", type=float,
                    default=0.6, metavar="S",
                    help="the new gains fly with the pitch app's low-pass of this time constant "
