@@ -218,9 +218,26 @@ def test_straight_run_flies_to_the_end_on_the_twin(gains, tmp_path):
     (["--gains", "A1", "Z9"], r"no gain set 'Z9' \(available: A1, A2, B\)"),
     (["--settle-s", "400"], r"--settle-s 400: expected seconds in \[0, 300\)"),
     (["--vehicle", "no_such_boat"], r"no such vehicle file"),
+    (["--design", "/nonexistent/fd"], r"--design /nonexistent/fd: no forward-design report"),
 ])
 def test_reproduce_usage_errors(capsys, tmp_path, argv, msg):
     from apps import cli
 
     assert cli.main(["reproduce", "t11", "--out", str(tmp_path), *argv]) == 2
     assert re.search(msg, capsys.readouterr().err)
+
+
+def test_design_gains_fly_the_reports_vehicle_file_and_low_pass(tmp_path):
+    import json
+
+    from apps.commands.reproduce import design_gains
+
+    (tmp_path / "caribou_extended_forward.yaml").write_text("name: x\n")
+    (tmp_path / "forward_design.json").write_text(json.dumps({
+        "gains_name": "new", "desired_rate_tau_s": 0.6, "truth": "nonlinear caribou_field",
+        "files": ["fit_yaw.json", "caribou_extended_forward.yaml"]}))
+    name, over, truth = design_gains(tmp_path)
+    vfile = (tmp_path / "caribou_extended_forward.yaml").resolve()
+    assert name == "new" and truth == "nonlinear caribou_field"
+    assert over == [f"apps.heading.vehicle={vfile}", f"apps.pitch.vehicle={vfile}",
+                    f"apps.depth.vehicle={vfile}", "apps.pitch.desired_rate_tau_s=0.6"]

@@ -38,6 +38,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gains", nargs="+", default=["A1", "B"], metavar="SET",
                    help="gain sets of the vehicle file to compare (default A1 B; the thesis's "
                         "numbers exist for A1 and B)")
+    p.add_argument("--design", default=None, metavar="DIR",
+                   help="a report folder of auv forward-design: its new gains fly as one more "
+                        "column (the controllers load its vehicle file, the pitch app's "
+                        "desired-rate low-pass as the design chose)")
     p.add_argument("--seed", type=int, default=1, help="noise seed of every flight (default 1)")
     p.add_argument("--settle-s", type=float, default=30.0, metavar="S",
                    help="seconds left out at the start of each leg (default 30)")
@@ -50,6 +54,38 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="run folders, t11.json and the PNGs (default runs/reproduce-t11-TIME)")
     p.add_argument("--no-png", action="store_true", help="do not write the figures")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+def design_gains(folder: Path) -> tuple[str, list[str], str]:
+    """The new gains of a forward-design report folder, as a gain-set name and the mission
+    overrides that fly them: the controllers load the report's vehicle file (which holds the
+    set), the pitch app gets the design's desired-rate low-pass.
+
+    Returns
+    -------
+    name, overrides, truth : str, list of str, str
+        The set's name, the ``-D`` overrides, and the truth the design was made on.
+
+    Raises
+    ------
+    apps.errors.UsageError
+        When the folder holds no readable ``forward_design.json`` or its vehicle file.
+    """
+    from apps.errors import UsageError
+
+    path = folder / "forward_design.json"
+    try:
+        doc = json.loads(path.read_text())
+        name, tau = str(doc["gains_name"]), float(doc["desired_rate_tau_s"])
+        vfile = next(folder / f for f in doc["files"] if str(f).endswith("_forward.yaml"))
+    except (OSError, ValueError, KeyError, TypeError, StopIteration) as exc:
+        raise UsageError(f"--design {folder}: no forward-design report there ({path}: "
+                         f"{type(exc).__name__}: {exc})") from None
+    if not vfile.is_file():
+        raise UsageError(f"--design {folder}: its vehicle file {vfile} is missing")
+    over = [f"apps.{a}.vehicle={vfile.resolve()}" for a in ("heading", "pitch", "depth")]
+    over.append(f"apps.pitch.desired_rate_tau_s={tau:g}")
+    return name, over, str(doc.get("truth", "?"))
 
 
 def mission_bands(log, settle_s: float, startup_s: float | None = None) -> dict[str, float]:
@@ -167,6 +203,16 @@ def run(args: argparse.Namespace) -> int:
     veh = resolve_vehicle(args.vehicle)
     for g in args.gains:
         pick(veh.gain_sets, g, "gain set", veh)
+    sets = {g: [f"gains={g}"] for g in args.gains}
+    if args.design:
+        name, over, truth = design_gains(Path(args.design))
+        if name in sets:
+            raise UsageError(f"--design {args.design}: its gains are named {name}, as a set "
+                             f"given with --gains")
+        sets[name] = [f"gains={name}", *over]
+        if not args.json:
+            print(f"reproduce: gains {name} from {args.design} (designed on {truth})",
+                  flush=True)
     for opt, v in (("--settle-s", args.settle_s), ("--startup-s", args.startup_s)):
         if not 0.0 <= v < 300.0:
             raise UsageError(f"{opt} {v:g}: expected seconds in [0, 300) (the straight run "
@@ -176,11 +222,11 @@ def run(args: argparse.Namespace) -> int:
     say = (lambda _s: None) if args.json else (lambda s: print(s, flush=True))
     table: dict = {}
     logs: dict = {}
-    for g in args.gains:
+    for g, set_over in sets.items():
         table[g] = {}
         for m in MISSIONS:
             t0 = time.monotonic()
-            ov = [f"vehicle={args.vehicle}", f"gains={g}", f"seed={args.seed}", *args.overrides]
+            ov = [f"vehicle={args.vehicle}", *set_over, f"seed={args.seed}", *args.overrides]
             try:
                 _res, log = fly(m, ov, out / f"{m}-{g}", record=RECORD)
             except (MissionError, FlightError) as exc:
@@ -200,7 +246,7 @@ def run(args: argparse.Namespace) -> int:
 
         doc["png"] = [str(t11_png(logs[(g, "straight_run")], out / f"t11_{g}.png",
                                   f"{veh.name}, straight_run, gains {g} (cf. Fig. 11.3/11.4)"))
-                      for g in args.gains]
+                      for g in sets]
     (out / "t11.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
     if args.json:
         print(json.dumps(doc, default=str))
