@@ -1,18 +1,17 @@
 """The stages of ``auv forward-design`` (see :mod:`apps.commands.forward_design`).
 
-:func:`pipeline` flies, fits, tunes and compares, writing the report folder as it goes, and
-returns the JSON document the command prints from. The tuning step goes through one function,
-:func:`tune_gains`.
+:func:`pipeline` flies, fits (:mod:`.fit`), tunes (:mod:`.tune`) and compares, writing the
+report folder as it goes, and returns the JSON document the command prints from.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from pathlib import Path
 
+from apps.commands.forward_design.fit import ADEQUATE, identify_planes, write_json
 from apps.commands.forward_design.missions import (
     STEP_MISSIONS,
     PipelineError,
@@ -25,7 +24,6 @@ from apps.commands.forward_design.missions import (
     largest_step,
     load,
     noise_levels,
-    signals,
     split_set,
     steps_about_trim,
     truth_overrides,
@@ -38,191 +36,22 @@ from apps.commands.forward_design.report import (
     mission_figures,
     plot_compare,
 )
+from apps.commands.forward_design.tune import nominal_depth_noise, tune_doc, tune_gains
 from apps.errors import UsageError
-from apps.jsonutil import jsonable as _jsonable
 from vehicle.design.flown import DEPTH_BAND_M, HEADING_BAND_DEG
 
-__all__ = ["pipeline", "identify_planes", "tune_gains", "worst_a1", "GOALS"]
+__all__ = ["pipeline", "identify_planes", "tune_gains", "worst_a1", "GOALS", "ADEQUATE"]
 
-#: Scale of each figure for "which does A1 do worst": the §8 holding goals (heading 2°, depth
-#: 0.1 m; overshoots likewise), T11.1's pitch band of controller B (2.5°) and, for settling,
-#: the 60 s the thesis's mission legs allowed before a new goal (half a 120 s leg).
-#: A fit is adequate when its RMS rate error is at most this many times the rate noise
-#: (the threshold of H5's model-adequacy warning in :func:`vehicle.sysid.identify.identify`).
-ADEQUATE = 2.0
 #: Rudder step (deg) about the straight-running rudder the yaw steps are flown at on a truth
 #: whose stepper makes the position check (its swings fill the recoveries; the held steps
 #: must pin the plane, and ±1° about the trim does not).
 AUTO_TRIM_STEP_DEG = 2.5
+#: Scale of each figure for "which does A1 do worst": the §8 holding goals (heading 2°, depth
+#: 0.1 m; overshoots likewise), T11.1's pitch band of controller B (2.5°) and, for settling,
+#: the 60 s the thesis's mission legs allowed before a new goal (half a 120 s leg).
 GOALS = {"heading_band_deg": 2.0, "heading_rms_deg": 2.0, "pitch_band_deg": 2.5,
          "pitch_rms_deg": 2.5, "depth_band_m": 0.1, "depth_rms_m": 0.1, "overshoot_deg": 2.0,
          "overshoot_m": 0.1, "settling_s": 60.0}
-
-
-def _write_json(path: Path, doc: dict) -> Path:
-    path.write_text(json.dumps(doc, indent=1, default=_jsonable))
-    return path
-
-
-def _window_check(mission, logs, veh, seed, opts, ident, window: float) -> list[str]:
-    """The same fit with the other window length (5 or 10 s), as a note."""
-    from vehicle.sysid.identify import identify
-    from vehicle.sysid.options import SysidError
-
-    other = 10.0 if window < 7.5 else 5.0
-    try:
-        alt = identify([(mission, signals(logs[mission]))], veh, seed,
-                       dataclasses.replace(opts, window_s=other))
-    except SysidError as exc:
-        return [f"window check: {other:g} s windows do not fit ({exc})"]
-    return [f"window check: {window:g} s windows leave an RMS rate error of "
-            f"{ident.result.rms_after:.3f} deg/s "
-            f"({ident.result.rms_after / ident.settings.rate_sigma:.1f}× the noise), "
-            f"{other:g} s windows {alt.result.rms_after:.3f} deg/s "
-            f"({alt.result.rms_after / alt.settings.rate_sigma:.1f}×) at U {alt.U:.2f} m/s"]
-
-
-def identify_planes(logs: dict, veh, start, args, out: Path, say,
-                    stepper: tuple[bool, bool] = (False, False)) -> tuple:
-    """Yaw from the rudder steps (``STEP_MISSIONS[0]``), then pitch from ``elevator_steps``
-    seeded with the yaw fit.
-
-    ``stepper``: the truth's rudder makes the position check (its phase is found by the fit)
-    and its navigation data are late (the latency is found by the fit);
-    :func:`apps.commands.forward_design.missions.truth_stepper`.
-
-    Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
-    """
-    from vehicle.design.forward import needs_rescale, plane_key_numbers, rescale_moment
-    from vehicle.sysid.identify import identify
-    from vehicle.sysid.options import Options, SysidError
-    from vehicle.sysid.report import to_json
-
-    mass = veh.linear_mass
-    seed = start
-    check, late = stepper
-    timing = {"latency_s": None if late else 0.0}
-    summaries, files = {}, []
-    for plane, mission, window in (("yaw", STEP_MISSIONS[0], args.yaw_window_s),
-                                   ("pitch", STEP_MISSIONS[1], args.pitch_window_s)):
-        if plane == "yaw":
-            estimate = args.estimate_offset or args.offset_deg is None
-            opts = Options(plane="yaw", window_s=window, estimate_offset=estimate,
-                           offset_deg=None if estimate else args.offset_deg,
-                           position_check=check, **timing)
-        else:
-            # Z_ẇ held at the start model's: rate data do not see the heave equation's scale
-            # (m − Z_ẇ with Z_w, Z_q, Z_δe), which the depth loop's design does
-            opts = Options(plane="pitch", window_s=window, pitch_from_yaw=True,
-                           fix={"Zwdot": None}, **timing)
-        say(f"fit: {plane} plane from {mission} ("
-            + (f"{window:g} s windows)" if window else "sysid's windows: each step and its "
-               "recovery while the record stays linear)"))
-        try:
-            ident = identify([(mission, signals(logs[mission]))], veh, seed, opts)
-        except SysidError as exc:
-            raise PipelineError(f"{plane} fit: {exc}") from None
-        if ident.verdict is not None and not ident.verdict.ok:  # not trusted: no tuning on it
-            from apps.commands.step_advice import refusal_advice
-
-            _write_json(out / f"fit_{plane}.json", to_json(ident))
-            _, advice = refusal_advice(ident, veh.actuator.limit_deg)
-            raise PipelineError(f"{plane} fit: {ident.verdict.line(plane)}; stopped before "
-                                f"tuning (the fit's report: {out / f'fit_{plane}.json'}). "
-                                f"{advice}")
-        fitted = ident.fitted_set
-        notes = [d for d in ident.defaults if d.startswith(("position check", "navigation"))]
-        notes += list(ident.warnings)
-        if window is not None:  # a fixed length, checked against the data: the other one
-            notes += _window_check(mission, logs, veh, seed, opts, ident, window)
-        inert = "Izz" if plane == "yaw" else "Iyy"
-        if needs_rescale(fitted, plane):
-            bad = getattr(getattr(fitted, plane), inert)
-            target = getattr(getattr(start, plane), inert)
-            fitted = rescale_moment(fitted, plane, mass, target)
-            notes.append(f"the fit ended at {inert} = {bad:.0f} kg·m² (the moment equation's "
-                         "scale is not seen by rate data); moved along that direction to the "
-                         f"start model's {inert} = {target:.0f} kg·m² (same responses)")
-        key = plane_key_numbers(fitted, mass, plane)
-        res = ident.result
-        alpha = ident.accel.alpha if ident.accel is not None else float("nan")
-        summaries[plane] = {
-            "mission": mission, "window_s": window, "U": ident.U,
-            "windows": sum(w.accepted for w in ident.windows), "rms_before": ident.rms_before,
-            "rms_after": res.rms_after, "rms_windows_after": list(res.rms_windows_after),
-            "rate_noise": ident.settings.rate_sigma, "alpha": alpha,
-            "adequate": bool(res.rms_after <= ADEQUATE * ident.settings.rate_sigma),
-            "offset_deg": math.degrees(res.offset),
-            "latency_s": float(ident.options.latency_s or 0.0),
-            "params": {k: float(v) for k, v in vars(getattr(fitted, plane)).items()},
-            "key": key, "notes": notes}
-        doc = to_json(ident, {"pipeline_set": summaries[plane]})
-        files.append(_write_json(out / f"fit_{plane}.json", doc))
-        try:
-            from vehicle.sysid.figures import write_png
-
-            files += write_png(ident, out)
-        except ImportError:
-            pass
-        say(f"fit: {plane}: RMS rate error {ident.rms_before:.3f} -> {res.rms_after:.3f} deg/s "
-            f"at U {ident.U:.2f} m/s; poles {key['poles']}")
-        for n in notes:
-            say(f"fit: {plane}: note: {n}")
-        seed = fitted
-    return seed, summaries, files
-
-
-def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, say,
-               workdir: Path | None = None):
-    """The tuning step: H6's tuner, :func:`vehicle.design.search.tune`, on ``sets``, its
-    overshoot goals checked on the steps flown by the apps in this process
-    (:class:`apps.launch.flights.StepCheck`; its files in ``workdir``, default a temporary
-    folder).
-
-    Generation lines of the search go to ``say`` at most every 2 s. Returns its
-    ``TuneResult`` (``.gains``, ``.score(loop)``, ``.feasible``, ``.seconds``).
-    """
-    from apps.launch.flights import StepCheck
-
-    try:
-        from vehicle.design.search import tune
-    except ImportError as exc:  # pragma: no cover - the tuner ships with the package
-        raise PipelineError(f"the gain tuner (vehicle.design.search) is not available: "
-                            f"{exc}") from None
-    last = [0.0]
-
-    def progress(line: str) -> None:
-        now = time.monotonic()
-        if "generation" in line and now - last[0] < 2.0:
-            return
-        last[0] = now
-        say(f"tune: {line.strip()}")
-
-    with StepCheck(veh, sets, goals, workdir=workdir) as check:
-        return tune(sets, veh.linear_mass, veh.actuator, goals, seed=seed, maxiter=maxiter,
-                    popsize=popsize, progress=progress, sampled=check)
-
-
-def nominal_depth_noise(gains, lin, veh, goals) -> float:
-    """RMS depth (m) the sensor-noise elevator jitter of ``gains`` drives at the set ``lin``
-    (:func:`vehicle.design.objective.depth_noise`, the loop as the tuner models it)."""
-    from vehicle.design.objective import depth_noise, goal_delays, loop_polys, plant_polys
-
-    inner, depth = goal_delays(goals)
-    plants = plant_polys(lin, veh.linear_mass, veh.actuator, inner)
-    loop = loop_polys("depth", plants, gains, goals.pitch_path, goals.ref_path, depth,
-                      goals.desired_rate_tau_s)
-    return depth_noise(loop, gains, goals)
-
-
-def _tune_doc(tuned, goals) -> dict:
-    loops = {}
-    for name in ("heading", "pitch", "depth"):
-        sc = tuned.score(name)
-        loops[name] = {"sigma": sc.sigma, "penalty": sc.penalty, "feasible": sc.feasible}
-    return {"goals": dict(vars(goals)), "seconds": tuned.seconds, "feasible": tuned.feasible,
-            "cascade": getattr(tuned, "cascade", None), "loops": loops,
-            "calibration": list(getattr(tuned, "calibration", ()))}
 
 
 def worst_a1(table: dict) -> dict:
@@ -470,7 +299,7 @@ def pipeline(args, say) -> dict:
            "seed": args.seed, "settle_s": args.settle_s, "mission_speed": U,
            "table": table, "details": details, "unsettled": unsettled,
            "gains_new": gains_dict(new), "gains_start": gains_dict(gains0),
-           "tune": _tune_doc(tuned, goals),
+           "tune": tune_doc(tuned, goals),
            "tuning_sets": {k: v.U for k, v in sets.items()}, "fits": fits, "loops": loops,
            "worst_a1": worst_a1(table), "report": str(out), "notes": notes,
            "floors": {m: dataclasses.asdict(f) for m, f in floors.items()},
@@ -480,7 +309,7 @@ def pipeline(args, say) -> dict:
     files += [out / "forward_design.json", out / "summary.md"]
     doc["files"] = [str(Path(f).relative_to(out)) if Path(f).is_relative_to(out) else str(f)
                     for f in files]
-    _write_json(out / "forward_design.json", doc)
+    write_json(out / "forward_design.json", doc)
     (out / "summary.md").write_text(markdown(doc))
     say(f"done: report in {out}")
     return doc
