@@ -32,8 +32,12 @@ def plants(sets):
 
 @pytest.fixture(scope="module")
 def tuned(sets):
+    """A smaller search than ``tune``'s default (30 generations of 8 per parameter): every
+    property below already holds at 12 × 6 (less than half the time); the default search is
+    flown whole by tests/test_forward_design_trim.py's default ``auv forward-design``."""
     lines = []
-    res = ds.tune(sets, VEH.linear_mass, VEH.actuator, progress=lines.append)
+    res = ds.tune(sets, VEH.linear_mass, VEH.actuator, maxiter=12, popsize=6,
+                  progress=lines.append)
     assert any("generation" in s for s in lines) and any("evaluations" in s for s in lines)
     return res
 
