@@ -17,6 +17,11 @@ from bus.netconf import free_port
 #: Mission seconds given to the turn from 280° to 320° and its settling (gains B settle within
 #: 2° about 50 s after the update at warp 5; the margin is for a loaded machine).
 SETTLE_S = 100.0
+#: Mission seconds of the straight run's leg: the update, its settling and a 60 s window to
+#: judge (the update lands about 7 s in, ~1.5 s of wall time after the first leg; 220 s leaves
+#: it 10 s of wall time more on a loaded machine). The mission file's 300 s would only add
+#: 16 s of wall time.
+DURATION_S = 220.0
 
 
 def auv(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
@@ -25,11 +30,13 @@ def auv(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
 
 
 def test_poke_with_nobody_there_exits_1_with_one_line():
-    r = auv("poke", "--community", "nobody", "--port", str(free_port()), "X=1")
+    # --wait 1: nobody comes; the default 10 s would only make the test wait longer
+    r = auv("poke", "--community", "nobody", "--port", str(free_port()), "--wait", "1", "X=1")
     assert r.returncode == 1
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
     assert "no member of community 'nobody'" in lines[0] and "nothing posted" in lines[0]
+    assert "(waited 1 s)" in lines[0]
     assert r.stdout == ""
 
 
@@ -80,7 +87,9 @@ def test_helm_update_steers_a_running_vehicle(tmp_path):
     port = free_port()
     err = open(tmp_path / "launch.err", "w")  # noqa: SIM115
     p = subprocess.Popen([sys.executable, "-m", "apps.cli", "launch", "straight_run", "--warp",
-                          "5", "-D", "gains=B", "--port", str(port), "--out", str(run)],
+                          "5", "-D", "gains=B", "-D",
+                          f"apps.helm.plan.0.duration_s={DURATION_S:g}", "--port", str(port),
+                          "--out", str(run)],
                          stdout=subprocess.PIPE, stderr=err, text=True, cwd=ROOT)
     try:
         alog = run / "straight_run.alog"
