@@ -256,7 +256,8 @@ Behavior = BHV_Waypoint
 def test_a_bhv_waypoint_leg_passes_its_points(moos, tmp_path):
     m = moos("pHelmIvP", bhv=WAYPOINT_BHV)
     out = tmp_path / "run"
-    code, summary = launch("moos_ivp_helm", m, out, duration=200.0)
+    # the second point is passed about 115 s in (82 + 80 m at 1.5 m/s and the turns): 150 s
+    code, summary = launch("moos_ivp_helm", m, out, duration=150.0)
     assert code == 0 and summary["ok"], summary
     log = load_log(out / "moos_ivp_helm.alog")
     assert set(log["DESIRED_SPEED"].sources) == {"moosbridge:pHelmIvP"}
