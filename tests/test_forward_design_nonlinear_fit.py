@@ -2,9 +2,11 @@
 
 Since ``auv sysid`` refuses fits whose poles are pinned worse than ±25 % (issue 16), the forward
 design stops at such a fit. This flies its two step missions on the nonlinear Caribou with the
-field faults (the missions' defaults, three seeds, in this process: a few seconds each) and
-fits them as ``auv forward-design`` does with no options: both planes must be trusted, or the
-main design loop would stop on its own default truth.
+field faults (the missions' defaults, in this process: a few seconds each) and fits them as
+``auv forward-design`` does with no options: both planes must be trusted, or the main design
+loop would stop on its own default truth. Seeds 2 and 3 here; seed 1, the command's default, is
+the very fit of tests/test_forward_design_trim.py's default ``auv forward-design``, which checks
+the same figures in its report.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from vehicle.model.files import load_vehicle
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", [2, 3])
 def test_both_planes_fit_trusted_on_the_default_truth(seed, tmp_path):
     veh = load_vehicle("caribou_extended")
     logs = {m: load(fly(m, [f"seed={seed}", "gains=A1"], tmp_path / "steps" / m,

@@ -86,6 +86,9 @@ def test_default_forward_design_beats_a1_on_every_figure(tmp_path):
     from apps.commands.forward_design.report import FLOOR_BANDS, noise_floors
     from vehicle.design.performance import verdict
 
+    assert set(doc["fits"]) == {"yaw", "pitch"}  # (test_forward_design_nonlinear_fit, seed 1)
+    for plane, fit in doc["fits"].items():
+        assert fit["windows"] >= 2 and fit["rms_after"] < 0.5 * fit["rms_before"], (plane, fit)
     floors = noise_floors(doc["details"], {"noise_angle_deg": 0.1, "noise_depth": 0.01})
     for mission, figs in doc["table"]["A1"].items():
         for metric, a1 in figs.items():
