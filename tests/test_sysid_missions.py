@@ -1,4 +1,8 @@
-"""``auv sysid`` on missions flown through the launcher (lockstep): issue 6's done criteria.
+"""``auv sysid`` on missions flown in lockstep: issue 6's done criteria.
+
+The missions fly in this process (:func:`apps.launch.inproc.launch_inproc`: the ``.alog`` the
+launcher's processes write, line for line, tests/test_launch_inproc.py), without the start-up of
+six processes per flight.
 
 Recovery: ``rudder_steps`` and ``elevator_steps`` flown on the *linear* simulator with the
 T9.3 C1_3 set as the truth, the field's −6° rudder zero offset (``field_faults``) and the
@@ -33,13 +37,13 @@ import numpy as np
 import pytest
 
 from apps import cli
-from apps.launch.launcher import launch
+from apps.launch.inproc import launch_inproc
 from apps.launch.mission import load_mission
 from bus.logs import load_log
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
 
-pytestmark = [pytest.mark.process, pytest.mark.slow]
+pytestmark = pytest.mark.slow
 
 VEH = load_vehicle("caribou_extended")
 TRUTH = VEH.linear_sets["C1_3"]
@@ -64,7 +68,7 @@ def flights(tmp_path_factory):
     out = {}
     for key, (name, overrides) in FLIGHTS.items():
         mission = load_mission(name, overrides)
-        res = launch(mission, root / key, progress=lambda line: None)
+        res = launch_inproc(mission, root / key, progress=lambda line: None)
         assert res.ok, (key, res.ended, res.failures)
         print(f"\n{key}: {res.sim_time:.0f} s of {name} in {res.wall_time:.1f} s")
         out[key] = str(root / key / f"{mission.name}.alog")

@@ -1,5 +1,6 @@
-"""``auv sysid LOG --plane P`` with no other option on missions flown through the launcher on a
-hidden truth (issue 16's "done when").
+"""``auv sysid LOG --plane P`` with no other option on missions flown in lockstep on a hidden
+truth (issue 16's "done when"), in this process (:func:`apps.launch.inproc.launch_inproc`: the
+``.alog`` the launcher's processes write, line for line, tests/test_launch_inproc.py).
 
 The truth is T9.3 set A with every plane coefficient moved by ±20–30 %
 (``tests/truths.py``, seed 1), written into a copy of the vehicle file and
@@ -27,12 +28,12 @@ import pytest
 from truths import perturbed
 
 from apps import cli
-from apps.launch.launcher import launch
+from apps.launch.inproc import launch_inproc
 from apps.launch.mission import load_mission
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle, with_linear_set
 
-pytestmark = [pytest.mark.process, pytest.mark.slow]
+pytestmark = pytest.mark.slow
 
 VEH = load_vehicle("caribou_extended")
 TRUTH = perturbed(VEH.linear_sets["A"], np.random.default_rng(1))
@@ -50,7 +51,7 @@ def flights(tmp_path_factory):
                                       f"apps.sim.vehicle={vehicle}"])
         sim = next(a for a in mission.apps if a.kind == "sim").config
         assert sim.faults == "field_faults" and sim.noise.rate_deg_s > 0
-        res = launch(mission, root / name, progress=lambda line: None)
+        res = launch_inproc(mission, root / name, progress=lambda line: None)
         assert res.ok, (name, res.ended, res.failures)
         out[plane] = root / name / f"{name}.alog"
     return out
