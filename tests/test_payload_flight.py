@@ -8,8 +8,10 @@ The whole chain an engineer runs after adding a payload section, each step throu
 2. ``auv design --vehicle FILE --set derived --tune --no-sampled-check``: gains designed on the
    derived vehicle's own linear set (built up at 1.5 m/s) with the goals also at 1.0 and
    2.0 m/s (build-ups of the same vehicle), written as gain set ``T_P05`` into a copy of the
-   file. ``--no-sampled-check``: the tuner's check of the depth-step overshoot on the emulated
-   sampled loop does not converge on this vehicle (at 2.0 m/s the emulated 1 m step overshoots
+   file; a search of 12 generations of 6 per parameter (``--maxiter 12 --popsize 6``, 60 % of
+   the default's time) ends within 6 % of the default's gains. ``--no-sampled-check``: the
+   tuner's check of the depth-step overshoot on the emulated sampled loop does not converge on
+   this vehicle (at 2.0 m/s the emulated 1 m step overshoots
    14–18 % whatever the depth integral; the re-search only lowers the depth Ki, to its floor
    1e-4, and the vehicle then floats 9–13 cm above its depth in this run) — reported to the
    tuner's owner; a straight run has no set-point step;
@@ -68,7 +70,8 @@ def flight(tmp_path_factory):
                    "--json"])
     tune = _cli_json(["design", "--vehicle", str(derived), "--set", "derived", "--tune",
                       "--name", GAINS, "--out", str(tuned), "--speeds", "1.0,2.0",
-                      "--sets", "2.0", "--no-sampled-check", "--quiet", "--json"])
+                      "--sets", "2.0", "--no-sampled-check", "--maxiter", "12", "--popsize",
+                      "6", "--quiet", "--json"])
     out = tmp / "run"
     r = subprocess.run([sys.executable, "-m", "apps.cli", "launch", "straight_run", "--lockstep",
                         "--out", str(out), "--quiet", "--json", "-D", f"vehicle={tuned}",
