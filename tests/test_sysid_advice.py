@@ -74,14 +74,14 @@ def test_the_packaged_missions_that_meet_an_advice_are_named():
 
 
 @pytest.mark.slow
-@pytest.mark.process
 def test_sysid_refusal_on_rudder_steps_names_what_to_fly(tmp_path, capsys):
     from apps import cli
-    from apps.launch.launcher import launch
+    from apps.launch.inproc import launch_inproc
     from apps.launch.mission import load_mission
 
+    # in this process: the .alog the launcher's processes write (tests/test_launch_inproc.py)
     mission = load_mission("rudder_steps", ["seed=1"])
-    res = launch(mission, tmp_path / "run", progress=lambda line: None)
+    res = launch_inproc(mission, tmp_path / "run", progress=lambda line: None)
     assert res.ok, (res.ended, res.failures)
     log = str(tmp_path / "run" / "rudder_steps.alog")
     rc = cli.main(["sysid", log, "--plane", "yaw", "--no-plot", "--json"])
