@@ -24,6 +24,7 @@ def tuned(tmp_path_factory):
     return argv, out
 
 
+@pytest.mark.slow
 def test_tune_writes_a_loadable_vehicle_with_the_set(tuned, capsys):
     argv, out = tuned
     assert cli.main(argv) == 0
@@ -55,6 +56,7 @@ def test_tune_writes_a_loadable_vehicle_with_the_set(tuned, capsys):
     assert "T_test" not in load_vehicle("caribou_extended").gain_sets
 
 
+@pytest.mark.slow
 def test_tune_text_prints_the_set_and_plots(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     argv = ["design", "--tune", "--speeds", "C2_0", "--sets", "C2_0", "--plot", str(tmp_path),

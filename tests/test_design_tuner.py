@@ -42,6 +42,7 @@ def tuned(sets):
     return res
 
 
+@pytest.mark.slow
 def test_tuned_gains_stable_at_every_speed_set(tuned, sets):
     assert list(sets) == ["A", "C1_0", "C1_5", "C2_0", "A@1", "A@2"]
     for name, lin in sets.items():
@@ -51,6 +52,7 @@ def test_tuned_gains_stable_at_every_speed_set(tuned, sets):
             assert np.all(nz.real < 0.0), (name, loop, nz)
 
 
+@pytest.mark.slow
 def test_all_goals_met_and_better_than_a1(tuned, plants):
     goals = TuneGoals()
     assert tuned.feasible and tuned.cascade == "joint"
@@ -71,6 +73,7 @@ def test_all_goals_met_and_better_than_a1(tuned, plants):
     assert tuned.score("depth").sigma > 0.9 * dt.loop_score("depth", a1, plants, goals).sigma
 
 
+@pytest.mark.slow
 def test_structure_and_integral_limits(tuned, sets):
     g = tuned.gains
     assert g.pitch.ki == 0.0 and g.depth.kd == 0.0  # PD pitch, PI depth (T10.1)
@@ -112,6 +115,7 @@ def test_penalty_names_what_is_missed(plants):
     assert "all:saturation" in dt.loop_score("depth", wound, plants, TuneGoals()).broken
 
 
+@pytest.mark.slow
 def test_stage_is_deterministic_and_sequential_cascade_fails(plants):
     goals = TuneGoals()
     a = ds.tune_stage(("heading",), ds.START, plants, goals, seed=3, maxiter=4, popsize=5)

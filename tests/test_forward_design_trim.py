@@ -64,6 +64,7 @@ def test_the_old_default_gains_were_still_trimming_in_the_straight_run_window():
     assert _heading_trim(old, _plants(GOALS)) > 400.0  # past the 250 s settle of the run
 
 
+@pytest.mark.slow
 def test_the_tuner_meets_the_trim_requirement():
     plants = _plants(GOALS)
     st = tune_stage(("heading",), START, plants, GOALS, maxiter=8, popsize=5)

@@ -86,6 +86,7 @@ def test_large_steps_saturate_and_overshoot_more(check_a, tmp_path):
     assert large > small + 2e-3
 
 
+@pytest.mark.slow
 def test_tuner_check_meets_the_goal_or_undoes_the_re_search(tmp_path):
     """Depth on A: the re-search with a tighter polynomial bound brings the flown 1 m step
     within its goal. Heading (a crude 6-generation search): a tighter bound does not halve the

@@ -138,6 +138,7 @@ def _check_log(log, path: Path) -> None:
             write_csv(log, names, io.StringIO(), wide=True)
 
 
+@pytest.mark.slow
 def test_thousands_of_mutated_logs_fail_only_with_one_line_errors(tmp_path):
     bases = _bases()
     rng = np.random.default_rng(20260815)

@@ -200,6 +200,7 @@ def welcome() -> bytes:
     return P.encode_packet([w])
 
 
+@pytest.mark.slow
 def test_hostile_bytes_from_the_tcp_side_never_crash_the_bridge(procs, tmp_path):
     """Seeded and bounded: 60 sessions of a fake MOOSDB, each a different kind of bad input
     (at the handshake, in the framing, in the values), then a well-behaved session whose

@@ -150,6 +150,7 @@ def test_velocity_with_mass_terms_at_truth_recovers_the_coefficients(capsys, log
     assert d["velocity_rms_after"] < d["velocity_rms_before"]
 
 
+@pytest.mark.slow
 def test_estimated_offset_comes_back(capsys, logs):
     d = _json(capsys, [logs["yaw"], "--estimate-offset"])
     assert d["offset_estimated"]
@@ -290,6 +291,7 @@ def test_a_fit_the_data_cannot_pin_exits_3_and_says_so_last(capsys, logs, tmp_pa
     assert code == 3 and not d["verdict"]["ok"] and "NOT TRUSTED" in d["verdict"]["line"]
 
 
+@pytest.mark.slow
 def test_no_options_say_what_they_chose_and_draw_next_to_the_log(capsys, logs, tmp_path):
     log = tmp_path / "run" / "yaw.alog"
     log.parent.mkdir()
