@@ -64,6 +64,7 @@ def test_the_old_default_gains_were_still_trimming_in_the_straight_run_window():
     assert _heading_trim(old, _plants(GOALS)) > 400.0  # past the 250 s settle of the run
 
 
+@pytest.mark.slow
 def test_the_tuner_meets_the_trim_requirement():
     plants = _plants(GOALS)
     st = tune_stage(("heading",), START, plants, GOALS, maxiter=8, popsize=5)
@@ -86,6 +87,9 @@ def test_default_forward_design_beats_a1_on_every_figure(tmp_path):
     from apps.commands.forward_design.report import FLOOR_BANDS, noise_floors
     from vehicle.design.performance import verdict
 
+    assert set(doc["fits"]) == {"yaw", "pitch"}  # (test_forward_design_nonlinear_fit, seed 1)
+    for plane, fit in doc["fits"].items():
+        assert fit["windows"] >= 2 and fit["rms_after"] < 0.5 * fit["rms_before"], (plane, fit)
     floors = noise_floors(doc["details"], {"noise_angle_deg": 0.1, "noise_depth": 0.01})
     for mission, figs in doc["table"]["A1"].items():
         for metric, a1 in figs.items():
