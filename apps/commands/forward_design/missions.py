@@ -279,3 +279,11 @@ def gains_dict(g) -> dict:
 def finite_or_none(x):
     """JSON-safe number (None for non-finite)."""
     return float(x) if x is not None and math.isfinite(x) else None
+
+
+def controller_overrides(vfile: Path, desired_rate_tau_s: float) -> list[str]:
+    """The mission overrides that fly a design's new gains: the controllers load ``vfile``
+    (which holds the set), the pitch app gets the design's desired-rate low-pass (s)."""
+    over = [f"apps.{a}.vehicle={Path(vfile).resolve()}" for a in ("heading", "pitch", "depth")]
+    over.append(f"apps.pitch.desired_rate_tau_s={desired_rate_tau_s:g}")
+    return over

@@ -16,6 +16,7 @@ from apps.commands.forward_design.missions import (
     STEP_MISSIONS,
     PipelineError,
     approach_mean,
+    controller_overrides,
     defines,
     durations,
     finite_or_none,
@@ -260,8 +261,7 @@ def pipeline(args, say) -> dict:
         f"{k} " + ", ".join(f"{n} {v:.4g}" for n, v in d.items())
         for k, d in gains_dict(new).items()))
     # 5b. the new gains' closed-loop missions
-    ctrl_new = [f"apps.{a}.vehicle={vfile.resolve()}" for a in ("heading", "pitch", "depth")]
-    ctrl_new.append(f"apps.pitch.desired_rate_tau_s={goals.desired_rate_tau_s:g}")
+    ctrl_new = controller_overrides(vfile, goals.desired_rate_tau_s)
     fly_closed("new", [f"gains={args.name}", *ctrl_new])
     for m in CLOSED_LOOP:
         p = plot_compare(m, cl_logs[m], out)

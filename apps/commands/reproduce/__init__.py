@@ -83,9 +83,9 @@ def design_gains(folder: Path) -> tuple[str, list[str], str]:
                          f"{type(exc).__name__}: {exc})") from None
     if not vfile.is_file():
         raise UsageError(f"--design {folder}: its vehicle file {vfile} is missing")
-    over = [f"apps.{a}.vehicle={vfile.resolve()}" for a in ("heading", "pitch", "depth")]
-    over.append(f"apps.pitch.desired_rate_tau_s={tau:g}")
-    return name, over, str(doc.get("truth", "?"))
+    from apps.commands.forward_design.missions import controller_overrides
+
+    return name, controller_overrides(vfile, tau), str(doc.get("truth", "?"))
 
 
 def mission_bands(log, settle_s: float, startup_s: float | None = None) -> dict[str, float]:
