@@ -27,12 +27,15 @@ def test_parse_update_short_and_long_keys():
         "heading_deg": 320.0, "depth_m": 6.0, "thrust_pct": 60.0}
     assert parse_update(" heading_deg = 12.5 ") == {"heading_deg": 12.5}
     assert parse_update("thrust_pct=0,depth_m=0") == {"thrust_pct": 0.0, "depth_m": 0.0}
+    assert parse_update("speed=1.5") == parse_update("speed_mps=1.5") == {"speed_mps": 1.5}
 
 
 @pytest.mark.parametrize("text, match", [
     ("", r"empty; expected key=value"),
     ("heading", r"'heading': expected key=value"),
-    ("speed=2", r"unknown key 'speed'; valid keys: heading, depth, thrust"),
+    ("colour=2", r"unknown key 'colour'; valid keys: heading, depth, thrust, speed"),
+    ("speed=9", r"speed_mps: 9.0 is out of range \[0.0, 5.0\] m/s"),
+    ("thrust=50,speed=1.5", r"give thrust \(%\) or speed \(m/s\), not both"),
     ("heading=abc", r"heading_deg: expected a number, got str 'abc'"),
     ("heading=400", r"heading_deg: 400.0 is out of range \[0.0, 360.0\] deg"),
     ("thrust=-5", r"thrust_pct: -5.0 is out of range \[0.0, 100.0\] %"),
@@ -63,6 +66,31 @@ def test_update_changes_the_leg_in_progress_and_is_marked():
     app.step(20.0, nav(20.0))
     assert com.last("DESIRED_DEPTH") == 5.0 and com.last("DESIRED_HEADING") == 320.0
     assert com.last("DESIRED_THRUST") == 60.0
+
+
+def test_speed_update_drives_the_speed_loop_and_a_thrust_takes_over_again():
+    """MOOS-IvP's ``speed=``: with a speed loop the goal goes to DESIRED_SPEED and the loop is
+    enabled; a later thrust replaces it (one drive at a time)."""
+    app, com = make_app(HelmApp, plan=PLAN, speed_app="speed")
+    app.step(0.0, NAV)
+    assert com.last("SPEED_CONTROL") == "false" and com.last("DESIRED_THRUST") == 58.0
+    app.step(5.0, [*nav(5.0), msg("HELM_UPDATE", "speed=1.6", 4.9, "poke")])
+    assert com.last("DESIRED_SPEED") == 1.6 and com.last("SPEED_CONTROL") == "true"
+    assert com.last("HELM_LEG") == ("index=1,leg=hold,heading_deg=280.0,depth_m=4.0,"
+                                    "thrust_pct=None,speed_mps=1.6,update=1")
+    assert app.appcast()["goals"]["speed_mps"] == 1.6
+    app.step(6.0, [*nav(6.0), msg("HELM_UPDATE", "thrust=40", 5.9, "poke")])
+    assert com.last("DESIRED_THRUST") == 40.0 and com.last("SPEED_CONTROL") == "false"
+    assert "speed_mps" not in app.appcast()["goals"]
+
+
+def test_speed_update_without_a_speed_loop_is_refused():
+    app, com = make_app(HelmApp, plan=PLAN)
+    app.step(0.0, NAV)
+    app.step(1.0, [*nav(1.0), msg("HELM_UPDATE", "speed=1.5", 0.9, "poke")])
+    warn = app.appcast()["run_warnings"]["HELM_UPDATE"]
+    assert "needs a speed loop" in warn and "add `speed: {}` to apps" in warn
+    assert com.last("DESIRED_THRUST") == 58.0 and "DESIRED_SPEED" not in com.names_since(0)
 
 
 def test_bad_update_changes_nothing_and_warns_until_a_good_one():

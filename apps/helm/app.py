@@ -57,7 +57,7 @@ class HelmApp(App):
     INTERFACE = Interface(
         subscribes=(
             VarSpec("HELM_UPDATE", "string", "", "heading=320,depth=6,thrust=60",
-                    "change the current leg's goals (heading deg, depth m, thrust %)"),
+                    "change the current leg's goals (heading deg, depth m, thrust % or speed m/s)"),
             VarSpec("NAV_DEPTH", "double", "m", 4.0, "for settling, safety and staleness"),
             VarSpec("NAV_HEADING", "double", "deg", 280.0, "for settling"),
             VarSpec("DESIRED_HEADING", "double", "deg", 300.0,
@@ -117,8 +117,8 @@ class HelmApp(App):
         self.audit = LegAudit()
         self.external_drive = ""
         self._last_t: float | None = None
-        self.uses_speed = any(isinstance(leg, External) or leg.speed_mps is not None
-                              for leg in self.config.plan)
+        self.uses_speed = bool(self.config.speed_app) or any(
+            isinstance(leg, External) or leg.speed_mps is not None for leg in self.config.plan)
         self._post_lock = threading.Lock()  # the main thread and the answering thread post
         self._answer_at: float | None = None
         self._answer = threading.Event()
@@ -263,7 +263,8 @@ class HelmApp(App):
             text = m.value if m.kind == "S" else repr(m.value)
             self.update_counts["last"] = text
             try:
-                marker = apply_update(self.seq, parse_update(text, self.config.max_depth_m))
+                marker = apply_update(self.seq, parse_update(text, self.config.max_depth_m),
+                                      self.config.speed_app)
             except ValueError as exc:  # ConfigError is a ValueError
                 self.update_counts["rejected"] += 1
                 self.run_warning("HELM_UPDATE", f"{text!r} from {m.source}: {exc}; "
