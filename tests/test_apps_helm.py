@@ -92,6 +92,21 @@ def test_allstop_on_stale_nav_and_lost_app():
     assert com2.last("HELM_ALLSTOP") == "cleared" and com2.last("DESIRED_THRUST") == 58
 
 
+def test_navigation_gone_for_good_aborts_the_mission():
+    """A stale-navigation all-stop that lasts nav_abort_s ends the run (latched), where a timed
+    leg would otherwise wait for the mission's timeout."""
+    app, com = make_app(HelmApp, plan=PLAN, nav_stale_s=1.0, nav_abort_s=5.0)
+    app.step(0.1, [msg("NAV_DEPTH", 4.0, 0.1), msg("NAV_HEADING", 280.0, 0.1)])
+    app.step(6.0, [])  # 5.9 s without navigation: stale, not yet lost
+    assert com.last("HELM_ALLSTOP").startswith("nav stale")
+    assert "MISSION_DONE" not in com.names_since(0)
+    app.step(6.2, [])  # 6.1 s > 1 + 5
+    assert com.last("MISSION_DONE") == ("aborted: nav lost: no NAV_DEPTH for 6.1 s "
+                                        "(nav_stale_s 1 + nav_abort_s 5)")
+    app.step(6.3, [msg("NAV_DEPTH", 4.0, 6.3)])  # latched: navigation back changes nothing
+    assert com.last("HELM_STATE") == "ALLSTOP" and com.last("DESIRED_THRUST") == 0.0
+
+
 def test_apps_leaving_after_the_plan_is_done_are_the_end_not_an_allstop():
     plan = [{"leg": "hold", "heading_deg": 280, "depth_m": 4, "thrust_pct": 58, "duration_s": 1}]
     app, com = make_app(HelmApp, plan=plan, nav_stale_s=1.0, required_apps=["sim"])

@@ -32,6 +32,11 @@ class HelmConfig(BaseConfig):
                                               "help": "list of legs (see apps.helm.plan)"})
     max_depth_m: float = field(default=100.0, metadata={"range": (0.5, 6000.0), "units": "m"})
     nav_stale_s: float = field(default=2.0, metadata={"range": (0.05, 600.0), "units": "s"})
+    nav_abort_s: float = field(default=30.0, metadata={
+        "range": (0.1, 1e6), "units": "s",
+        "help": "an all-stop for stale navigation that lasts this long aborts the mission "
+                "(MISSION_DONE aborted), so a run whose navigation is gone ends; a shorter "
+                "one ends when navigation returns"})
     required_apps: tuple[str, ...] = field(default=(), metadata={
         "help": "apps whose death is an all-stop (names on the bus)"})
     speed_app: str = field(default="", metadata={
@@ -292,7 +297,12 @@ class HelmApp(App):
             self._set_state("WAITING")
             self._post(Command(thrust_pct=0.0), goals=False)
             return
-        if t - self.nav_t["NAV_DEPTH"] > c.nav_stale_s and not over:
+        age = t - self.nav_t["NAV_DEPTH"]
+        if age > c.nav_stale_s + c.nav_abort_s and not over:
+            self._all_stop(f"nav lost: no NAV_DEPTH for {age:.1f} s (nav_stale_s "
+                           f"{c.nav_stale_s:g} + nav_abort_s {c.nav_abort_s:g})", latch=True)
+            return
+        if age > c.nav_stale_s and not over:
             self._all_stop("nav stale: no NAV_DEPTH for more than "
                            f"{c.nav_stale_s:g} s", latch=False)
             return
