@@ -145,8 +145,10 @@ def test_a_hung_moosdb_is_left_and_found_again(moosdb, procs, tmp_path):
         assert len(records(out)) > n  # its APPCAST goes on: Zenoh's side never stalled
     finally:
         moosdb.proc.send_signal(signal.SIGCONT)
+    # generous: while hung the DB's kernel still accepts, so each try waits out its welcome
+    # (5 s) and the retry doubles to 5 s; after SIGCONT the DB first drains those dead tries
     wait_for(lambda: appcast(records(out)).get("moos", {}).get("connects", 0) >= 2
-             and appcast(records(out)).get("link") == "up", 20)
+             and appcast(records(out)).get("link") == "up", 60)
 
 
 class FakeDB:
