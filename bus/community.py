@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -39,11 +40,38 @@ def direct(fn: Callable):
     Zenoh-python's default runs each subscriber's callbacks on its own Python thread, which
     loses the order between subscribers; run directly, one peer's messages reach all our
     subscribers in the order they were sent (the lockstep clock relies on it), and a thread
-    hop is saved. Such callbacks must be short and must not block.
+    hop is saved. Such callbacks must be short and must not block. The network thread keeps
+    one Python thread state from its first callback on (:func:`_keep_thread_state`).
     """
     import zenoh
 
-    return zenoh.handlers.Callback(fn, indirect=False)
+    def run(sample, _fn=fn, _kept=_THREAD) -> None:
+        try:
+            _kept.state  # noqa: B018 (set once this thread's Python state is kept)
+        except AttributeError:
+            _keep_thread_state()
+        _fn(sample)
+
+    return zenoh.handlers.Callback(run, indirect=False)
+
+
+_THREAD = threading.local()
+
+
+def _keep_thread_state() -> None:
+    """Keep the calling (Zenoh network) thread's Python thread state for the process's life.
+
+    Zenoh's threads are not Python's: each callback's ``PyGILState_Ensure``/``Release`` made
+    and destroyed a thread state, with its frame stack, every time (~30 µs a message on this
+    VM). One more ``PyGILState_Ensure``, never released, keeps the count above zero, so later
+    callbacks only take the GIL (CPython's documented way for a foreign thread that calls in
+    repeatedly). Elsewhere than CPython nothing is done.
+    """
+    _THREAD.state = True
+    if sys.implementation.name == "cpython":
+        import ctypes
+
+        ctypes.pythonapi.PyGILState_Ensure()
 
 
 class Community(Member):

@@ -97,3 +97,37 @@ def test_joiner_past_a_stale_socket_takes_tcp(tmp_path, monkeypatch, community, 
             sub.undeclare()
     assert seen.is_set() and set(values) == {4.0}
     assert os.path.exists(stale)  # not ours to remove: only a bind replaces it
+
+
+def test_a_network_thread_keeps_one_python_thread_state(community, port):
+    # Zenoh's threads are not Python's: without bus.community._keep_thread_state each callback
+    # ran in a fresh Python thread state, and a threading.local was empty at every message.
+    local = threading.local()
+    calls: list[tuple[int, int]] = []  # (OS thread, callbacks this thread state had seen)
+    first, enough = threading.Event(), threading.Event()
+
+    def cb(m) -> None:
+        local.n = getattr(local, "n", 0) + 1
+        calls.append((threading.get_ident(), local.n))
+        first.set()
+        if len(calls) >= 51:
+            enough.set()
+
+    with Community("a", community, port=port) as a, Community("b", community, port=port) as b:
+        b.register("X", callback=cb, history=False)
+        for _ in range(200):  # until the registration has reached the poster
+            a.notify("X", 1.0)
+            if first.wait(0.05):
+                break
+        assert first.is_set()
+        for i in range(50):
+            a.notify("X", float(i))
+        assert enough.wait(10.0)
+    python_threads = {t.ident for t in threading.enumerate() if t.ident is not None}
+    by_thread: dict[int, list[int]] = {}
+    for ident, n in calls:
+        by_thread.setdefault(ident, []).append(n)
+    assert not python_threads & set(by_thread)  # the callbacks ran on Zenoh's threads
+    for counts in by_thread.values():
+        assert counts == list(range(1, len(counts) + 1))
+    assert max(len(c) for c in by_thread.values()) >= 26
