@@ -62,10 +62,10 @@ def _keep_thread_state() -> None:
     """Keep the calling (Zenoh network) thread's Python thread state for the process's life.
 
     Zenoh's threads are not Python's: each callback's ``PyGILState_Ensure``/``Release`` made
-    and destroyed a thread state, with its frame stack, every time (~30 µs a message on this
-    VM). One more ``PyGILState_Ensure``, never released, keeps the count above zero, so later
-    callbacks only take the GIL (CPython's documented way for a foreign thread that calls in
-    repeatedly). Elsewhere than CPython nothing is done.
+    and destroyed a thread state, with its frame stack, every time (a third of a hop's time:
+    docs/speed.md). One more ``PyGILState_Ensure``, never released, keeps the count above
+    zero, so later callbacks only take the GIL (CPython's documented way for a foreign thread
+    that calls in repeatedly). Elsewhere than CPython nothing is done.
     """
     _THREAD.state = True
     if sys.implementation.name == "cpython":
