@@ -204,3 +204,49 @@ def test_the_in_memory_community_does_not_import_zenoh():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120, check=True)
     assert out.stdout.strip() == "False"
+
+
+def _log_rows(log) -> list[tuple]:
+    return sorted((s.name, s.kind, int(q), float(t), src, repr(v)) for s in log.series.values()
+                  for t, v, src, q in zip(s.times, s.values, s.sources, s.seq, strict=True))
+
+
+@pytest.mark.parametrize("case", ["common", "two_kinds", "out_of_order"])
+def test_the_recorders_log_is_its_mail(case, tmp_path):
+    """take_log builds the columns from the inbox when it already is the mail, else takes the
+    mail: either way the log holds what fetch_mail returns (admitted, in time order)."""
+    logs = []
+    for way in ("take_log", "fetch_mail"):
+        lock = LocalLockstep("test", 0.1)
+        p, q = lock.member("p"), lock.member("q")
+        rec = lock.add_recorder(("*",))
+        for k in range(3):
+            t = round(0.1 * k, 9)
+            p.notify_many([("X", 1.0 + k), ("Y", math.nan), ("S", f"s{k}")], t)
+            q.notify("Z", 2.0 * k, t)
+            if case == "two_kinds" and k == 1:
+                q.notify("X", "text", t)  # q has not seen X: a string of a double variable
+            if case == "out_of_order" and k == 2:
+                q.notify("Z", -1.0, 0.05)  # stamped before the posts of the earlier ticks
+            lock._frames += [("p", p.take_frame()), ("q", q.take_frame())]
+            lock._relay()
+        lock.finish()
+        if way == "take_log":
+            logs.append(rec.take_log(tmp_path / "a.recorded"))
+        else:
+            from bus.logs.types import Log, series_from_lists
+
+            msgs = rec.fetch_mail()
+            kinds = {"D": "double", "S": "string", "B": "binary"}
+            logs.append(Log(tmp_path / "b", "memory", series_from_lists(
+                [m.name for m in msgs], [m.time for m in msgs], [m.value for m in msgs],
+                [m.source for m in msgs], {m.name: kinds[m.kind] for m in msgs}),
+                lines=len(msgs)))
+        rejected = rec.stats["rejected_type"]
+    new, old = logs
+    assert new.lines == old.lines == (12 if case == "common" else 13) - (case == "two_kinds")
+    assert _log_rows(new) == _log_rows(old)
+    assert rejected == (case == "two_kinds")
+    assert list(new.series["Z"].times) == ([0.0, 0.1, 0.2] if case != "out_of_order"
+                                           else [0.0, 0.05, 0.1, 0.2])
+    assert list(new.series["Z"].seq) == sorted(new.series["Z"].seq)

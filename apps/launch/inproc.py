@@ -163,21 +163,10 @@ def _launch(mission: Mission, run_dir: Path, progress, rrd, timing, record,
     res.exit_codes = {app.name: 1 if app.name in lock.errors else 0 for app, _p in started}
     res.tick_ms = lock.tick_ms()
     if recorder is not None:
-        res.recorded = _as_log(recorder.fetch_mail(), run_dir / f"{mission.name}.recorded")
+        res.recorded = recorder.take_log(run_dir / f"{mission.name}.recorded")
     res.wall_time = time.monotonic() - t_wall0
     res.mission_done = done[-1] if done else ""
     if not res.ended:
         res.ended = res.mission_done or "stopped"
     return res
 
-
-def _as_log(msgs: list, path: Path):
-    """The recorded messages as a :class:`bus.logs.types.Log` (format ``"memory"``)."""
-    from bus.logs.types import Log, series_from_lists
-
-    kinds = {"D": "double", "S": "string", "B": "binary"}
-    series = series_from_lists([m.name for m in msgs], [m.time for m in msgs],
-                               [m.value for m in msgs],
-                               [f"{m.source}:{m.aux}" if m.aux else m.source for m in msgs],
-                               {m.name: kinds[m.kind] for m in msgs})
-    return Log(path, "memory", series, lines=len(msgs))
