@@ -250,3 +250,26 @@ def test_the_recorders_log_is_its_mail(case, tmp_path):
     assert list(new.series["Z"].times) == ([0.0, 0.1, 0.2] if case != "out_of_order"
                                            else [0.0, 0.05, 0.1, 0.2])
     assert list(new.series["Z"].seq) == sorted(new.series["Z"].seq)
+
+
+def test_a_tick_of_known_doubles_is_posted_as_one_run():
+    """notify_many of finite doubles of known double variables (a simulator's tick) posts
+    them in order with consecutive sequence numbers, as notify would one by one; one post
+    that is not such (a NaN) sends the tick the general way, with the same result."""
+    for bad in (None, 2):
+        lock = LocalLockstep("test", 0.1)
+        poster, rec = lock.member("p"), lock.add_recorder(("*",))
+        names = [f"N{i}" for i in range(5)]
+        for n in names:
+            poster.notify(n, 0.0, 0.0)
+        values = [0.5 + i for i in range(5)]
+        if bad is not None:
+            values[bad] = math.nan
+        assert poster.notify_many(zip(names, values, strict=True), 0.1) == 5
+        assert poster.stats["sent"] == 10 and poster._seq == 10
+        lock._frames.append(("p", poster.take_frame()))
+        lock.finish()
+        got = [(m.name, m.value, m.time, m.seq) for m in rec.fetch_mail() if m.time == 0.1]
+        assert [g[0] for g in got] == names and [g[3] for g in got] == [6, 7, 8, 9, 10]
+        assert [g[1] for g in got if not math.isnan(g[1])] == [v for v in values
+                                                               if not math.isnan(v)]
