@@ -25,10 +25,6 @@ from bus.mailbox import Mailbox
 from bus.tick_receiver import TickReceiver
 from bus.wire import Message
 
-#: What :meth:`Member.notify_many` checks a tick's posts against all at once.
-_FLOAT = frozenset({float})
-_DOUBLE = "D"
-
 
 class Member(TickReceiver, Mailbox):
     """A member's state and its carrier-independent behaviour (see the module docstring).
@@ -126,42 +122,31 @@ class Member(TickReceiver, Mailbox):
 
     def notify_many(self, items, t: float | None = None) -> int:
         """:meth:`notify` of each ``(name, value)`` of ``items``, in order, all at community
-        time ``t`` (default: now); returns how many were posted. When every post is a common
-        one (a finite double of a known double variable: a simulator's tick) that is checked
-        for all at once and they are sent as one run (:meth:`_post_doubles`); otherwise each
-        is checked here, the common ones sent in runs, the others through :meth:`notify`."""
+        time ``t`` (default: now); returns how many were posted. The common posts (finite
+        doubles of known double variables) are checked here and sent in runs
+        (:meth:`_post_doubles`), counted once per run."""
         tt = self.time_fn() if t is None else float(t)
-        pairs = items if type(items) is list else list(items)
-        if not pairs:
-            return 0
-        names, values = zip(*pairs, strict=True)
         types, isfinite = self._types, math.isfinite
         finite_t = isfinite(tt)
-        if finite_t and set(map(type, values)) == _FLOAT and all(map(isfinite, values)) \
-                and all(map(_DOUBLE.__eq__, map(types.get, names))):
-            return self._post_doubles(names, values, tt)
-        run_names: list[str] = []
-        run_values: list[float] = []
+        run: list[tuple[str, float]] = []
         n = 0
-        for name, value in pairs:
+        for name, value in items:
             if type(value) is float and finite_t and types.get(name) == "D" and isfinite(value):
-                run_names.append(name)
-                run_values.append(value)
+                run.append((name, value))
                 continue
-            if run_names:
-                n += self._post_doubles(run_names, run_values, tt)
-                run_names, run_values = [], []
+            if run:
+                n += self._post_doubles(run, tt)
+                run = []
             n += self.notify(name, value, tt)
-        if run_names:
-            n += self._post_doubles(run_names, run_values, tt)
+        if run:
+            n += self._post_doubles(run, tt)
         return n
 
-    def _post_doubles(self, names, values, t: float) -> int:
-        """Send a run of common posts, ``names[i] = values[i]`` (:meth:`_post_double`; those
-        it cannot send take :meth:`notify`'s general path), count them; returns how many were
-        posted."""
+    def _post_doubles(self, run: list[tuple[str, float]], t: float) -> int:
+        """Send a run of common posts (:meth:`_post_double`; those it cannot send take
+        :meth:`notify`'s general path), count them; returns how many were posted."""
         n = 0
-        for name, value in zip(names, values, strict=True):
+        for name, value in run:
             if self._post_double(name, value, t):
                 self.stats["sent"] += 1
                 n += 1

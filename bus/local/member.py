@@ -67,14 +67,13 @@ class LocalMember(Member):
         self._frame.append((name, value, t, self._seq))
         return True
 
-    def _post_doubles(self, names, values, t: float) -> int:
-        # :meth:`_post_double` of each, in one pass at C level
-        seq, n = self._seq, len(names)
-        self._frame += zip(names, values, itertools.repeat(t, n), range(seq + 1, seq + n + 1),
-                           strict=True)
-        self._seq = seq + n
-        self.stats["sent"] += n
-        return n
+    def _post_doubles(self, run: list[tuple[str, float]], t: float) -> int:
+        # :meth:`_post_double` of each, in one pass
+        seq = self._seq
+        self._frame += [(name, value, t, seq + i) for i, (name, value) in enumerate(run, 1)]
+        self._seq = seq + len(run)
+        self.stats["sent"] += len(run)
+        return len(run)
 
     def _post(self, msg: Message) -> None:
         # the value as a receiver decodes it: doubles as float, binary as bytes
