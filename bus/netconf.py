@@ -225,11 +225,73 @@ def make_zenoh_config(net: NetConfig):
     return cfg
 
 
-def free_port() -> int:
-    """A TCP port that is free on 127.0.0.1 right now (for a community, a viewer, a test)."""
+#: ``LO-HI``: :func:`free_port` draws its ports from this range instead of asking the OS.
+PORT_RANGE_ENV = "AUV_FREE_PORTS"
+
+_port_next: dict[tuple[int, int], int] = {}
+
+
+def port_range(environ=os.environ) -> tuple[int, int] | None:
+    """The range ``(lo, hi)`` (inclusive) that ``$AUV_FREE_PORTS`` sets, or None when unset.
+
+    Raises
+    ------
+    ValueError
+        If the value is not ``LO-HI`` with ``1024 <= LO <= HI <= 65535``.
+    """
+    text = environ.get(PORT_RANGE_ENV, "").strip()
+    if not text:
+        return None
+    try:
+        lo, hi = (int(v) for v in text.split("-"))
+    except ValueError:
+        lo, hi = 0, -1
+    if not 1024 <= lo <= hi <= 65535:
+        raise ValueError(f"{PORT_RANGE_ENV}={text!r}: expected LO-HI with "
+                         "1024 <= LO <= HI <= 65535")
+    return lo, hi
+
+
+def _bindable(port: int) -> bool:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+        return True
+
+
+def free_port() -> int:
+    """A TCP port that is free on 127.0.0.1 right now (for a community, a viewer, a test).
+
+    The OS picks it from its ephemeral range, unless ``$AUV_FREE_PORTS`` is ``LO-HI``
+    (:func:`port_range`): then the ports of that range are taken in turn, from a random
+    start, each checked by binding it. A port is only free until someone binds it, so
+    processes that pick ports at the same time (parallel test workers, whose apps bind the
+    port seconds later) each get their own range, outside the ephemeral one that Zenoh's
+    ``:0`` listeners and outgoing connections draw from (``tests/conftest.py``).
+
+    Raises
+    ------
+    OSError
+        If every port of the range is taken.
+    """
+    span = port_range()
+    if span is None:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            s.bind(("127.0.0.1", 0))
+            return int(s.getsockname()[1])
+    lo, hi = span
+    n = hi - lo + 1
+    start = _port_next.get(span)
+    if start is None:
+        start = int.from_bytes(os.urandom(4), "little") % n
+    for k in range(n):
+        port = lo + (start + k) % n
+        if _bindable(port):
+            _port_next[span] = (start + k + 1) % n
+            return port
+    raise OSError(f"no free port in {PORT_RANGE_ENV}={lo}-{hi}")
 
 
 def rendezvous_endpoint(port: int) -> str:
