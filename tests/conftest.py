@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import uuid
 from pathlib import Path
@@ -18,28 +20,134 @@ from moosivp import BUILD as MOOSIVP_BUILD
 from moosivp import moosivp_bin  # noqa: F401  (fixture of the tests marked moosivp)
 
 from bus.children import terminate
-from bus.netconf import free_port
+from bus.netconf import PORT_RANGE_ENV, free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 BUSAPPS = str(ROOT / "tests" / "busapps.py")
 
+#: Below this, ports are left to the machine's services (and the community's default 9300).
+LOWEST_TEST_PORT = 10000
+
+
+def ephemeral_ports(path: str = "/proc/sys/net/ipv4/ip_local_port_range") -> tuple[int, int]:
+    """The OS's ephemeral port range (Linux's default where it cannot be read)."""
+    try:
+        lo, hi = (int(v) for v in Path(path).read_text().split())
+    except (OSError, ValueError):
+        return 32768, 60999
+    return lo, hi
+
+
+def worker_ports(index: int, count: int, ephemeral: tuple[int, int]) -> tuple[int, int]:
+    """The ports (lo, hi inclusive) that xdist worker ``index`` of ``count`` draws from.
+
+    Disjoint per worker, and outside the ephemeral range: the ports below it (from
+    :data:`LOWEST_TEST_PORT`, at most 2,000 a worker) or, where that leaves fewer than 100 a
+    worker, those above it. A replacement for a crashed worker takes the dead one's ports.
+    """
+    index %= count
+    below = (ephemeral[0] - LOWEST_TEST_PORT) // count
+    if below >= 100:
+        width = min(2000, below)
+        top = ephemeral[0] - index * width
+        return top - width, top - 1
+    width = (65535 - ephemeral[1]) // count
+    if width < 1:
+        raise ValueError(f"no room for {count} port ranges beside the ephemeral {ephemeral}")
+    return ephemeral[1] + 1 + index * width, ephemeral[1] + index * width + width
+
+
+def pytest_configure(config) -> None:
+    """An xdist worker draws its free ports from its own range (:func:`worker_ports`); its
+    apps inherit it. Two workers picking a port at the same time cannot pick the same one."""
+    worker = getattr(config, "workerinput", {}).get("workerid")
+    if worker:
+        index = int("".join(c for c in worker if c.isdigit()) or 0)
+        lo, hi = worker_ports(index, config.workerinput["workercount"], ephemeral_ports())
+        os.environ[PORT_RANGE_ENV] = f"{lo}-{hi}"
+
 
 def pytest_collection_modifyitems(session, config, items) -> None:
-    """The tests that need a MOOS build run last, and the builds start now in the background
-    (``moosdb.BackgroundBuild``): on a fresh machine the 6-10 minutes of building overlap the
-    rest of the suite instead of adding to it."""
-    needs = {"moos": MOOSDB_BUILD, "moosivp": MOOSIVP_BUILD}
-    later = [i for i in items if any(i.get_closest_marker(m) for m in needs)]
-    if not later:
+    """Schedule the suite (:func:`suite_order`); the MOOS builds its tests need start now in
+    the background (``moosdb.BackgroundBuild``): on a fresh machine the 6-10 minutes of
+    building overlap the rest of the suite instead of adding to it."""
+    ranks = suite_order(items)
+    wanted = set(ranks.values())
+    scripts = [b for r, b in ((MOOS, MOOSDB_BUILD), (MOOSIVP, MOOSIVP_BUILD)) if r in wanted]
+    inputs = getattr(config, "workerinput", None)
+    if inputs is None:
+        BACKGROUND.start(scripts)
         return
-    ids = {id(i) for i in later}
-    items[:] = [i for i in items if id(i) not in ids] + later
-    wanted = {m for i in later for m in needs if i.get_closest_marker(m)}
-    BACKGROUND.start([needs[m] for m in ("moos", "moosivp") if m in wanted])
+    BACKGROUND.want(Path(inputs["caribou_run_folder"]), inputs["workerid"], scripts)
+    if getattr(config.option, "loadgroup", False):
+        for item in items:
+            if _shares_a_fixture(item):  # the fixtures it shares run once, on one worker
+                file = item.nodeid.split("::")[0]
+                item.add_marker(pytest.mark.xdist_group(f"{file}-{ranks[item.nodeid]}"))
+
+
+#: The ranks of :func:`suite_order`, in the order they run.
+SLOW_FILE, OTHER, MOOS, MOOSIVP = range(4)
+
+
+def suite_order(items: list) -> dict[str, int]:
+    """Order ``items`` in place; returns each one's rank (by node id).
+
+    Files stay whole (a module's fixtures run once), but for the tests that need a MOOS
+    build: those go last (``moos``, then ``moosivp``, whose build is the longer), so that the
+    build has the rest of the suite's time to finish. The files holding a test marked
+    ``slow`` go first, so that with parallel workers no long test starts late and ends the
+    run alone.
+    """
+    slow_files = {i.path for i in items if i.get_closest_marker("slow")}
+
+    def rank(item) -> int:
+        if item.get_closest_marker("moosivp"):
+            return MOOSIVP
+        if item.get_closest_marker("moos"):
+            return MOOS
+        return SLOW_FILE if item.path in slow_files else OTHER
+
+    ranks = {i.nodeid: rank(i) for i in items}
+    items.sort(key=lambda i: ranks[i.nodeid])  # stable: collection order within a rank
+    return ranks
+
+
+def _shares_a_fixture(item) -> bool:
+    """Whether ``item`` uses a fixture shared beyond one test (class, module or package)."""
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return True
+    return any(defs and defs[-1].scope in ("class", "module", "package")
+               for defs in info.name2fixturedefs.values())
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node) -> None:
+    """xdist controller: a folder shared with the workers for this run."""
+    stash = node.config.stash
+    if _RUN_FOLDER not in stash:
+        stash[_RUN_FOLDER] = Path(tempfile.mkdtemp(prefix="caribou-run-"))
+    node.workerinput["caribou_run_folder"] = str(stash[_RUN_FOLDER])
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_node_collection_finished(node, ids) -> None:
+    """xdist controller: start the MOOS builds the worker's tests need (once a run)."""
+    BACKGROUND.start_wanted(node.config.stash[_RUN_FOLDER], node.workerinput["workerid"])
+
+
+_RUN_FOLDER = pytest.StashKey[Path]()
 
 
 def pytest_sessionfinish(session, exitstatus) -> None:
-    BACKGROUND.stop()
+    BACKGROUND.stop()  # in a worker, nothing started here: the controller stops the build
+
+
+def pytest_unconfigure(config) -> None:
+    folder = config.stash.get(_RUN_FOLDER, None)
+    if folder is not None:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 class Procs:

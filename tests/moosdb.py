@@ -47,6 +47,11 @@ class BackgroundBuild:
     run before the MOOS tests, it would add that to the suite's time. Niced, it takes only the
     CPU the other tests leave idle. The scripts take a lock and reuse a finished build, so the
     fixtures simply call them again: they wait for the background build or return at once.
+
+    Under pytest-xdist every worker collects, but only the controller, which outlives them
+    all, starts and stops the build: a worker writes the scripts it wants to a file
+    (:meth:`want`) and the controller starts them when that worker's collection is in
+    (:meth:`start_wanted`, ``tests/conftest.py``).
     """
 
     def __init__(self) -> None:
@@ -61,6 +66,19 @@ class BackgroundBuild:
         self.proc = subprocess.Popen(["nice", "-n", "15", "bash", "-c", chain],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                      start_new_session=True)
+
+    @staticmethod
+    def want(folder: Path, worker: str, scripts: list[Path]) -> None:
+        """Note, for the controller, the scripts that ``worker``'s tests need (one per line)."""
+        tmp = folder / f".{worker}.builds"
+        tmp.write_text("".join(f"{s}\n" for s in scripts))
+        tmp.replace(folder / f"{worker}.builds")  # whole, or not there
+
+    def start_wanted(self, folder: Path, worker: str) -> None:
+        """Start the scripts ``worker`` noted (once a run: later calls find it started)."""
+        noted = folder / f"{worker}.builds"
+        if noted.exists():
+            self.start([Path(s) for s in noted.read_text().splitlines() if s])
 
     def stop(self) -> None:
         """End the background build (only that process group) if it is still running; the
@@ -134,6 +152,19 @@ class MoosDB:
         out.close()
         self.clients.append(p)
         return p
+
+    @staticmethod
+    def want(folder: Path, worker: str, scripts: list[Path]) -> None:
+        """Note, for the controller, the scripts that ``worker``'s tests need (one per line)."""
+        tmp = folder / f".{worker}.builds"
+        tmp.write_text("".join(f"{s}\n" for s in scripts))
+        tmp.replace(folder / f"{worker}.builds")  # whole, or not there
+
+    def start_wanted(self, folder: Path, worker: str) -> None:
+        """Start the scripts ``worker`` noted (once a run: later calls find it started)."""
+        noted = folder / f"{worker}.builds"
+        if noted.exists():
+            self.start([Path(s) for s in noted.read_text().splitlines() if s])
 
     def stop(self) -> None:
         """Stop the clients and the MOOSDB started here."""

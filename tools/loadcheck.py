@@ -7,9 +7,11 @@ The suite must hold on a busy machine: a test that races the clock fails here fi
     .venv/bin/python tools/loadcheck.py -n 2 -m process # the process tests beside 2
     .venv/bin/python tools/loadcheck.py --rounds 2      # twice in a row
 
-Everything after ``--`` goes to pytest as is. The busy processes spin in pure Python (one core
-each) and are ended, by PID, when the run ends. The exit status is pytest's of the last failing
-round (0 when every round passed); a line per round gives its time, its counts and the failures.
+pytest runs as the README's test command runs it (its options are read from ``.ci/run``: on
+parallel workers); everything after ``--`` goes to pytest as is (``-- -n 0``: one process). The
+busy processes spin in pure Python (one core each) and are ended, by PID, when the run ends.
+The exit status is pytest's of the last failing round (0 when every round passed); a line per
+round gives its time, its counts and the failures.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import argparse
 import multiprocessing as mp
 import os
 import re
+import shlex
 import subprocess
 import sys
 import time
@@ -32,9 +35,20 @@ def _spin() -> None:  # pragma: no cover - runs in the busy processes
         x = (x * 1103515245 + 12345) & 0x7FFFFFFF
 
 
+def ci_pytest_args(ci: Path = ROOT / ".ci" / "run") -> list[str]:
+    """The options the README's test command (= ``.ci/run``) gives ``python -m pytest``."""
+    for line in ci.read_text().splitlines():
+        words = shlex.split(line, comments=True)
+        for k in range(len(words) - 1):
+            if words[k:k + 2] == ["-m", "pytest"]:
+                rest = words[k + 2:]
+                return rest[:rest.index("&&")] if "&&" in rest else rest
+    raise ValueError(f"{ci}: no 'python -m pytest' command")
+
+
 def _round(pytest_args: list[str]) -> tuple[int, float, str, list[str]]:
     t0 = time.monotonic()
-    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rf", *pytest_args]
+    cmd = [sys.executable, "-m", "pytest", *ci_pytest_args(), "-rf", *pytest_args]
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     wall = time.monotonic() - t0
     lines = proc.stdout.splitlines()
