@@ -72,8 +72,8 @@ def pytest_collection_modifyitems(session, config, items) -> None:
     the background (``moosdb.BackgroundBuild``): on a fresh machine the 6-10 minutes of
     building overlap the rest of the suite instead of adding to it."""
     ranks = suite_order(items)
-    wanted = set(ranks.values())
-    scripts = [b for r, b in ((MOOS, MOOSDB_BUILD), (MOOSIVP, MOOSIVP_BUILD)) if r in wanted]
+    scripts = [b for m, b in (("moos", MOOSDB_BUILD), ("moosivp", MOOSIVP_BUILD))
+               if any(i.get_closest_marker(m) for i in items)]
     inputs = getattr(config, "workerinput", None)
     if inputs is None:
         BACKGROUND.start(scripts)
@@ -122,6 +122,10 @@ def _shares_a_fixture(item) -> bool:
                for defs in info.name2fixturedefs.values())
 
 
+#: xdist controller: the folder it shares with the workers for this run.
+_RUN_FOLDER = pytest.StashKey[Path]()
+
+
 @pytest.hookimpl(optionalhook=True)
 def pytest_configure_node(node) -> None:
     """xdist controller: a folder shared with the workers for this run."""
@@ -135,9 +139,6 @@ def pytest_configure_node(node) -> None:
 def pytest_xdist_node_collection_finished(node, ids) -> None:
     """xdist controller: start the MOOS builds the worker's tests need (once a run)."""
     BACKGROUND.start_wanted(node.config.stash[_RUN_FOLDER], node.workerinput["workerid"])
-
-
-_RUN_FOLDER = pytest.StashKey[Path]()
 
 
 def pytest_sessionfinish(session, exitstatus) -> None:
