@@ -98,6 +98,34 @@ def test_step_response_partial_fractions_equal_expm():
     np.testing.assert_allclose(y, 1.0 - np.exp(-t) * (1.0 + t), atol=1e-10)
 
 
+def test_compiled_modal_sum_is_numpys_to_the_bit():
+    """The compiled partial-fraction sum gives, bit for bit, what numpy's
+    ``(expm1(outer(t, p)) * q).sum(axis=1)`` gives (the tuner's searches stay the same):
+    real and complex root sets, stable and not, up to 30 poles (both of numpy's sums)."""
+    rng = np.random.default_rng(11)
+    kinds = set()
+    for _ in range(400):
+        m = int(rng.integers(1, 16))
+        nreal = int(rng.integers(0, m + 1))
+        re = -np.abs(rng.normal(size=m)) * 10.0 ** rng.uniform(-2, 1, size=m)
+        if rng.random() < 0.2:
+            re[0] = 0.01 * abs(re[0])   # an unstable pole
+        c = re[nreal:] + 1j * rng.normal(size=m - nreal)
+        p = np.roots(np.real(np.poly(np.r_[re[:nreal], c, np.conj(c)])))
+        q = rng.normal(size=p.size) + (1j * rng.normal(size=p.size) if np.iscomplexobj(p)
+                                       else 0.0)
+        t = np.linspace(0.0, float(rng.uniform(10.0, 800.0)), 512)
+        with np.errstate(all="ignore"):
+            want = (np.expm1(np.outer(t, p)) * q).sum(axis=1)
+        yr, yi = np.empty(t.size), np.empty(t.size)
+        responses._modal_sum(t, p.real.copy(), p.imag.copy(), q.real.copy(),
+                             np.imag(q).copy(), not np.iscomplexobj(p), yr, yi)
+        np.testing.assert_array_equal(yr, want.real)
+        np.testing.assert_array_equal(yi, np.imag(want))
+        kinds.add((np.iscomplexobj(p), p.size >= 8))
+    assert kinds == {(False, False), (False, True), (True, False), (True, True)}
+
+
 def test_strip_origin_and_settling_time():
     p, k = tm.strip_origin([1.0, 3.0, 0.0, 0.0])
     assert k == 2

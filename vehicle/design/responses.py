@@ -8,9 +8,13 @@ is modelled as a constant elevator bias ``d`` after the elevator actuator, depth
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 from scipy.linalg import expm, solve_continuous_lyapunov
 from scipy.signal import tf2ss
 
@@ -44,11 +48,134 @@ def step_response(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
         big = float(np.max(np.abs(r / p))) if p.size else 0.0
     if p.size == 0 or np.min(np.abs(p)) < 1e-9 or not np.isfinite(big) or big > 1e6 * scale:
         return step_response_expm(num, den, t_end, n)
-    pt = np.outer(t, p)
-    y = (np.expm1(pt) * (r / p)).sum(axis=1)
-    if np.max(np.abs(y.imag)) > 1e-8 * max(1.0, float(np.max(np.abs(y.real)))):
+    if p.size > _MAX_TERMS:
         return step_response_expm(num, den, t_end, n)
-    return t, y.real
+    q = r / p
+    yr, yi = np.empty(n), np.empty(n)
+    # np.roots gives a real array when every root is real: numpy's real sum then
+    _modal_sum(t, p.real.copy(), p.imag.copy(), q.real.copy(), q.imag.copy(),
+               not np.iscomplexobj(p), yr, yi)
+    if np.max(np.abs(yi)) > 1e-8 * max(1.0, float(np.max(np.abs(yr)))):
+        return step_response_expm(num, den, t_end, n)
+    return t, yr
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """``a·b + c`` rounded once (LLVM's ``fma``), for :func:`_modal_sum`."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@njit(cache=True)
+def _real_sum(a, m):  # pragma: no cover - compiled
+    """numpy's pairwise sum of ``a[:m]`` (m ≤ 128): sequential below eight terms."""
+    if m < 8:
+        s = -0.0
+        for i in range(m):
+            s += a[i]
+        return s
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+    i = 8
+    while i < m - m % 8:
+        r0 += a[i]
+        r1 += a[i + 1]
+        r2 += a[i + 2]
+        r3 += a[i + 3]
+        r4 += a[i + 4]
+        r5 += a[i + 5]
+        r6 += a[i + 6]
+        r7 += a[i + 7]
+        i += 8
+    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < m:
+        s += a[i]
+        i += 1
+    return s
+
+
+#: Most poles :func:`_modal_sum` sums in one block (numpy's pairwise block: 128 doubles).
+_MAX_TERMS = 64
+
+
+@njit(cache=True)
+def _modal_sum(t, pr, pi, qr, qi, real, yr, yi):  # pragma: no cover - compiled
+    """``y_k = Σ_i expm1(t_k p_i) q_i`` (out in ``yr``, ``yi``) for up to :data:`_MAX_TERMS`
+    terms, compiled, without the ``(n, m)`` arrays: to the bit what numpy's
+    ``(np.expm1(np.outer(t, p)) * q).sum(axis=1)`` gives — its complex ``expm1`` formula, its
+    complex product (a fused multiply-add, as numpy's SIMD loop on a CPU with FMA) and its
+    pairwise sum over the last axis (four accumulators from four terms on); ``real``: ``p``
+    and ``q`` were real arrays (``np.roots`` when every root is real) and the sum is numpy's
+    real one (:func:`_real_sum`). Pinned by tests/test_design_polys.py."""
+    m = pr.size
+    tr = np.empty(m)
+    ti = np.empty(m)
+    # a term whose pole and factor are the exact conjugates of an earlier one's is that
+    # term's conjugate (sin is odd, cos even, the fused products sign-symmetric): not
+    # evaluated again
+    mirror = np.full(m, -1)
+    for i in range(m):
+        for j in range(i):
+            if (pi[i] != 0.0 and mirror[j] < 0 and pr[j] == pr[i] and pi[j] == -pi[i]
+                    and qr[j] == qr[i] and qi[j] == -qi[i]):
+                mirror[i] = j
+                break
+    for k in range(t.size):
+        tk = t[k]
+        for i in range(m):
+            j = mirror[i]
+            if j >= 0:
+                tr[i] = tr[j]
+                ti[i] = -ti[j]
+                continue
+            x = tk * pr[i] - 0.0 * pi[i]   # (t + 0j)(p): numpy's complex product
+            w = tk * pi[i] + 0.0 * pr[i]
+            if w == 0.0 and x <= 0.0:      # a real pole: sin(±0) = ±0, cos 0 = 1, 0 ≤ eˣ ≤ 1
+                er = math.expm1(x) - 0.0
+                ei = w
+            else:
+                a = math.sin(w / 2.0)
+                er = math.expm1(x) * math.cos(w) - 2.0 * a * a
+                ei = math.exp(x) * math.sin(w)
+            tr[i] = _fma(er, qr[i], -(ei * qi[i]))   # numpy's complex product (FMA)
+            ti[i] = _fma(er, qi[i], ei * qr[i])
+        if real:  # numpy's real pairwise sum: eight accumulators from eight terms on
+            yr[k] = _real_sum(tr, m)
+            yi[k] = 0.0
+            continue
+        if m < 4:
+            sr, si = -0.0, -0.0
+            for i in range(m):
+                sr += tr[i]
+                si += ti[i]
+        else:
+            r0, r1, r2, r3 = tr[0], tr[1], tr[2], tr[3]
+            j0, j1, j2, j3 = ti[0], ti[1], ti[2], ti[3]
+            i = 4
+            while i < m - m % 4:
+                r0 += tr[i]
+                r1 += tr[i + 1]
+                r2 += tr[i + 2]
+                r3 += tr[i + 3]
+                j0 += ti[i]
+                j1 += ti[i + 1]
+                j2 += ti[i + 2]
+                j3 += ti[i + 3]
+                i += 4
+            sr = (r0 + r1) + (r2 + r3)
+            si = (j0 + j1) + (j2 + j3)
+            while i < m:
+                sr += tr[i]
+                si += ti[i]
+                i += 1
+        yr[k] = sr
+        yi[k] = si
 
 
 def step_response_expm(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
