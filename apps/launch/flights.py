@@ -13,8 +13,11 @@
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
+import os
 import shutil
 import tempfile
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import yaml
@@ -100,15 +103,21 @@ class StepCheck:
     workdir : Path, optional
         Where the vehicle copy, the mission and the run folders go (default: a temporary
         folder, removed by :meth:`close`).
+    workers : int, optional
+        Processes that fly the steps of one :meth:`overshoots` call side by side (default:
+        the machine's cores, at most 2; 1 flies them here). Each flight is the same whatever
+        process flies it (seed 0, no noise), and its run folder is numbered in the order of
+        the calls, so the figures and the folders do not depend on it.
 
     ``check(gains)`` returns ``{loop: overshoot}`` (a fraction of the step, the worst over the
-    sets) for each loop of ``goals.overshoot``.
+    sets) for each loop of ``goals.overshoot``; a gain set checked before is not flown again.
     """
 
     H0, D0 = 280.0, 4.0  #: heading (deg) and depth (m) before the steps
 
     def __init__(self, vehicle, sets: dict, goals, *, lead_s: float = 10.0,
-                 hold_s: float = 120.0, workdir: Path | None = None) -> None:
+                 hold_s: float = 120.0, workdir: Path | None = None,
+                 workers: int | None = None) -> None:
         from vehicle.model.files import with_linear_set
 
         self._tmp = workdir is None
@@ -126,6 +135,9 @@ class StepCheck:
         self.mission = self.dir / "step_check.yaml"
         self.mission.write_text(yaml.safe_dump(self._mission(), sort_keys=False))
         self.flights = 0
+        self.workers = min(2, os.cpu_count() or 1) if workers is None else max(1, workers)
+        self._pool: ProcessPoolExecutor | None = None
+        self._checked: dict[tuple, dict[str, float]] = {}
 
     def _mission(self) -> dict:
         g = self.goals
@@ -146,31 +158,59 @@ class StepCheck:
             },
         }
 
-    def step_overshoot(self, key: str, gains, loop: str, tau: float | None = None) -> float:
-        """Overshoot (fraction of the goals' step) of ``loop``'s step flown on set ``key``
-        with ``gains``, the pitch app's desired-rate low-pass ``tau`` (s; default the goals')."""
+    def _flight(self, key: str, gains, loop: str, tau: float | None) -> tuple:
+        """What :func:`_fly_step` needs to fly ``loop``'s step on set ``key`` (numbered)."""
         g = self.goals
         step = g.heading_step_deg if loop == "heading" else g.depth_step
         if loop not in ("heading", "depth") or not step > 0:
             raise ValueError(f"step_overshoot: loop {loop!r} with step {step}: expected heading "
                              "or depth and a positive step")
+        if key not in self.names:
+            raise KeyError(key)
         goal = (override("apps.helm.plan.1.heading_deg", (self.H0 + step) % 360.0)
                 if loop == "heading" else override("apps.helm.plan.1.depth_m", self.D0 + step))
         tau = g.desired_rate_tau_s if tau is None else tau
         self.flights += 1
-        _res, log = fly(str(self.mission),
-                        [override("apps.sim.set", self.names[key]), goal,
-                         override("apps.pitch.desired_rate_tau_s", float(tau)),
-                         *gain_overrides(gains)],
-                        self.dir / f"flight_{self.flights}")
-        return flown_overshoot(log, loop) / step
+        return (str(self.mission),
+                [override("apps.sim.set", self.names[key]), goal,
+                 override("apps.pitch.desired_rate_tau_s", float(tau)), *gain_overrides(gains)],
+                self.dir / f"flight_{self.flights}", loop, step)
+
+    def overshoots(self, jobs: list[tuple]) -> list[float]:
+        """Overshoots (fractions of the goals' steps) of the steps ``jobs``, each ``(key,
+        gains, loop, tau)`` as :meth:`step_overshoot`'s arguments, flown by up to
+        ``workers`` processes; in the order of ``jobs``."""
+        flights = [self._flight(*job) for job in jobs]
+        if self.workers < 2 or len(flights) < 2:
+            return [_fly_step(*f) for f in flights]
+        if self._pool is None:
+            # forked from this process: the compiled plant and the imports come along
+            ctx = multiprocessing.get_context("fork") if "fork" in \
+                multiprocessing.get_all_start_methods() else None
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
+        return list(self._pool.map(_fly_step, *zip(*flights, strict=True)))
+
+    def step_overshoot(self, key: str, gains, loop: str, tau: float | None = None) -> float:
+        """Overshoot (fraction of the goals' step) of ``loop``'s step flown on set ``key``
+        with ``gains``, the pitch app's desired-rate low-pass ``tau`` (s; default the goals')."""
+        return self.overshoots([(key, gains, loop, tau)])[0]
 
     def __call__(self, gains) -> dict[str, float]:
-        return {loop: max(self.step_overshoot(k, gains, loop) for k in self.names)
-                for loop in self.goals.overshoot}
+        seen = tuple(gain_overrides(gains))
+        if seen not in self._checked:
+            loops = list(self.goals.overshoot)
+            got = self.overshoots([(k, gains, loop, None) for loop in loops
+                                   for k in self.names])
+            n = len(self.names)
+            self._checked[seen] = {loop: max(got[i * n:(i + 1) * n])
+                                   for i, loop in enumerate(loops)}
+        return dict(self._checked[seen])
 
     def close(self) -> None:
-        """Remove the temporary folder (when no ``workdir`` was given)."""
+        """Stop the workers; remove the temporary folder (when no ``workdir`` was given)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
         if self._tmp:
             shutil.rmtree(self.dir, ignore_errors=True)
 
@@ -179,3 +219,10 @@ class StepCheck:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _fly_step(mission: str, overrides: list[str], out: Path, loop: str, step: float) -> float:
+    """One step of :class:`StepCheck` flown (in this process or a worker): its overshoot as a
+    fraction of ``step``."""
+    _res, log = fly(mission, overrides, out)
+    return flown_overshoot(log, loop) / step

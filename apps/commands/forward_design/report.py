@@ -125,7 +125,10 @@ def agreement(veh, nominal, gains: dict, goals, table: dict, on_fit: dict | None
     flown = {"heading": ("heading_change", "overshoot_deg"),
              "depth": ("depth_change", "overshoot_m")}
     out = {}
-    with StepCheck(veh, {"nominal": nominal}, goals) as check:
+    jobs = [("nominal", g, loop, (taus or {}).get(key, 0.0)) for key, g in gains.items()
+            for loop in ("heading", "depth")]
+    with StepCheck(veh, {"nominal": nominal}, goals) as check:  # flown side by side
+        sampled = iter(check.overshoots(jobs))
         for key, g in gains.items():
             out[key] = {}
             tau = (taus or {}).get(key, 0.0)
@@ -136,7 +139,7 @@ def agreement(veh, nominal, gains: dict, goals, table: dict, on_fit: dict | None
                     pl = plant_polys(nominal, veh.linear_mass, veh.actuator, inner)
                     lp = loop_polys(loop, pl, g, goals.pitch_path, goals.ref_path, outer, tau)
                     row[label] = responses.loop_step_figures(lp, 200.0, 2048).overshoot
-                row["sampled"] = check.step_overshoot("nominal", g, loop, tau)
+                row["sampled"] = next(sampled)
                 m, metric = flown[loop]
                 log = (on_fit or {}).get(key, {}).get(m)
                 if log is not None:
