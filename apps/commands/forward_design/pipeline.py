@@ -6,15 +6,19 @@ report folder as it goes, and returns the JSON document the command prints from.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+import multiprocessing
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from apps.commands.forward_design.fit import ADEQUATE, identify_planes, write_json
 from apps.commands.forward_design.missions import (
     STEP_MISSIONS,
     PipelineError,
+    Say,
     approach_mean,
     controller_overrides,
     defines,
@@ -73,27 +77,40 @@ def worst_a1(table: dict) -> dict:
             "relative_to_goal": best[0]}
 
 
-def _fly_on_fit(over, out: Path, vfile: Path, set_name: str, extras: dict, say) -> dict:
-    """``{gains key: {mission: recorded log}}`` of the heading and depth changes flown on
-    linear set ``set_name`` of ``vfile`` (run folders under ``out/on_fit``)."""
+def _fly_on_fit(flights: dict, out: Path, vfile: Path, set_name: str) -> dict:
+    """``{gains key: {mission: recorded log}}`` of the heading and depth changes
+    (``flights``: ``{gains key: {mission: overrides}}``) flown on linear set ``set_name`` of
+    ``vfile`` (run folders under ``out/on_fit``)."""
     from apps.launch.flights import FlightError, fly
     from apps.launch.mission import MissionError
 
     fit = [f"apps.sim.vehicle={vfile.resolve()}", "apps.sim.model=linear",
            f"apps.sim.set={set_name}"]
     logs: dict = {}
-    for key, extra in extras.items():
-        for m in ("heading_change", "depth_change"):
+    for key, missions in flights.items():
+        for m, over in missions.items():
             try:
-                _res, logs.setdefault(key, {})[m] = fly(m, [*over(m, extra), *fit],
+                _res, logs.setdefault(key, {})[m] = fly(m, [*over, *fit],
                                                         out / "on_fit" / key / m)
             except MissionError as exc:
                 raise UsageError(str(exc)) from None
             except FlightError as exc:
                 raise PipelineError(f"{key} {m} on the fitted set: {exc}") from None
-    say(f"flown on the fitted set {set_name}: " + ", ".join(
-        f"{k} {m}" for k, v in logs.items() for m in v))
     return logs
+
+
+@contextlib.contextmanager
+def _beside(fn, calls: list[tuple]):
+    """Run ``fn(*call)`` for each of ``calls`` in order in one forked process while the
+    body runs; yields a function that waits for and returns their results (a list). The
+    flights are the same in any process (their seed and run folders are given)."""
+    if "fork" not in multiprocessing.get_all_start_methods():  # pragma: no cover
+        results = [fn(*c) for c in calls]
+        yield lambda: results
+        return
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        futures = [pool.submit(fn, *c) for c in calls]
+        yield lambda: [f.result() for f in futures]
 
 
 def _out_dir(args) -> Path:
@@ -230,9 +247,9 @@ def pipeline(args, say) -> dict:
     # 4. tuning, then 5a. the A1 closed-loop missions (every mission flies in this process)
     table, details, cl_logs = {"A1": {}, "new": {}}, {"A1": {}, "new": {}}, {}
 
-    def fly_closed(key: str, extra: list[str]) -> None:
+    def fly_closed(key: str, extra: list[str], flown: dict | None = None) -> None:
         for m in CLOSED_LOOP:
-            log = load(fly(m, over(m, extra), out / key / m, say))
+            log = load(flown[m] if flown else fly(m, over(m, extra), out / key / m, say))
             cl_logs.setdefault(m, {})[key if key == "new" else args.gains] = log
             try:
                 table[key][m], details[key][m] = mission_figures(m, log, args.settle_s)
@@ -240,9 +257,14 @@ def pipeline(args, say) -> dict:
                 raise PipelineError(f"{key} {m}: {exc}") from None
             say(f"{key} {m}: " + ", ".join(f"{n} {v:.3g}" for n, v in table[key][m].items()))
 
-    tuned = tune_gains(sets, veh, goals, args.seed, args.tune_maxiter, args.tune_popsize, say,
-                       out / "step_check")
-    fly_closed("A1", [f"gains={args.gains}"])
+    # the A1 missions do not depend on the tuning: a second process flies them meanwhile
+    a1 = [f"gains={args.gains}"]
+    with _beside(fly, [(m, over(m, a1), out / "A1" / m, Say(True)) for m in CLOSED_LOOP]) \
+            as a1_flown:
+        tuned = tune_gains(sets, veh, goals, args.seed, args.tune_maxiter, args.tune_popsize,
+                           say, out / "step_check")
+        say(f"A1: {', '.join(CLOSED_LOOP)} flown beside the tuning")
+        fly_closed("A1", a1, dict(zip(CLOSED_LOOP, a1_flown(), strict=True)))
     new = tuned.gains
     vfile = out / f"{veh.name}_forward.yaml"
     try:
@@ -260,9 +282,18 @@ def pipeline(args, say) -> dict:
     say("tune: new gains " + "; ".join(
         f"{k} " + ", ".join(f"{n} {v:.4g}" for n, v in d.items())
         for k, d in gains_dict(new).items()))
-    # 5b. the new gains' closed-loop missions
+    # 5b. the new gains' closed-loop missions; meanwhile a second process flies the heading
+    # and depth changes again with the simulator on the nominal fitted set (the missions'
+    # faults, noise and seed): against the truth's, the fitted model's error
     ctrl_new = controller_overrides(vfile, goals.desired_rate_tau_s)
-    fly_closed("new", [f"gains={args.name}", *ctrl_new])
+    again = {key: {m: over(m, extra) for m in ("heading_change", "depth_change")}
+             for key, extra in (("A1", [f"gains={args.gains}"]),
+                                ("new", [f"gains={args.name}", *ctrl_new]))}
+    with _beside(_fly_on_fit, [(again, out, vfile, next(iter(sets)))]) as on_fit_flown:
+        fly_closed("new", [f"gains={args.name}", *ctrl_new])
+        on_fit = on_fit_flown()[0]
+    say(f"flown on the fitted set {next(iter(sets))}: " + ", ".join(
+        f"{k} {m}" for k, v in on_fit.items() for m in v))
     for m in CLOSED_LOOP:
         p = plot_compare(m, cl_logs[m], out)
         if p is not None:
@@ -270,11 +301,6 @@ def pipeline(args, say) -> dict:
     from apps.commands.forward_design.report import agreement, noise_floors
 
     floors = noise_floors(details, noise)
-    # the heading and depth changes flown again with the simulator on the nominal fitted set
-    # (the missions' faults, noise and seed): against the truth's, the fitted model's error
-    on_fit = _fly_on_fit(over, out, vfile, next(iter(sets)),
-                         {"A1": [f"gains={args.gains}"], "new": [f"gains={args.name}",
-                                                                 *ctrl_new]}, say)
     agree = agreement(veh, nominal, {"A1": gains0, "new": new}, goals, table, on_fit,
                       {"new": goals.desired_rate_tau_s})
     for key, loops_ in agree.items():
