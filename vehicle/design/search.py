@@ -139,12 +139,60 @@ def tune_stage(loops: tuple, base: GainSet, plants: list[dict], goals: TuneGoals
     _, scores = stage_cost(loops, with_values(base, values), plants, goals)
     out = StageResult(loops, values, scores, nfev, time.perf_counter() - t0)
     if progress is not None:
-        sig = ", ".join(f"{n} sigma {s.sigma:.4g} rad/s" for n, s in scores.items())
-        ok = ("all goals met" if out.feasible else "goals NOT met: penalty " +
-              ", ".join(f"{n} {s.penalty:.3g}" for n, s in scores.items()))
-        progress(f"  {label}: {fmt(values)}; {sig}; {ok}; {nfev} evaluations, "
-                 f"{out.seconds:.1f} s")
+        progress(_stage_line(out))
     return out
+
+
+def _stage_line(st: StageResult) -> str:
+    """The line :func:`tune_stage` ends with: gains, σ, goals met, evaluations, time."""
+    vals = "; ".join(f"{n} " + ", ".join(f"{k} {v:.4g}" for k, v in vs.items())
+                     for n, vs in st.values.items())
+    sig = ", ".join(f"{n} sigma {s.sigma:.4g} rad/s" for n, s in st.scores.items())
+    ok = ("all goals met" if st.feasible else "goals NOT met: penalty " +
+          ", ".join(f"{n} {s.penalty:.3g}" for n, s in st.scores.items()))
+    return (f"  {'+'.join(st.loops)}: {vals}; {sig}; {ok}; {st.nfev} evaluations, "
+            f"{st.seconds:.1f} s")
+
+
+#: The loops whose gains each loop's score reads besides its own (the depth loop closes
+#: around the pitch loop; heading is alone): a stage searches the same whatever the gains of
+#: the other loops held, so stages that do not read each other's can be searched at once.
+READS = {"heading": (), "pitch": (), "depth": ("pitch",)}
+
+
+def _waves(stages: list[tuple]) -> list[list[tuple]]:
+    """``stages`` (in cascade order) grouped into runs none of whose stages reads a loop
+    tuned by an earlier stage of the same run."""
+    waves: list[list[tuple]] = []
+    for loops in stages:
+        tuned = {n for st in (waves[-1] if waves else ()) for n in st}
+        if waves and not any(r in tuned for n in loops for r in READS[n]):
+            waves[-1].append(loops)
+        else:
+            waves.append([loops])
+    return waves
+
+
+def _search(stages: list[tuple], base: GainSet, plants: list[dict], goals: TuneGoals, seed,
+            maxiter, popsize, progress, submit) -> tuple[GainSet, dict]:
+    """Search ``stages`` in cascade order from ``base``; returns the new base and
+    ``{loops: StageResult}``. With ``submit`` (``concurrent.futures.Executor.submit``-like),
+    all but the last stage of each :func:`_waves` run go to it while this process searches
+    the last: the same results (the stages do not read each other's gains); a stage searched
+    elsewhere reports only its final line."""
+    results: dict = {}
+    for wave in _waves(stages) if submit is not None else [[st] for st in stages]:
+        pending = [(loops, submit(tune_stage, loops, base, plants, goals, seed, maxiter,
+                                  popsize, None)) for loops in wave[:-1]]
+        here = tune_stage(wave[-1], base, plants, goals, seed, maxiter, popsize, progress)
+        for loops, fut in pending:
+            results[loops] = fut.result()
+            if progress is not None:
+                progress(_stage_line(results[loops]))
+        results[wave[-1]] = here
+        for loops in wave:
+            base = with_values(base, results[loops].values)
+    return base, {loops: results[loops] for loops in stages}
 
 
 @dataclass(frozen=True)
@@ -202,7 +250,7 @@ def _stage_values(loops: tuple, gains: GainSet) -> dict:
 
 
 def _sampled_rounds(check, sets, plants, goals, cascade, seed, maxiter, popsize, progress,
-                    rounds, gains, base, stages):
+                    rounds, gains, base, stages, submit=None):
     """The sampled-loop check of :func:`tune`: re-search the loops whose flown step
     overshoots, with the polynomial bound scaled by goal/flown. A re-search that does not
     at least halve a loop's excess over its goal is undone and that loop left alone: its
@@ -227,12 +275,10 @@ def _sampled_rounds(check, sets, plants, goals, cascade, seed, maxiter, popsize,
         for k in over:
             trial[k] *= target[k] / got[k]
         g2 = replace(goals, overshoot=trial)
-        new_base, new_stages = base, dict(stages)
-        for loops in CASCADES[cascade]:
-            if any(k in loops for k in over):
-                st = tune_stage(loops, new_base, plants, g2, seed, maxiter, popsize, progress)
-                new_base = with_values(new_base, st.values)
-                new_stages[loops] = st
+        redo = [loops for loops in CASCADES[cascade] if any(k in loops for k in over)]
+        new_base, redone = _search(redo, base, plants, g2, seed, maxiter, popsize, progress,
+                                   submit)
+        new_stages = {**stages, **redone}
         new_got = check(_finish(new_base, goals, sets))
         for k in over:
             if new_got[k] - target[k] > 0.5 * (got[k] - target[k]):
@@ -254,7 +300,7 @@ def _sampled_rounds(check, sets, plants, goals, cascade, seed, maxiter, popsize,
 def tune(sets: dict, mass, actuator, goals: TuneGoals | None = None, cascade: str = "joint",
          seed: int = 0, maxiter: int = 30, popsize: int = 8,
          progress: Callable[[str], None] | None = None, sampled=None,
-         rounds: int = 3) -> TuneResult:
+         rounds: int = 3, submit=None) -> TuneResult:
     """Tune the heading PID, pitch PD and depth PI.
 
     Parameters
@@ -284,6 +330,11 @@ def tune(sets: dict, mass, actuator, goals: TuneGoals | None = None, cascade: st
         degraded design).
     rounds : int
         Most re-searches per loop.
+    submit : callable, optional
+        ``submit(fn, *args)`` returning a future (``concurrent.futures.Executor.submit``,
+        e.g. a process pool's): stages that do not read each other's gains (:data:`READS`:
+        heading beside pitch + depth) are searched at once, one of them here. The same
+        gains as without it.
     """
     goals = goals or TuneGoals()
     if cascade not in CASCADES:
@@ -292,20 +343,16 @@ def tune(sets: dict, mass, actuator, goals: TuneGoals | None = None, cascade: st
         raise ValueError("tune: no linear sets given")
     t0 = time.perf_counter()
     plants = [plant_polys(lin, mass, actuator, goal_delays(goals)[0]) for lin in sets.values()]
-    base = START
-    stages = {}
-    for loops in CASCADES[cascade]:
-        if progress is not None:
-            progress(f"tuning {' + '.join(loops)} over {len(plants)} sets "
-                     f"({', '.join(sets)}) ...")
-        st = tune_stage(loops, base, plants, goals, seed, maxiter, popsize, progress)
-        base = with_values(base, st.values)
-        stages[loops] = st
+    if progress is not None:
+        progress(f"tuning {', then '.join(' + '.join(lp) for lp in CASCADES[cascade])} over "
+                 f"{len(plants)} sets ({', '.join(sets)}) ...")
+    base, stages = _search(list(CASCADES[cascade]), START, plants, goals, seed, maxiter,
+                           popsize, progress, submit)
     gains = _finish(base, goals, sets)
     calibration = []
     if sampled is not None:
         gains, base, stages, calibration = _sampled_rounds(
             sampled, sets, plants, goals, cascade, seed, maxiter, popsize, progress, rounds,
-            gains, base, stages)
+            gains, base, stages, submit)
     return TuneResult(gains, tuple(stages.values()), tuple(sets), goals, cascade,
                       time.perf_counter() - t0, tuple(calibration))

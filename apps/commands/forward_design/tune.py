@@ -7,7 +7,11 @@ goal's figure); :func:`tune_doc` is the tuning's part of the report.
 
 from __future__ import annotations
 
+import contextlib
+import multiprocessing
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from apps.commands.forward_design.missions import PipelineError
@@ -20,7 +24,9 @@ def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, sa
     (:class:`apps.launch.flights.StepCheck`; its files in ``workdir``, default a temporary
     folder).
 
-    Generation lines of the search go to ``say`` at most every 2 s. Returns its
+    Stages that do not read each other's gains are searched at once, one in a forked
+    second process (the same gains). Generation lines of the search go to ``say`` at most
+    every 2 s. Returns its
     ``TuneResult`` (``.gains``, ``.score(loop)``, ``.feasible``, ``.seconds``).
     """
     from apps.launch.flights import StepCheck
@@ -39,9 +45,21 @@ def tune_gains(sets: dict, veh, goals, seed: int, maxiter: int, popsize: int, sa
         last[0] = now
         say(f"tune: {line.strip()}")
 
-    with StepCheck(veh, sets, goals, workdir=workdir) as check:
+    with StepCheck(veh, sets, goals, workdir=workdir) as check, _second_process() as pool:
         return tune(sets, veh.linear_mass, veh.actuator, goals, seed=seed, maxiter=maxiter,
-                    popsize=popsize, progress=progress, sampled=check)
+                    popsize=popsize, progress=progress, sampled=check,
+                    submit=None if pool is None else pool.submit)
+
+
+@contextlib.contextmanager
+def _second_process():
+    """A forked worker process for the stages the tuner can search at once (None on one
+    core or where processes cannot fork)."""
+    if (os.cpu_count() or 1) < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        yield None
+        return
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        yield pool
 
 
 def nominal_depth_noise(gains, lin, veh, goals) -> float:
