@@ -12,14 +12,10 @@ from __future__ import annotations
 import itertools
 import operator
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
 from bus import wire
 from bus.member import Member
 from bus.wire import Message, WireError
-
-if TYPE_CHECKING:
-    from bus.local.lockstep import LocalLockstep
 
 _SOURCE = operator.attrgetter("source")
 
@@ -30,12 +26,13 @@ class LocalMember(Member):
     Parameters
     ----------
     hub:
-        The :class:`LocalLockstep` the member belongs to (liveliness).
+        The :class:`bus.local.lockstep.LocalLockstep` the member belongs to (liveliness;
+        not imported here: the lockstep imports this module).
     app, community, time_fn, period, retain_received:
         As :class:`bus.member.Member`.
     """
 
-    def __init__(self, hub: LocalLockstep, app: str, community: str, *,
+    def __init__(self, hub, app: str, community: str, *,
                  time_fn: Callable[[], float], period: int = 1,
                  retain_received: bool = False) -> None:
         super().__init__(app, community, time_fn=time_fn, retain_received=retain_received,
