@@ -78,7 +78,8 @@ def test_both_planes_fit_trusted_on_the_field_twin(tmp_path):
     for f in (yaw, pitch):
         assert f["rms_after"] < 2.5 * f["rate_noise"], f  # not 5.8x, as without the swing
     # T9.3 C1_3 (1.3 m/s) and C1_5: the yaw plane within 15 %, the pitch plane within 45 %
-    # (measured 8 % and 29-32 % at seed 1: the +15° elevator step is far from linear)
+    # (measured 8 % and 29 % at seed 1: these steps do not pin the pitch plane's fast pole and
+    # zero, which trade against the latency; docs/field_twin.md, "Why the pitch fit misses")
     for name in ("C1_3", "C1_5"):
         assert _worst(fitted, "yaw", name) < 0.15, name
         assert _worst(fitted, "pitch", name) < 0.45, name

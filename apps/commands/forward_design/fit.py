@@ -72,8 +72,11 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say,
                            offset_deg=None if estimate else args.offset_deg,
                            position_check=check, **timing)
         else:
-            # Z_ẇ held at the start model's: rate data do not see the heave equation's scale
-            # (m − Z_ẇ with Z_w, Z_q, Z_δe), which the depth loop's design does
+            # Z_ẇ held at the seed's, the yaw fit's Y_v̇ mirrored (pitch_from_yaw): rate data do
+            # not see the heave equation's scale (m − Z_ẇ with Z_w, Z_q, Z_δe), which the
+            # depth loop's design does. On the field twin holding set A's −632 kg instead, or
+            # freeing it, moves the pitch fit's poles and zero by 1-4 points
+            # (docs/field_twin.md, "Why the pitch fit misses T9.3's sets")
             opts = Options(plane="pitch", window_s=window, pitch_from_yaw=True,
                            fix={"Zwdot": None}, **timing)
         say(f"fit: {plane} plane from {mission} ("
