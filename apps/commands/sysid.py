@@ -107,6 +107,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="each window's whole initial state (velocity, rate, and pitch angle): "
                         "from the log (default) or fitted, the velocity and angle tied to the "
                         "logged ones by their standard errors")
+    p.add_argument("--about-trim", action="store_true",
+                   help="pitch: start each window about the log's trim (NAV_W, NAV_PITCH and "
+                        "DESIRED_ELEVATOR before the steps) rather than w = θ = δe = 0, where "
+                        "the linear model is not at rest on a vehicle trimmed at an angle of "
+                        "attack (exact when every step starts from that trim)")
     p.add_argument("--input", choices=("auto", "model", "actual"), default="auto",
                    help="duct angle: logged ACTUAL_* referred to the command's zero, or the "
                         "actuator model of DESIRED_* (default auto: ACTUAL_* when logged)")
@@ -256,7 +261,7 @@ def run(args: argparse.Namespace) -> int:
                    fit_initial_velocity=args.initial_velocity == "fit",
                    fit_initial_state=args.initial_state == "fit",
                    pitch_from_yaw=args.pitch_from_yaw, position_check=args.position_check,
-                   check_phase_s=args.check_phase_s,
+                   check_phase_s=args.check_phase_s, about_trim=args.about_trim,
                    latency_s=None if args.find_latency else args.latency_s)
     if opts.latency_s is not None and opts.latency_s < 0:
         raise UsageError(f"--latency-s {args.latency_s:g}: expected 0 or more seconds")

@@ -11,7 +11,13 @@ from __future__ import annotations
 
 import dataclasses
 
-from vehicle.sysid.data import WindowData, actual_departure, common_period, prepare_window
+from vehicle.sysid.data import (
+    WindowData,
+    actual_departure,
+    common_period,
+    operating_point,
+    prepare_window,
+)
 from vehicle.sysid.differentiate import with_derived_rates
 from vehicle.sysid.options import Options, SysidError, input_choice
 from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR
@@ -53,13 +59,18 @@ def gather(logs, vehicle, o: Options, say):
         raise SysidError(f"nothing to identify the {plane} plane from ({found})")
     h = common_period([s for _, (_, s) in good], [w for w, _ in good])
     data, warnings = [], []
+    trims = {}  # pitch: each log's trim (data.operating_point), keyed by its signals
+    if plane == "pitch" and o.about_trim:
+        for _, (_, s) in good:
+            if id(s) not in trims:
+                trims[id(s)] = operating_point(s, [w for w, (_, g) in good if g is s])
     for w, (label, s) in good:
         inp = input_choice(o, plane, s, w.t0 - 5.0, w.end)
         deriv = derivations.get(plane, {}).get(label)
         try:
             d = prepare_window(s, w, vehicle.actuator, h, input=inp, derivation=deriv,
                                check_phase_s=o.check_phase_s if o.position_check else None,
-                               latency_s=o.latency_s or 0.0)
+                               latency_s=o.latency_s or 0.0, trim=trims.get(id(s)))
         except (KeyError, ValueError) as exc:
             raise SysidError(f"{w.label}: cannot prepare the window ({exc})") from None
         data.append(d)

@@ -19,6 +19,7 @@ from vehicle.model.frames import (
     deflection_to_model,
     pitch_to_model,
     rate_to_model,
+    velocity_to_bus,
     velocity_to_model,
 )
 from vehicle.sim.actuator import Tailcone
@@ -35,7 +36,7 @@ from vehicle.sysid.signals import (
 
 __all__ = ["WindowData", "Stacked", "common_period", "prepare_window", "stack",
            "actuator_response", "noise_level", "noise_levels", "velocity_weight", "PRE_S",
-           "mean_thrust", "actual_departure"]
+           "mean_thrust", "actual_departure", "operating_point"]
 
 _FINE_STEP = 0.01  # s: largest actuator-model step
 #: Seconds before a step whose samples give the initial state.
@@ -206,7 +207,7 @@ def _pre_value(sig: Signal | None, t0: float, pre_s: float, convert, default: fl
 def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
                    warmup_s: float = 5.0, pre_s: float = PRE_S, input: str = "model",
                    derivation=None, check_phase_s: float | None = None,
-                   latency_s: float = 0.0) -> WindowData:
+                   latency_s: float = 0.0, trim: tuple | None = None) -> WindowData:
     """Arrays of one accepted window (see the module docstring).
 
     Parameters
@@ -231,6 +232,11 @@ def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
     latency_s : float
         The navigation data are this much later than the commands (s): the command history
         (and the checks) are moved later by it before the actuator model.
+    trim : (float, float, float), optional
+        Pitch plane: the operating point ``(w*, θ*, δe*)`` (m/s, rad, rad, model signs;
+        :func:`operating_point`) taken off the initial state, the logged heave velocity and
+        the duct angle, so that the linear model starts about its trim rather than about
+        w = θ = δe = 0.
     """
     plane = window.plane
     n = int(math.floor((window.end - window.t0) / h + 1e-6)) + 1
@@ -280,6 +286,11 @@ def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
     else:
         th0 = _pre_value(signals.get("NAV_PITCH"), window.t0, pre_s, pitch_to_model, 0.0)
         x0 = np.array([v0, r0, th0])
+        if trim is not None:
+            x0 = x0 - np.array([trim[0], 0.0, trim[1]])
+            if velocity is not None:
+                velocity = velocity - velocity_to_bus(trim[0])
+            deflection, command = deflection - trim[2], command - trim[2]
     spd_sig = signals.get("NAV_U", signals.get("NAV_SPEED"))
     speed = float("nan")
     if spd_sig is not None and len(spd_sig):
@@ -290,6 +301,38 @@ def prepare_window(signals: dict[str, Signal], window, actuator, h: float,
     noise = None if derivation is None else derivation.noise
     return WindowData(window, grid - window.t0, rate, velocity, deflection, command, x0, speed,
                       d_rate, d_accel, input, readback, kernel, noise)
+
+
+def operating_point(signals: dict[str, Signal], windows, pre_s: float = PRE_S
+                    ) -> tuple[float, float, float]:
+    """The pitch plane's trim ``(w*, θ*, δe*)`` of one log (m/s, rad, rad; model signs): the
+    mean over its windows of the heave velocity and pitch angle just before each step (the
+    line of :func:`prepare_window`'s initial state) and of the elevator commanded over the
+    second before (``ACTUAL_ELEVATOR`` when the command is not logged).
+
+    The plane model (eq. 5.104) is linear about w = θ = δe = 0 with no constant force, while
+    the vehicle trims at an angle of attack and a pitch angle its net buoyancy and the
+    nonlinear crossflow set (the twin at 1.4 m/s: w 0.05 m/s, θ 4°). Started from that
+    absolute state the linear model is not at rest: the one elevator offset cannot balance
+    both its heave and its pitch equation (the twin's own linearisation then drifts 0.34
+    deg/s in 2 s), and the fit bends the coefficients to cancel the drift. About a steady
+    trim it starts at rest, as the vehicle does; for a linear vehicle the mean of steady
+    states is itself one, so nothing is lost there.
+    """
+    w0, th0, d0 = [], [], []
+    cmd = signals.get(DESIRED_VAR["pitch"])
+    if cmd is None or len(cmd) == 0:
+        cmd = signals.get(ACTUAL_VAR["pitch"])
+    for w in windows:
+        w0.append(_pre_value(signals.get(VELOCITY_VAR["pitch"]), w.t0, pre_s,
+                             velocity_to_model, 0.0))
+        th0.append(_pre_value(signals.get("NAV_PITCH"), w.t0, pre_s, pitch_to_model, 0.0))
+        sel = None if cmd is None else (cmd.times >= w.t0 - pre_s) & (cmd.times < w.t0 - 0.05)
+        if sel is not None and sel.any():
+            d0.append(float(deflection_to_model(np.mean(cmd.values[sel].astype(float)))))
+    if not w0:
+        return 0.0, 0.0, 0.0
+    return float(np.mean(w0)), float(np.mean(th0)), float(np.mean(d0)) if d0 else 0.0
 
 
 def stack(data: list[WindowData], h: float) -> Stacked:

@@ -116,6 +116,13 @@ class Options:
     check_phase_s : float or None
         Log time (s, modulo the period) of the checks; None: found by the fit's RMS
         (:func:`vehicle.sysid.scan.best_phase`).
+    about_trim : bool
+        Pitch plane: start each window's model about the log's trim (the heave velocity,
+        pitch angle and elevator before the steps, :func:`vehicle.sysid.data.operating_point`)
+        rather than about w = θ = δe = 0, where the linear model, with no constant force for
+        the net buoyancy, is not at rest on a vehicle that trims at an angle of attack. Off by
+        default: exact only when every window starts from that one trim (windows that start
+        in a recovery then start off it; docs/field_twin.md, "The open-loop check").
     latency_s : float or None
         How much later than the commands the navigation data were logged (s, ≥ 0: the
         commands are moved this much later before the actuator model); None: found by the
@@ -151,6 +158,7 @@ class Options:
     position_check: bool = False
     check_phase_s: float | None = None
     latency_s: float | None = 0.0
+    about_trim: bool = False
 
 
 def free_list(plane: str, free=(), fix=(), estimate_offset: bool = False,
