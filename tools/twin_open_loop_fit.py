@@ -95,7 +95,8 @@ def main(argv=None) -> int:
           f"m/s, θ {math.degrees(trim.state[4]):.2f}°; RMS {res.rms_after:.4f} deg/s (start "
           f"{ident.rms_before:.3f}), velocity {'fitted' if ident.settings.use_velocity else 'not'}"
           f" ({ident.velocity_rms_after:.4f} m/s), offset {math.degrees(res.offset):+.3f}°")
-    print(f"  fit         {tpa._fmt(got[0])}; {tpa._fmt(got[1])}")
+    print(f"  fit         {tpa._fmt(got[0])}; {tpa._fmt(got[1])}  (latency "
+          f"{ident.options.latency_s} s)")
     print(f"  linearised  {tpa._fmt(own[0])}; {tpa._fmt(own[1])}  (fit: {vs(own)})")
     print(f"  equivalent  {tpa._fmt(eqr[0])}; {tpa._fmt(eqr[1])}  (fit: {vs(eqr)})")
     return 0
