@@ -40,6 +40,10 @@ STARTUP_TIMEOUT_S = 60.0
 #: Mission seconds the run goes on after an app failed for good (the helm's all-stop and the
 #: others' reactions get into the logs), before every app is stopped.
 GRACE_S = 3.0
+#: Wall seconds an app whose liveliness is gone may take to exit before it is called hung: a
+#: killed process loses its token at once but is reaped a little later on a busy machine, and
+#: its exit status is the better report.
+HUNG_AFTER_S = 1.0
 
 
 @dataclass
@@ -81,6 +85,7 @@ class _Proc:
         self.popen: subprocess.Popen | None = None
         self.started = 0
         self.alive_pid: int | None = None  # the pid that was last seen alive on the bus
+        self.lost_since: float | None = None  # wall time its liveliness was first missed
 
     def start(self) -> None:
         f = open(self.log, "ab")  # noqa: SIM115 - handed to the child
@@ -291,6 +296,12 @@ class _Watch:
                 continue
             code = p.popen.poll()
             hung = code is None and p.name not in self.alive and p.popen.pid == p.alive_pid
+            if hung:  # gone from the bus: killed and not yet reaped, or really hung
+                now = time.monotonic()
+                p.lost_since = p.lost_since or now
+                hung = now - p.lost_since >= HUNG_AFTER_S
+            else:
+                p.lost_since = None
             if code is None and not hung:
                 if p.name in self.alive:
                     p.alive_pid = p.popen.pid
