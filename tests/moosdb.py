@@ -153,19 +153,6 @@ class MoosDB:
         self.clients.append(p)
         return p
 
-    @staticmethod
-    def want(folder: Path, worker: str, scripts: list[Path]) -> None:
-        """Note, for the controller, the scripts that ``worker``'s tests need (one per line)."""
-        tmp = folder / f".{worker}.builds"
-        tmp.write_text("".join(f"{s}\n" for s in scripts))
-        tmp.replace(folder / f"{worker}.builds")  # whole, or not there
-
-    def start_wanted(self, folder: Path, worker: str) -> None:
-        """Start the scripts ``worker`` noted (once a run: later calls find it started)."""
-        noted = folder / f"{worker}.builds"
-        if noted.exists():
-            self.start([Path(s) for s in noted.read_text().splitlines() if s])
-
     def stop(self) -> None:
         """Stop the clients and the MOOSDB started here."""
         for p in [*self.clients, self.proc]:
