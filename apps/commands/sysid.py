@@ -62,9 +62,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(the 2003 MOOS posting delays, §12; default 0)")
     p.add_argument("--find-latency", action="store_true",
                    help="find the navigation latency by the fit over 0-0.4 s")
-    p.add_argument("--position-check", action="store_true",
-                   help="the rudder stepper makes the vehicle file's position check (§11.1); "
-                        "its phase is found by the fit unless --check-phase-s holds it")
+    chk = p.add_mutually_exclusive_group()
+    chk.add_argument("--position-check", action="store_true", default=None,
+                     help="the rudder stepper makes the vehicle file's position check "
+                          "(§11.1); its phase is found by the fit unless --check-phase-s "
+                          "holds it. Default: a yaw fit that is refused or leaves well above "
+                          "the noise is fitted again with the check, kept when it explains "
+                          "the record clearly better")
+    chk.add_argument("--no-position-check", dest="position_check", action="store_false",
+                     help="never model the position check")
     p.add_argument("--check-phase-s", type=float, default=None, metavar="S",
                    help="log time of the position checks, modulo their period (s)")
     p.add_argument("--method", choices=("lsq", "nelder-mead"), default="lsq",
@@ -200,6 +206,8 @@ class _Progress:
             for w in ws:
                 if not w.accepted:
                     self._line(f"  rejected {w.label}: {w.rejected}", final=True)
+        elif stage == "scan":
+            self._line(f"fitting again: {info['what']}…", final=True)
         elif stage == "accel":
             self._line("initial angular acceleration: fitting each window…", final=True)
         elif stage == "fit":
@@ -260,14 +268,20 @@ def run(args: argparse.Namespace) -> int:
                    speed_law=args.speed_law, speeds=tuple(args.speeds),
                    fit_initial_velocity=args.initial_velocity == "fit",
                    fit_initial_state=args.initial_state == "fit",
-                   pitch_from_yaw=args.pitch_from_yaw, position_check=args.position_check,
+                   pitch_from_yaw=args.pitch_from_yaw, position_check=bool(args.position_check),
                    check_phase_s=args.check_phase_s, about_trim=args.about_trim,
                    latency_s=None if args.find_latency else args.latency_s)
     if opts.latency_s is not None and opts.latency_s < 0:
         raise UsageError(f"--latency-s {args.latency_s:g}: expected 0 or more seconds")
     logs = _load(args.logs)
     try:
-        ident = identify(logs, veh, initial, opts, progress=_Progress(args.quiet or False))
+        if args.position_check is None:  # the data decide (vehicle.sysid.check_choice)
+            from vehicle.sysid.check_choice import identify_choosing_check
+
+            ident, _ = identify_choosing_check(identify, logs, veh, initial, opts,
+                                               progress=_Progress(args.quiet or False))
+        else:
+            ident = identify(logs, veh, initial, opts, progress=_Progress(args.quiet or False))
     except SysidError as exc:
         raise UsageError(str(exc)) from None
     trusted = ident.verdict.ok

@@ -59,7 +59,8 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
                      rudder_offset_deg: float = -6.0, rate_noise_dps: float = 0.1,
                      velocity_noise_mps: float = 0.005, angle_noise_deg: float = 0.02,
                      gains: str = "B", heading_deg: float = 280.0, depth_m: float = 4.0,
-                     disturbances=(), rng=None, markers: bool = True) -> dict[str, Signal]:
+                     disturbances=(), rng=None, markers: bool = True,
+                     position_check: bool = False) -> dict[str, Signal]:
     """Fly a step mission with a known linear model; return the bus variables.
 
     Parameters
@@ -87,6 +88,9 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
         Noise source (default: seeded with 0).
     markers : bool
         Post ``SYSID_STEP`` markers (False: only flags and command sources tell the steps).
+    position_check : bool
+        The rudder's stepper makes the vehicle file's position check (§11.1), its clock
+        started at t = 0.
 
     Returns
     -------
@@ -105,7 +109,7 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
     g = vehicle.gain_sets[gains]
     hpid, ppd, dpi = HeadingPID(g.heading), PitchPD(g.pitch), DepthPI(g.depth)
     act = Tailcone(vehicle.actuator, dt, rudder_zero_offset_deg=rudder_offset_deg,
-                   position_check=False)
+                   position_check=position_check)
     psi_d = F.psi_from_heading_deg(heading_deg)
     xy = np.array([0.0, 0.0, psi_d])
     xp = np.array([0.0, 0.0, 0.0, depth_m])
