@@ -57,9 +57,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                           "logged command times (default 0; |T| <= 0.05)")
     lat.add_argument("--estimate-delay", action="store_true",
                      help="fit the input latency too")
-    p.add_argument("--latency-s", type=float, default=0.0, metavar="S",
+    p.add_argument("--latency-s", type=float, default=None, metavar="S",
                    help="the navigation data were logged S s after the commands they answer "
-                        "(the 2003 MOOS posting delays, §12; default 0)")
+                        "(the 2003 MOOS posting delays, §12). Default 0, but a fit that is "
+                        "refused or leaves well above the noise is fitted again with the "
+                        "latency found over 0-0.4 s, kept when it explains the record better")
     p.add_argument("--find-latency", action="store_true",
                    help="find the navigation latency by the fit over 0-0.4 s")
     chk = p.add_mutually_exclusive_group()
@@ -270,18 +272,18 @@ def run(args: argparse.Namespace) -> int:
                    fit_initial_state=args.initial_state == "fit",
                    pitch_from_yaw=args.pitch_from_yaw, position_check=bool(args.position_check),
                    check_phase_s=args.check_phase_s, about_trim=args.about_trim,
-                   latency_s=None if args.find_latency else args.latency_s)
+                   latency_s=None if args.find_latency else (args.latency_s or 0.0))
     if opts.latency_s is not None and opts.latency_s < 0:
         raise UsageError(f"--latency-s {args.latency_s:g}: expected 0 or more seconds")
     logs = _load(args.logs)
     try:
-        if args.position_check is None:  # the data decide (vehicle.sysid.check_choice)
-            from vehicle.sysid.check_choice import identify_choosing_check
+        # what no option fixes, the data decide (vehicle.sysid.timing_choice)
+        from vehicle.sysid.timing_choice import identify_choosing_timings
 
-            ident, _ = identify_choosing_check(identify, logs, veh, initial, opts,
-                                               progress=_Progress(args.quiet or False))
-        else:
-            ident = identify(logs, veh, initial, opts, progress=_Progress(args.quiet or False))
+        ident, _ = identify_choosing_timings(
+            identify, logs, veh, initial, opts, progress=_Progress(args.quiet or False),
+            check=args.position_check is None,
+            latency=args.latency_s is None and not args.find_latency)
     except SysidError as exc:
         raise UsageError(str(exc)) from None
     trusted = ident.verdict.ok
