@@ -7,7 +7,6 @@ that is out of range is clamped by the actuator (±15°) or to [0, 100] % of thr
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,6 +16,7 @@ from vehicle.model import frames
 from vehicle.model.files import load_vehicle
 from vehicle.model.propulsion import steady_speed
 from vehicle.sim.plant import Noise, make_plant
+from vehicle.sim.rounding import round6
 
 
 @dataclass(frozen=True)
@@ -97,9 +97,6 @@ NAV_VARS = (
     _v("ACTUAL_ELEVATOR", "deg", 0.0, "duct elevator angle"),
     _v("ACTUAL_THRUST", "%", 58.0, "propeller command in use"),
 )
-
-
-_SIX = itertools.repeat(6)  # round(v, 6): the posted values' decimals
 
 
 class SimApp(App):
@@ -199,7 +196,8 @@ class SimApp(App):
                             frames.deflection_to_model(cmd["DESIRED_ELEVATOR"]))
         self._last_t = t
         nav = self.plant.nav(self.rng)
-        self.notify_many(zip(nav, map(round, nav.values(), _SIX), strict=True))
+        # round(v, 6) of each (the posted values' decimals), compiled: the same doubles
+        self.notify_many(zip(nav, round6(list(nav.values())), strict=True))
 
     def status(self) -> dict:
         return {"model": self.config.model, "sim_t": round(self.plant.t, 3),
