@@ -74,10 +74,11 @@ class AlogWriter:
         self.mark_datatype = bool(mark_datatype)
         self.fsync = bool(fsync)
         self.lines = 0
-        #: (name, src, aux) -> the printf format of a double's line (its checked, padded name
-        #: and source fields between the time's and the value's); (name, src, aux, str) ->
-        #: that of a text line.
+        #: (name, src, aux) -> the printf format of a double's line after its time field (its
+        #: checked, padded name and source fields and the value's format); (name, src, aux,
+        #: str) -> that of a text line (:meth:`_line_format`).
         self._lines: dict[tuple, str] = {}
+        self._time_format = f"%-{TIME_WIDTH}.{self.time_decimals}f"
         self._blog_fd: int | None = None
         self._blog_pos = 0
         self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
@@ -139,45 +140,60 @@ class AlogWriter:
         Every line is whole: a process killed during the call leaves the file ending at a line
         boundary (the kernel takes the whole buffer or, for a pipe or full disk, a prefix that
         :func:`_write_all` completes).
+
+        The lines are formatted by one ``%`` over the joined formats of all of them: a double's
+        or a text's line format (its checked, padded name and source fields) is cached per
+        (name, source, aux), and each time's field is formatted once per call (a tick's posts
+        share their time); other lines go in as text. The same text as :meth:`write` of each.
         """
-        parts = []
-        append = parts.append
-        lines = self._lines
-        td, dd = self.time_decimals, self.double_decimals
+        fmts: list[str] = []
+        args: list = []
+        fmt, arg = fmts.append, args.append
+        lines, times = self._lines, {}
         plain, isfinite = not self.mark_datatype, math.isfinite
         for name, t, value, src, aux in items:
-            if type(value) is float and type(t) is float and plain and isfinite(t):
-                # the common line: a double, as printf formats it (the same text as
-                # f"{t:<W.df}", 3x faster), its name and source fields checked once
-                line = lines.get((name, src, aux))
-                if line is None:
-                    mid = format_fields(0.0, name, src, aux)[TIME_WIDTH + 1:]
-                    line = f"%-{TIME_WIDTH}.{td}f {mid.replace('%', '%%')}" \
-                           f"%-{DOUBLE_WIDTH}.{dd}f \n"
-                    if len(lines) < 100_000:
-                        lines[(name, src, aux)] = line
-                append(line % (t, value))
-                continue
-            if type(value) is str and type(t) is float and plain and isfinite(t):
-                line = lines.get((name, src, aux, str))  # a text line, its fields checked once
-                if line is None:
-                    mid = format_fields(0.0, name, src, aux)[TIME_WIDTH + 1:]
-                    line = f"%-{TIME_WIDTH}.{td}f {mid.replace('%', '%%')}%s \n"
-                    if len(lines) < 100_000:
-                        lines[(name, src, aux, str)] = line
-                if "\n" in value or "\r" in value:
-                    value = value.replace("\r\n", " ").replace("\n", " ").replace("\r", " ")
-                append(line % (t, value))
-                continue
-            fields = format_fields(t, name, src, aux, time_decimals=td)
+            if plain and type(t) is float and isfinite(t):
+                if type(value) is float:  # the common line: a double
+                    line = lines.get((name, src, aux))
+                    if line is None:
+                        line = self._line_format(name, src, aux, float)
+                elif type(value) is str:
+                    line = lines.get((name, src, aux, str))
+                    if line is None:
+                        line = self._line_format(name, src, aux, str)
+                    if "\n" in value or "\r" in value:
+                        value = value.replace("\r\n", " ").replace("\n", " ").replace("\r", " ")
+                else:
+                    line = None
+                if line is not None:
+                    tf = times.get(t)
+                    if tf is None:  # printf's text, as f"{t:<W.df}" (3x faster)
+                        tf = times[t] = self._time_format % t
+                    fmt(line)
+                    arg(tf)
+                    arg(value)
+                    continue
+            fields = format_fields(t, name, src, aux, time_decimals=self.time_decimals)
             if isinstance(value, (bytes, bytearray, memoryview)):
-                append(fields + self._write_binary(fields, bytes(value)) + "\n")
+                text = fields + self._write_binary(fields, bytes(value)) + "\n"
             else:
-                append(fields + format_value(value, double_decimals=self.double_decimals,
-                                             mark_datatype=self.mark_datatype) + "\n")
-        if parts:
-            self._emit("".join(parts))
-            self.lines += len(parts)
+                text = fields + format_value(value, double_decimals=self.double_decimals,
+                                             mark_datatype=self.mark_datatype) + "\n"
+            fmt(text.replace("%", "%%"))
+        if fmts:
+            self._emit("".join(fmts) % tuple(args))
+            self.lines += len(fmts)
+
+    def _line_format(self, name: str, src: str, aux: str | None, kind: type) -> str:
+        """The printf format of a line after its time field (``%s``): the name and source
+        fields, checked (:func:`format_fields`) and padded, and the value's format; cached
+        (up to 100,000 of them)."""
+        mid = format_fields(0.0, name, src, aux)[TIME_WIDTH:].replace("%", "%%")
+        line = f"%s{mid}%-{DOUBLE_WIDTH}.{self.double_decimals}f \n" if kind is float \
+            else f"%s{mid}%s \n"
+        if len(self._lines) < 100_000:
+            self._lines[(name, src, aux) if kind is float else (name, src, aux, str)] = line
+        return line
 
     def _write_binary(self, fields: str, payload: bytes) -> str:
         if self._blog_fd is None:
