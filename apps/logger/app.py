@@ -100,6 +100,8 @@ class LoggerApp(App):
     def on_new_mail(self, msgs) -> None:
         self._pending.extend(msgs)
         self.logged += len(msgs)
+        if not msgs or msgs[0].time >= 0.0:
+            return  # the mail is sorted by time: nothing stamped before 0 (the common case)
         for m in msgs:
             if m.time < 0.0:
                 now = self.t if self.community.frame_mode else \

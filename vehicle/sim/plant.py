@@ -83,11 +83,13 @@ def add_noise(nav: dict[str, float], noise: Noise, rng: np.random.Generator | No
     """Bus values with Gaussian noise (heading re-wrapped into [0, 360))."""
     if rng is None:
         return nav
+    sds = _sds(noise)
     out = dict(nav)
-    z = rng.standard_normal(len(_NOISY)).tolist()  # one draw per tick: same order every run
-    for k, sd, zi in zip(_NOISY_NAMES, _sds(noise), z, strict=True):
-        if sd:
-            out[k] += sd * zi
+    if any(sds):  # (no noise: no draw, which nothing else reads; the same values)
+        z = rng.standard_normal(len(_NOISY)).tolist()  # one draw per tick: same order every run
+        for k, sd, zi in zip(_NOISY_NAMES, sds, z, strict=True):
+            if sd:
+                out[k] += sd * zi
     out["NAV_DEPTH"] = max(0.0, out["NAV_DEPTH"])
     out["NAV_Z"] = -out["NAV_DEPTH"]
     out["NAV_HEADING"] = frames.wrap_360_deg(out["NAV_HEADING"])
