@@ -79,6 +79,7 @@ def _level(name: str, value: str) -> str:
 _NAME = operator.itemgetter(0)
 #: The numeric variables the derived entities read.
 _USED = frozenset((*POSE_VARS, "NAV_HEADING", "DESIRED_HEADING", STEP_VAR))
+_ZEROS = (0.0,) * len(POSE_VARS)  # a pose's value of a variable not posted yet
 
 
 class Derived:
@@ -143,9 +144,14 @@ class Derived:
                 self._steps[0].append(t)
                 self._steps[1].append(0.0)
             return
-        num = _as_float(value)
-        if num is None:
-            return
+        if type(value) is float:  # the common number, without the call
+            if not math.isfinite(value):
+                return
+            num = value
+        else:
+            num = _as_float(value)
+            if num is None:
+                return
         if name == "NAV_HEADING":
             self._feed_heading(t, num)
         elif name == "DESIRED_HEADING":
@@ -167,7 +173,7 @@ class Derived:
                 self.fixes_without_depth += 1  # wait for the first depth
                 return
             self._pose[0].append(t)
-            self._pose[1].append(tuple(self.nav.get(v, 0.0) for v in POSE_VARS))
+            self._pose[1].append(tuple(map(self.nav.get, POSE_VARS, _ZEROS)))
 
     def _feed_heading(self, t: float, h: float) -> None:
         if self._heading is None:
