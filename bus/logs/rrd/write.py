@@ -166,6 +166,8 @@ class RrdWriter:
         self.seq = 0
         self.time_offset_s = 0.0
         self._buf: dict[tuple[str, str], _Buffer] = {}
+        #: name -> its ``(name, "double")`` buffer (the common message's, without a key tuple)
+        self._doubles: dict[str, _Buffer] = {}
         self._pending = 0
         self._last_send = time.monotonic()
         self._hooks: list[Callable[[], None]] = []
@@ -193,15 +195,18 @@ class RrdWriter:
         """:meth:`log_message` for each ``(name, t, value, src)``, then one :meth:`poll`."""
         if self._rec is None:
             raise ValueError("RrdWriter is closed")
-        buf = self._buf
+        buf, doubles = self._buf, self._doubles
         seq = self.seq
         n = 0
         try:
             for name, t, value, src in items:
                 if type(value) is float and type(t) is float and type(src) is str:
-                    b = buf.get((name, "double"))  # the common message, as it comes
+                    b = doubles.get(name)  # the common message, as it comes
                     if b is None:
-                        b = buf[(name, "double")] = _Buffer()
+                        b = buf.get((name, "double"))
+                        if b is None:
+                            b = buf[(name, "double")] = _Buffer()
+                        doubles[name] = b
                     b.times.append(t)
                     b.values.append(value)
                     b.sources.append(src)
@@ -242,6 +247,7 @@ class RrdWriter:
         """Send every buffered message now (one ``send_columns`` per variable), then the hooks."""
         rec = self.stream
         buf, self._buf, self._pending = self._buf, {}, 0
+        self._doubles = {}
         for (name, kind), b in buf.items():
             extra = _extra_columns(b.sources, b.seqs)
             index, exact = _index_columns(b.times, self.time_offset_s, False)
