@@ -16,7 +16,8 @@ from one compiled pass over a tick's values:
   subnormal one is nowhere near a half-integer).
 - Otherwise — near or at a tie, ``|p| >= 2**51``, NaN or infinity — the value is left to
   Python's ``round`` itself (:func:`round6_fast` counts them; :func:`round6` then rounds the
-  whole vector with ``round``: random values hit it about once in 10**9).
+  whole vector with ``round``). A value of magnitude ``|x|`` is left with a probability of
+  about ``|x| * 4.4e-10`` (a heading near 300°: about 1 in 10**7).
 
 Signs of zero follow: ``rint`` keeps the sign (``-1e-9`` gives ``-0.0``, as ``round`` does).
 ``tests/test_sim_rounding.py`` checks equality on millions of values, ties and their
