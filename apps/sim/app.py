@@ -156,6 +156,7 @@ class SimApp(App):
             roll_compensation=c.roll_compensation, amplitudes_deg=c.bench_amplitudes_deg,
             periods_s=c.bench_periods_s, cycles=c.bench_cycles)
         self.rng = np.random.default_rng(c.seed)
+        round6([0.0])  # load the compiled rounding now (as the plant its step): not at tick 1
         self.cmd = {"DESIRED_RUDDER": 0.0, "DESIRED_ELEVATOR": 0.0,
                     "DESIRED_THRUST": c.start_thrust_pct}
         self.cmd_t: dict[str, float] = {}
