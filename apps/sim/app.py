@@ -7,7 +7,6 @@ that is out of range is clamped by the actuator (±15°) or to [0, 100] % of thr
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,6 +16,7 @@ from vehicle.model import frames
 from vehicle.model.files import load_vehicle
 from vehicle.model.propulsion import steady_speed
 from vehicle.sim.plant import Noise, make_plant
+from vehicle.sim.rounding import round6
 
 
 @dataclass(frozen=True)
@@ -99,9 +99,6 @@ NAV_VARS = (
 )
 
 
-_SIX = itertools.repeat(6)  # round(v, 6): the posted values' decimals
-
-
 class SimApp(App):
     """The Caribou vehicle simulator."""
 
@@ -159,6 +156,7 @@ class SimApp(App):
             roll_compensation=c.roll_compensation, amplitudes_deg=c.bench_amplitudes_deg,
             periods_s=c.bench_periods_s, cycles=c.bench_cycles)
         self.rng = np.random.default_rng(c.seed)
+        round6([0.0])  # load the compiled rounding now (as the plant its step): not at tick 1
         self.cmd = {"DESIRED_RUDDER": 0.0, "DESIRED_ELEVATOR": 0.0,
                     "DESIRED_THRUST": c.start_thrust_pct}
         self.cmd_t: dict[str, float] = {}
@@ -199,7 +197,8 @@ class SimApp(App):
                             frames.deflection_to_model(cmd["DESIRED_ELEVATOR"]))
         self._last_t = t
         nav = self.plant.nav(self.rng)
-        self.notify_many(zip(nav, map(round, nav.values(), _SIX), strict=True))
+        # round(v, 6) of each (the posted values' decimals), compiled: the same doubles
+        self.notify_many(zip(nav, round6(list(nav.values())), strict=True))
 
     def status(self) -> dict:
         return {"model": self.config.model, "sim_t": round(self.plant.t, 3),
