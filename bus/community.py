@@ -271,9 +271,8 @@ class Community(Member):
         self._add_pattern(pattern, allow_nonfinite, callback)
         self._ensure_frame_sub()
         if callback is None:
-            def handler(sample, _q=self._mail, _e=self._mail_event) -> None:
+            def handler(sample, _q=self._mail) -> None:
                 _q.append((str(sample.key_expr), sample.payload.to_bytes(), False))
-                _e.set()
         else:
             def handler(sample, _cb=callback) -> None:
                 m = self._accept(str(sample.key_expr), sample.payload.to_bytes(), False)

@@ -54,7 +54,6 @@ def _handler(com, callback: Callable[[Message], None] | None):
                 m = com._accept(key, payload, True)
                 if m is not None:
                     callback(m)
-        com._mail_event.set()
 
     return zenoh.handlers.Callback(on_reply, on_done)
 

@@ -99,7 +99,6 @@ class Mailbox:
             If given, messages with ``time > until`` stay queued for a later call (lockstep).
         """
         q = self._mail
-        self._mail_event.clear()
         got = self._held
         while q:
             key, payload, how = q.popleft()

@@ -58,7 +58,6 @@ class Member(TickReceiver, Mailbox):
         self.retain_received = retain_received
         self.period = max(1, int(period))
         self._mail: collections.deque = collections.deque()
-        self._mail_event = threading.Event()
         self._latest: dict[str, bytes] = {}
         self._types: dict[str, str] = {}
         self._patterns: list[tuple[str, bool]] = []

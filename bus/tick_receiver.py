@@ -42,7 +42,6 @@ class TickReceiver:
                         early.append(m)
             if len(self._callbacks) < len(self._patterns):
                 self._mail.append((early, frames, 2))
-                self._mail_event.set()
         if k == wire.FINAL_RELAY:  # not a tick: the frames of the master's last tick
             self.final_relay.set()
             return
