@@ -148,8 +148,9 @@ class Community(Member):
         self._joined = True
         if not net.connect and net.config_file is None:
             rv = rendezvous_endpoint(self.port)
-            # on one machine, Unix sockets beside the TCP ones: a hop costs ~25 µs less
-            sockets = socket_dir() if net.listen == NetConfig.listen else None
+            # on one machine, Unix sockets beside the TCP ones if asked (NetConfig.unix_sockets)
+            sockets = socket_dir() if net.unix_sockets and net.listen == NetConfig.listen \
+                else None
             rv_unix = unix_endpoint(sockets, self.community, self.port) if sockets else None
             first = replace(net, listen=(rv, rv_unix) if rv_unix else (rv,))
             with _OPEN_LOCK:

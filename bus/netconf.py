@@ -2,12 +2,12 @@
 
 The defaults keep every byte on the machine: peer mode, no multicast scouting, listening on
 ``tcp/127.0.0.1`` only, connecting to the community's rendezvous endpoint (:mod:`bus.community`),
-a 2 s link lease; members on one machine link through Unix sockets in a private folder
-(:func:`socket_dir`, :func:`unix_endpoint`). ``connect``/``listen`` point at a router,
-``config_file`` loads a Zenoh JSON5 config, ``security`` adds authentication and access
-control; :data:`COMPACT_RUNTIME` runs Zenoh's receive and network work on one thread and
-transmit on another (with transmit on the same thread a blocking put waiting for the queue
-stalled a tick, and a stop, by 5–10 s). Why each: docs/deployment.md ("Session
+a 2 s link lease; with ``NetConfig.unix_sockets`` members on one machine also link through Unix
+sockets in a private folder (:func:`socket_dir`, :func:`unix_endpoint`). ``connect``/``listen``
+point at a router, ``config_file`` loads a Zenoh JSON5 config, ``security`` adds
+authentication and access control; :data:`COMPACT_RUNTIME` runs Zenoh's receive and network
+work on one thread and transmit on another (with transmit on the same thread a blocking put
+waiting for the queue stalled a tick, and a stop, by 5–10 s). Why each: docs/deployment.md ("Session
 configurations").
 """
 
@@ -100,6 +100,13 @@ class NetConfig:
         ``peer`` (default), ``client`` (talk only through a router) or ``router``.
     security:
         Optional authentication and access control.
+    unix_sockets:
+        On one machine, also link the members through Unix sockets (:func:`socket_dir`): a
+        hop about 20 µs cheaper, but off by default: with eclipse-zenoh 1.10.2, a burst posted
+        by an app's main thread while its network thread answered a peer stalled a put for
+        Zenoh's 5 s ``wait_before_close`` in 5 of 12 runs, and the link was closed with what
+        it held (over loopback TCP: none of 11; docs/speed.md, "The transmit hand-over,
+        measured again").
     """
 
     connect: tuple[str, ...] = ()
@@ -108,6 +115,7 @@ class NetConfig:
     config_file: str | None = None
     mode: str = "peer"
     security: Security | None = None
+    unix_sockets: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in ("peer", "client", "router"):

@@ -1,8 +1,9 @@
 """The links of a loopback community: Unix sockets between its members, TCP for everyone else.
 
-Members on one machine link through Unix sockets in a private folder (a hop ~25 µs cheaper
-than loopback TCP, docs/speed.md); the TCP rendezvous port stays for outside Zenoh tools and
-older members, and a joiner that finds no live rendezvous socket takes TCP.
+Members on one machine that ask for it (``NetConfig(unix_sockets=True)``; off by default, it
+lost messages under a burst: docs/speed.md) link through Unix sockets in a private folder (a
+hop ~20 µs cheaper than loopback TCP); the TCP rendezvous port stays for outside Zenoh tools
+and older members, and a joiner that finds no live rendezvous socket takes TCP.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import threading
 import pytest
 
 from bus.community import Community
-from bus.netconf import rendezvous_endpoint, unix_endpoint
+from bus.netconf import NetConfig, rendezvous_endpoint, unix_endpoint
 
 pytestmark = pytest.mark.process
 
@@ -46,9 +47,10 @@ def test_members_link_through_unix_sockets_and_remove_them(tmp_path, monkeypatch
                 both.set()
         return cb
 
-    with Community("a", community, port=port) as a, \
-            Community("b", community, port=port) as b, \
-            Community("c", community, port=port) as c:
+    net = NetConfig(unix_sockets=True)
+    with Community("a", community, port=port, net=net) as a, \
+            Community("b", community, port=port, net=net) as b, \
+            Community("c", community, port=port, net=net) as c:
         b.register("X", callback=on("b"), history=False)
         c.register("X", callback=on("c"), history=False)
         for _ in range(200):  # until both registrations have reached the poster
@@ -87,7 +89,7 @@ def test_joiner_past_a_stale_socket_takes_tcp(tmp_path, monkeypatch, community, 
     with zenoh.open(cfg) as outside:
         sub = outside.declare_subscriber(f"auv/{community}/var/X", on)
         try:
-            with Community("b", community, port=port) as b:
+            with Community("b", community, port=port, net=NetConfig(unix_sockets=True)) as b:
                 for _ in range(200):
                     b.notify("X", 4.0)
                     if seen.wait(0.05):

@@ -241,3 +241,66 @@ def test_lockstep_gives_identical_message_sequences(tmp_path, community, port):
     def posted(rows):
         return {r[1:] for r in rows if r[4] in mine and r[1] < cut - 1e-9}
     assert len(posted(slow)) > 50 and posted(slow) == posted(one)
+
+
+_BURSTER = """
+import sys, threading
+from bus.community import Community
+args = sys.argv[1:]
+n, community = int(args[0]), args[args.index("--community") + 1]
+port = int(args[args.index("--port") + 1])
+with Community("burster", community, port=port) as c:
+    go, stop = threading.Event(), threading.Event()
+    c.register("PING", callback=lambda m: c.notify("PONG", m.value), history=False)
+    c.register("GO", callback=lambda m: go.set(), history=False)
+    c.register("STOP", callback=lambda m: stop.set(), history=False)
+    while not go.wait(0.05):  # until the peer has heard it (its subscription may be on its way)
+        c.notify("READY", 1.0)
+    for i in range(n):  # from the main thread, while the network thread answers pings
+        c.notify("BURST", float(i))
+    c.notify("BURST_DONE", float(n))
+    stop.wait(120)
+"""
+
+
+def test_a_burst_beside_callback_answers_loses_nothing(procs, community, port):
+    # A burst posted from an app's main thread while its network thread answers pings: with
+    # Zenoh's transmit on that network thread (issue 28's first layout), or over Unix-socket
+    # links, a put waited Zenoh's 5 s wait_before_close and the link was closed with the rest
+    # of the burst (docs/speed.md, "The transmit hand-over, measured again"). All must arrive.
+    n = 20_000
+    got = {"BURST": 0, "PONG": 0}
+    done, ready = threading.Event(), threading.Event()
+
+    def count(m) -> None:
+        got[m.name] += 1
+
+    with Community("peer", community, port=port) as c:
+        c.register("BURST", callback=count, history=False)
+        c.register("PONG", callback=count, history=False)
+        c.register("BURST_DONE", callback=lambda m: done.set(), history=False)
+        c.register("READY", callback=lambda m: ready.set(), history=False)
+        p = procs.start(["-c", _BURSTER, str(n)], name="burster")
+        assert ready.wait(60)
+        stop_pings = threading.Event()
+
+        def pings() -> None:
+            k = 0
+            while not stop_pings.is_set():
+                k += 1
+                c.notify("PING", float(k))
+                time.sleep(0.0002)
+
+        pinger = threading.Thread(target=pings, daemon=True)
+        pinger.start()
+        try:
+            wait_for(lambda: got["PONG"] > 0)  # the answers are flowing before the burst
+            c.notify("GO", 1.0)
+            wait_for(done.is_set, timeout=120)
+            wait_for(lambda: got["BURST"] >= n, timeout=30)
+        finally:
+            stop_pings.set()
+            pinger.join(5)
+            c.notify("STOP", 1.0)
+        assert got["BURST"] == n
+        assert p.wait(30) == 0
