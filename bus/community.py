@@ -148,8 +148,9 @@ class Community(Member):
         self._joined = True
         if not net.connect and net.config_file is None:
             rv = rendezvous_endpoint(self.port)
-            # on one machine, Unix sockets beside the TCP ones: a hop costs ~25 µs less
-            sockets = socket_dir() if net.listen == NetConfig.listen else None
+            # on one machine, Unix sockets beside the TCP ones if asked (NetConfig.unix_sockets)
+            sockets = socket_dir() if net.unix_sockets and net.listen == NetConfig.listen \
+                else None
             rv_unix = unix_endpoint(sockets, self.community, self.port) if sockets else None
             first = replace(net, listen=(rv, rv_unix) if rv_unix else (rv,))
             with _OPEN_LOCK:
@@ -271,9 +272,8 @@ class Community(Member):
         self._add_pattern(pattern, allow_nonfinite, callback)
         self._ensure_frame_sub()
         if callback is None:
-            def handler(sample, _q=self._mail, _e=self._mail_event) -> None:
+            def handler(sample, _q=self._mail) -> None:
                 _q.append((str(sample.key_expr), sample.payload.to_bytes(), False))
-                _e.set()
         else:
             def handler(sample, _cb=callback) -> None:
                 m = self._accept(str(sample.key_expr), sample.payload.to_bytes(), False)
