@@ -115,7 +115,14 @@ def test_rate_only_fit_from_set_a(capsys, logs, plane):
     for got, true, se in ((got_p, tp, se_p), (got_z, tz, se_z)):
         assert np.all(np.abs(got.real - true.real) <= 3 * se.real + 1e-9)
         assert np.all(np.abs(got.imag - true.imag) <= 3 * se.imag + 1e-9)
-        assert np.all(se.real <= 0.3 * np.abs(true) + 1e-9)
+        # the fitted heave force Z0 (pitch) is one more unknown: on this neutral truth it
+        # moves the zero's standard error from 0.101 to 0.127 (its error from 18 to 8 %)
+        assert np.all(se.real <= 0.35 * np.abs(true) + 1e-9)
+    if plane == "pitch":  # the truth is neutral: no constant heave force (0.8 N found)
+        assert d["heave_force_estimated"] and abs(d["heave_force_N"]) < 2.0
+        assert d["net_buoyancy_kg"] == pytest.approx(-d["heave_force_N"] / 9.81, rel=0.01)
+    else:
+        assert d["heave_force_N"] is None and "Z0" not in d["free"]
     p_err, z_err, _ = _rel_errors(d, plane)
     print(f"\n{plane} rate-only from A: pole errors {np.round(100 * p_err, 1)} %, zero errors "
           f"{np.round(100 * z_err, 1)} %; RMS {d['rms_before']['overall']:.3f} -> "

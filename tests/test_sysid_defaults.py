@@ -104,12 +104,16 @@ def test_no_options_find_a_hidden_truth_within_5_percent(flights, base, plane):
     poles, zeros = _errors(truth, plane, ident.summary_fitted.tf)
     print(f"\n{base}±30% {plane}: poles {np.round(100 * poles, 2)} %, zeros "
           f"{np.round(100 * zeros, 2)} %; RMS {ident.rms_before:.3f} -> "
-          f"{ident.result.rms_after:.4f} deg/s; offset {np.degrees(ident.result.offset):.2f}°")
+          f"{ident.result.rms_after:.4f} deg/s; offset {np.degrees(ident.result.offset):.2f}°, "
+          f"Z0 {ident.result.force:+.2f} N")
     assert np.all(poles < 0.05) and np.all(zeros < 0.05)
     assert ident.result.rms_after <= 0.5 * ident.rms_before
     assert ident.verdict.ok, ident.verdict.problems
     # the zero offset was estimated, not handed over: the field's −6° (no elevator bias)
-    assert ident.free[-1] == "offset"
+    assert "offset" in ident.free
+    # and, on the pitch plane, the constant heave force: this truth is neutral
+    assert ("Z0" in ident.free) == (plane == "pitch")
+    assert abs(ident.result.force) < 1.0  # N
     assert np.degrees(ident.result.offset) == pytest.approx(-6.0 if plane == "yaw" else 0.0,
                                                             abs=0.2)
     assert any("zero offset estimated" in d for d in ident.defaults)

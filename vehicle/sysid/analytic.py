@@ -91,7 +91,7 @@ def analytic_set(vehicle, U: float, thrust_pct: float | None = None):
 
 def compare_analytic(problem: Problem, vehicle, offset: float, delay: float = 0.0,
                      thrust_pct: float | None = None,
-                     U: float | None = None) -> AnalyticComparison:
+                     U: float | None = None, force: float = 0.0) -> AnalyticComparison:
     """RMS rate error of the analytic linearisation on ``problem``'s windows.
 
     Parameters
@@ -107,6 +107,8 @@ def compare_analytic(problem: Problem, vehicle, offset: float, delay: float = 0.
         Logged thrust setting (%); None: trim thrust.
     U : float, optional
         Speed of the linearisation (default: the problem's).
+    force : float
+        Constant heave force Z0, N (the fit's; pitch only).
 
     Returns
     -------
@@ -118,7 +120,7 @@ def compare_analytic(problem: Problem, vehicle, offset: float, delay: float = 0.
     params = {k: float(getattr(getattr(lin, plane), k)) for k in pm.PLANE_PARAMS[plane]}
     data = problem.data
     p = Problem(plane, dataclasses.replace(data), params, (), U, problem.mass,
-                FitSettings(offset=offset, delay=delay))
+                FitSettings(offset=offset, delay=delay, force=force))
     rms, rmsw = p.rms(np.zeros(0))
     return AnalyticComparison(U=U, thrust_pct=pct, thrust_N=T, thrust_source=source,
                               linear_set=lin, params=params, rms=rms, rms_windows=rmsw)

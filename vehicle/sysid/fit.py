@@ -50,6 +50,8 @@ class FitResult:
         Deflection zero offset after the fit (rad).
     delay : float
         Input latency after the fit (s).
+    force : float
+        Constant heave force Z0 after the fit (N; 0 for yaw or when not fitted).
     rms_before, rms_after : float
         RMS rate error (deg/s) of the initial and the fitted model.
     rms_windows_before, rms_windows_after : numpy.ndarray, shape (W,)
@@ -77,6 +79,7 @@ class FitResult:
     x0: np.ndarray | None = None
     history: list = field(default_factory=list)
     delay: float = 0.0
+    force: float = 0.0
 
 
 def fit(problem: Problem, method: str = "lsq", max_iter: int | None = None,
@@ -151,4 +154,4 @@ def fit(problem: Problem, method: str = "lsq", max_iter: int | None = None,
                      rms_after=rms1, rms_windows_before=rmsw0, rms_windows_after=rmsw1,
                      method=method, nfev=counter["nfev"], iterations=counter["it"],
                      message=msg, seconds=seconds, x0=problem.initial_states(x)[0],
-                     history=history, delay=problem.delay(x))
+                     history=history, delay=problem.delay(x), force=problem.force(x))

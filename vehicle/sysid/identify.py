@@ -33,13 +33,22 @@ from vehicle.sysid.fit import FitResult, fit
 from vehicle.sysid.options import (
     Options,
     SysidError,
+    force_choice,
     free_list,
     offset_choice,
     pitch_from_yaw,
     velocity_choice,
     window_phrase,
 )
-from vehicle.sysid.problem import DELAY, DELAY_LIMIT, OFFSET, FitSettings, Problem, is_input
+from vehicle.sysid.problem import (
+    DELAY,
+    DELAY_LIMIT,
+    FORCE,
+    OFFSET,
+    FitSettings,
+    Problem,
+    is_input,
+)
 from vehicle.sysid.scan import find_timings
 from vehicle.sysid.signals import VELOCITY_VAR, Signal
 from vehicle.sysid.trust import Trust, assess, sensitivity, tf_stderr
@@ -238,8 +247,9 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
     st = stack(data, h)
     defaults = list(timing)
     estimate_offset, offset0, phrase = offset_choice(o, vehicle)
+    estimate_force, force0, fphrase = force_choice(o)
     use_velocity, vphrase = velocity_choice(o, data)
-    defaults += [p for p in (phrase, window_phrase(o), input_phrase(o, data)) if p]
+    defaults += [p for p in (phrase, fphrase, window_phrase(o), input_phrase(o, data)) if p]
     for label_d in derivations.get(plane, {}).values():
         defaults.append(f"rate: {label_d.describe()}")
         break
@@ -262,14 +272,16 @@ def identify(logs: list[tuple[str, dict[str, Signal]]], vehicle, initial_set,
     rate_sigma, vel_sigma = noise_levels(data)
     if not (math.isfinite(rate_sigma) and rate_sigma > 0):
         rate_sigma = 0.1
-    free, tied = free_list(plane, o.free, tuple(o.fix), estimate_offset, o.estimate_delay)
+    free, tied = free_list(plane, o.free, tuple(o.fix), estimate_offset, o.estimate_delay,
+                           estimate_force)
     base = _plane_dict(init, plane)
     for name, value in o.fix.items():
-        if value is not None and name not in (OFFSET, DELAY):
+        if value is not None and name not in (OFFSET, DELAY, FORCE):
             base[name] = float(value)
     setup = _Setup(plane, windows, good, data, st, warnings, defaults, derivations, initial_set,
                    init, carried, U, vehicle.linear_mass, base, free, tied)
-    run = _fit(o, setup, _settings(o, setup, offset0, use_velocity, (rate_sigma, vel_sigma)), say)
+    run = _fit(o, setup, dataclasses.replace(
+        _settings(o, setup, offset0, use_velocity, (rate_sigma, vel_sigma)), force=force0), say)
     if o.use_velocity is None and use_velocity:
         v_rms = run.problem.velocity_rms(run.result.x)
         if vel_sigma and v_rms is not None and v_rms > 2.0 * vel_sigma:
@@ -307,7 +319,8 @@ def _finish(o: Options, vehicle, setup: _Setup, run: _Run, say) -> Identificatio
                                          x0_sigma=None))
     rms0, rmsw0 = before.rms(np.zeros(0))
     trust = assess(prob, res.x)
-    sens = sensitivity(prob, res.params, res.offset, x0=res.x0, delay=res.delay)
+    sens = sensitivity(prob, res.params, res.offset, x0=res.x0, delay=res.delay,
+                       force=res.force)
     thrust = mean_thrust(good, init.thrust_pct)
     fitted = _with_plane(init, plane, res.params, U, thrust)
     speed_sets = {float(v): sp.carry(fitted, vehicle, float(v), o.speed_law) for v in o.speeds}
@@ -340,7 +353,7 @@ def _finish(o: Options, vehicle, setup: _Setup, run: _Run, say) -> Identificatio
             "or fit small and large steps apart")
     try:
         analytic = compare_analytic(prob, vehicle, res.offset, res.delay, U=U,
-                                    thrust_pct=mean_thrust(good, None))
+                                    thrust_pct=mean_thrust(good, None), force=res.force)
     except (AttributeError, KeyError, ValueError):
         analytic = None  # a vehicle file without the nonlinear coefficients
     n_poles = len(summary_fit.tf.poles())

@@ -25,7 +25,7 @@ import numpy as np
 __all__ = [
     "PLANE_PARAMS", "STATES", "RATE_INDEX", "VELOCITY_INDEX", "INERTIA", "ADDED_INERTIA",
     "CONTROL", "plane_matrices", "continuous", "expm_batch", "discretize", "simulate",
-    "implied_inertia", "tied_inertia",
+    "implied_inertia", "tied_inertia", "force_input",
 ]
 
 #: Parameters of each plane, in the order of the vehicle file (T9.3).
@@ -132,6 +132,28 @@ def continuous(plane: str, params: dict, U: float, mass) -> tuple[np.ndarray, np
     return sol[:, :, :-1], sol[:, :, -1]
 
 
+def force_input(plane: str, params: dict, U: float, mass) -> np.ndarray:
+    """``M⁻¹ e`` (P, n): the state derivative per newton of a constant force along the plane's
+    body velocity (sway Y for yaw, heave Z for pitch), e.g. the net buoyancy's ``(W − B)``.
+
+    The plane models of eq. 5.62/5.104 are linear about v = w = θ = δ = 0 with no constant
+    force; with one, ``M ẋ + K x = b δ + e F0`` (``e`` the unit vector of the velocity row),
+    so that a trim at an angle of attack is a rest point of the model.
+    """
+    M, _, _ = plane_matrices(plane, params, U, mass)
+    e = np.zeros(M.shape[:2])
+    e[:, VELOCITY_INDEX] = 1.0
+    det = np.linalg.det(M)
+    bad = ~(np.abs(det) > 1e-12 * np.abs(M).max(axis=(1, 2)) ** M.shape[1])
+    if bad.any():
+        M = M.copy()
+        M[bad] = np.eye(M.shape[1])
+    out = np.linalg.solve(M, e[:, :, None])[:, :, 0]
+    if bad.any():
+        out[bad] = np.nan
+    return out
+
+
 def expm_batch(X: np.ndarray, order: int = 12) -> np.ndarray:
     """Matrix exponential of a stack of square matrices, shape (..., n, n).
 
@@ -191,7 +213,7 @@ def discretize(A: np.ndarray, B: np.ndarray, h: float
 
 
 def simulate(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, x0: np.ndarray,
-             u: np.ndarray) -> np.ndarray:
+             u: np.ndarray, bias: np.ndarray | None = None) -> np.ndarray:
     """States of P models over W windows of N samples.
 
     Parameters
@@ -202,6 +224,9 @@ def simulate(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, x0: np.ndarray,
         Initial state of each window (model units).
     u : numpy.ndarray, shape (W, N) or (P, W, N)
         Input (rad) at the samples.
+    bias : numpy.ndarray, shape (P, n), optional
+        Constant forcing added to every step, ``∫₀ʰ e^{As} ds M⁻¹ e F0`` (the zero-order-hold
+        matrix of :func:`force_input` times the force).
 
     Returns
     -------
@@ -220,6 +245,8 @@ def simulate(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, x0: np.ndarray,
     g[:, :, 0] = np.broadcast_to(np.asarray(x0, dtype=float), (P, W, n))
     g[:, :, 1:] = (u[:, :, :-1, None] * (G0 - G1)[:, None, None, :]
                    + u[:, :, 1:, None] * G1[:, None, None, :])
+    if bias is not None:
+        g[:, :, 1:] += np.asarray(bias, dtype=float)[:, None, None, :]
     MT = np.swapaxes(Phi, 1, 2)[:, None]  # (P, 1, n, n): right-multiplies row vectors
     d = 1
     while d < N:

@@ -1,7 +1,8 @@
 """Options of an identification, the defaults chosen from the data, the free list, the pitch seed.
 
 :class:`Options` holds the command line's choices; a None (or ``"auto"``) is left to the tool,
-and :func:`offset_choice`, :func:`input_choice` and :func:`velocity_choice` make those choices
+and :func:`offset_choice`, :func:`force_choice`, :func:`input_choice` and
+:func:`velocity_choice` make those choices
 from the vehicle file and the logs, each with the phrase the report's "defaults" line gives.
 :func:`free_list` turns ``--free`` / ``--fix`` / the offset and ``--estimate-delay`` into the
 unknowns of the fit; :func:`pitch_from_yaw` mirrors a yaw plane onto the pitch plane (§9.3's
@@ -17,11 +18,12 @@ from dataclasses import dataclass, field
 from vehicle.sysid import model as pm
 from vehicle.sysid.differentiate import DEFAULT_HALF_WIDTH_S
 from vehicle.sysid.extent import AUTO_AFTER_S, LinearRange, ScreenLimits
-from vehicle.sysid.problem import DELAY, INPUT_PARAMS, OFFSET
+from vehicle.sysid.problem import DELAY, FORCE, INPUT_PARAMS, OFFSET
 from vehicle.sysid.signals import ACTUAL_VAR, DESIRED_VAR, VELOCITY_VAR
 
 __all__ = ["SysidError", "Options", "DEFAULT_FREE", "free_list", "pitch_from_yaw",
-           "offset_choice", "input_choice", "velocity_choice", "window_phrase"]
+           "offset_choice", "force_choice", "input_choice", "velocity_choice",
+           "window_phrase"]
 
 #: Parameters adjusted by default (§9.3); the inertia follows from the initial acceleration.
 DEFAULT_FREE = {
@@ -123,6 +125,11 @@ class Options:
         the net buoyancy, is not at rest on a vehicle that trims at an angle of attack. Off by
         default: exact only when every window starts from that one trim (windows that start
         in a recovery then start off it; docs/field_twin.md, "The open-loop check").
+    estimate_force : bool or None
+        Pitch plane: fit a constant heave force Z0 (N: the net buoyancy W − B along body z and
+        whatever constant heave the trim needs) beside the elevator offset, so that with the
+        two constants any trim (w, θ, δe) is a rest point of the model; None: fitted unless
+        ``--fix Z0[=X]`` holds it. Yaw has none.
     latency_s : float or None
         How much later than the commands the navigation data were logged (s, ≥ 0: the
         commands are moved this much later before the actuator model); None: found by the
@@ -159,23 +166,27 @@ class Options:
     check_phase_s: float | None = None
     latency_s: float | None = 0.0
     about_trim: bool = False
+    estimate_force: bool | None = None
 
 
 def free_list(plane: str, free=(), fix=(), estimate_offset: bool = False,
-              estimate_delay: bool = False) -> tuple[tuple, bool]:
+              estimate_delay: bool = False, estimate_force: bool = False
+              ) -> tuple[tuple, bool]:
     """The free unknowns and whether the inertia follows the initial acceleration.
 
     Parameters
     ----------
     plane : {"yaw", "pitch"}
     free : sequence of str
-        Added to :data:`DEFAULT_FREE` (``offset``, ``delay`` allowed).
+        Added to :data:`DEFAULT_FREE` (``offset``, ``delay``, pitch ``Z0`` allowed).
     fix : sequence of str
         Removed.
     estimate_offset : bool
         Adds ``offset``.
     estimate_delay : bool
         Adds ``delay``.
+    estimate_force : bool
+        Adds ``Z0`` (pitch).
 
     Returns
     -------
@@ -183,11 +194,13 @@ def free_list(plane: str, free=(), fix=(), estimate_offset: bool = False,
         Free names in the plane's order (offset, delay last) and ``tied``.
     """
     names = pm.PLANE_PARAMS[plane]
-    allowed = set(names) | set(INPUT_PARAMS)
+    inputs = INPUT_PARAMS if plane == "pitch" else tuple(n for n in INPUT_PARAMS
+                                                         if n != FORCE)
+    allowed = set(names) | set(inputs)
     bad = [n for n in (*free, *fix) if n not in allowed]
     if bad:
         raise SysidError(f"unknown {plane} parameter(s) {', '.join(bad)}; expected some of "
-                         f"{', '.join(names + INPUT_PARAMS)}")
+                         f"{', '.join(names + inputs)}")
     both = set(free) & set(fix)
     if both:
         raise SysidError(f"{', '.join(sorted(both))}: both --free and --fix")
@@ -196,9 +209,11 @@ def free_list(plane: str, free=(), fix=(), estimate_offset: bool = False,
         chosen.add(OFFSET)
     if estimate_delay and DELAY not in fix:
         chosen.add(DELAY)
+    if estimate_force and FORCE not in fix and plane == "pitch":
+        chosen.add(FORCE)
     inertia = pm.INERTIA[plane]
     tied = inertia not in chosen and inertia not in fix
-    ordered = tuple(n for n in names + INPUT_PARAMS if n in chosen)
+    ordered = tuple(n for n in names + inputs if n in chosen)
     return ordered, tied
 
 
@@ -236,6 +251,21 @@ def offset_choice(o: Options, vehicle) -> tuple[bool, float, str]:
                               f"{act.rudder_zero_offset_deg:+g}° (--estimate-offset fits it)")
     return True, start, ("zero offset estimated (--offset-deg X holds it; the vehicle file "
                          "does not mark it measured)")
+
+
+def force_choice(o: Options) -> tuple[bool, float, str]:
+    """Whether to fit the pitch plane's constant heave force Z0, its start (N) and, when that
+    was a default, why. ``--fix Z0[=X]`` holds it (at X N, else 0); yaw: never."""
+    if o.plane != "pitch":
+        return False, 0.0, ""
+    if FORCE in o.fix:
+        value = o.fix[FORCE]
+        return False, (0.0 if value is None else float(value)), ""
+    if o.estimate_force is not None:
+        return bool(o.estimate_force), 0.0, ""
+    return True, 0.0, ("constant heave force Z0 estimated with the offset, so that the trim "
+                       "is a rest point of the model (--fix Z0 holds it at 0 N: a neutral "
+                       "vehicle)")
 
 
 def input_choice(o: Options, plane: str, signals: dict, t0: float, t1: float) -> str:

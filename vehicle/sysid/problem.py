@@ -17,19 +17,27 @@ import numpy as np
 from vehicle.model.frames import rate_to_bus, velocity_to_bus
 from vehicle.sysid import model as pm
 
-__all__ = ["OFFSET", "DELAY", "INPUT_PARAMS", "FitSettings", "Problem", "X0_SCALE", "X0_SCALES",
-           "DELAY_UNIT", "DELAY_LIMIT", "is_nuisance", "is_input"]
+__all__ = ["OFFSET", "DELAY", "FORCE", "INPUT_PARAMS", "FitSettings", "Problem", "X0_SCALE",
+           "X0_SCALES", "DELAY_UNIT", "DELAY_LIMIT", "FORCE_UNIT", "FORCE_LIMIT", "is_nuisance",
+           "is_input"]
 
 #: Name of the deflection zero-offset parameter (rad inside, degrees in the unknown vector).
 OFFSET = "offset"
 #: Name of the input latency parameter (s inside, units of :data:`DELAY_UNIT` in the vector).
 DELAY = "delay"
+#: Name of the pitch plane's constant heave force (N; the net buoyancy W − B along body z and
+#: whatever constant heave the trim needs), in units of :data:`FORCE_UNIT` in the vector.
+FORCE = "Z0"
 #: Parameters of the input rather than of the plane model.
-INPUT_PARAMS = (OFFSET, DELAY)
+INPUT_PARAMS = (OFFSET, DELAY, FORCE)
 #: Unit of the latency in the unknown vector (s) and its bound (s): the input shift is
 #: modelled to second order, which holds for a few sample periods at most.
 DELAY_UNIT = 0.01
 DELAY_LIMIT = 0.05
+#: Unit of the constant heave force in the unknown vector (N, ~1 kg of net buoyancy) and its
+#: bound (N): the vehicle files allow ±100 kg of net buoyancy; 500 N is ~50 kg.
+FORCE_UNIT = 10.0
+FORCE_LIMIT = 500.0
 _FD_STEP = 1e-6
 _REL_BOUNDS = (-0.95, 9.0)  # p/p0 in [0.05, 10]: each parameter keeps its sign
 _OFFSET_LIMIT_DEG = 15.0
@@ -55,6 +63,9 @@ class FitSettings:
     delay : float
         Initial (or held) input latency, s, within ±:data:`DELAY_LIMIT`; fitted when
         :data:`DELAY` is free. Not 0, or free, needs ``data.deflection_rate``.
+    force : float
+        Initial (or held) constant heave force Z0 of the pitch plane, N (body z, down
+        positive: a vehicle 1 kg buoyant has Z0 ≈ −9.8 N); fitted when :data:`FORCE` is free.
     use_velocity : bool
         Add the DVL body velocity (NAV_V / NAV_W) residuals to the vector.
     velocity_weight : float
@@ -82,6 +93,7 @@ class FitSettings:
 
     offset: float = 0.0
     delay: float = 0.0
+    force: float = 0.0
     use_velocity: bool = False
     velocity_weight: float = 10.0
     prior_weight: float = 0.0
@@ -130,6 +142,9 @@ class Problem:
         if (DELAY in free or delay != 0.0) and data.deflection_rate is None:
             raise ValueError("a latency (delay) needs the deflection's time derivatives in "
                              "the data")
+        if (FORCE in free or settings.force != 0.0) and plane != "pitch":
+            raise ValueError(f"{FORCE} is the pitch plane's constant heave force; the yaw "
+                             "plane has none")
         if len(set(free)) != len(free):
             raise ValueError("a free parameter is listed twice")
         inertia = pm.INERTIA[plane]
@@ -170,11 +185,13 @@ class Problem:
         self.rate_sigma = float(settings.rate_sigma)
         self.offset0 = float(offset)
         self.delay0 = float(delay)
+        self.force0 = float(settings.force)
         self.tie_alpha = tie_alpha
         self.use_velocity = use_velocity
         self.velocity_weight = float(settings.velocity_weight)
         self.prior_weight = float(settings.prior_weight)
         self.scale = np.array([1.0 if f == OFFSET else DELAY_UNIT if f == DELAY
+                               else FORCE_UNIT if f == FORCE
                                else _scale(self.base[f]) for f in free]
                               + list(self._x0_units))
         self.n_data = int(data.mask.sum())
@@ -185,6 +202,8 @@ class Problem:
                 return sign * _OFFSET_LIMIT_DEG - math.degrees(self.offset0)
             if f == DELAY:
                 return (sign * DELAY_LIMIT - self.delay0) / DELAY_UNIT
+            if f == FORCE:
+                return (sign * FORCE_LIMIT - self.force0) / FORCE_UNIT
             return _REL_BOUNDS[0 if sign < 0 else 1]
 
         lim = [_X0_LIMITS[states[i]] / X0_SCALES[states[i]] for _, i in self.x0_index]
@@ -225,7 +244,7 @@ class Problem:
         for j, f in enumerate(self.physical):
             if f == OFFSET:
                 off = self.offset0 + np.radians(X[:, j])
-            elif f != DELAY:
+            elif f not in (DELAY, FORCE):
                 out[f] = self.base[f] + self.scale[j] * X[:, j]
         if self.tie_alpha is not None:
             plane = self.plane
@@ -243,6 +262,18 @@ class Problem:
     def delay(self, x: np.ndarray) -> float:
         """Input latency (s) of one unknown vector."""
         return float(self.delays(np.asarray(x, dtype=float)[None, :])[0])
+
+    def forces(self, X: np.ndarray) -> np.ndarray:
+        """Constant heave force Z0 (N) of each unknown vector, shape (P,)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        out = np.full(X.shape[0], self.force0)
+        if FORCE in self.physical:
+            out = out + FORCE_UNIT * X[:, self.physical.index(FORCE)]
+        return out
+
+    def force(self, x: np.ndarray) -> float:
+        """Constant heave force Z0 (N) of one unknown vector."""
+        return float(self.forces(np.asarray(x, dtype=float)[None, :])[0])
 
     def params(self, x: np.ndarray) -> tuple[dict, float]:
         """Plane parameters (floats) and offset (rad) of one unknown vector."""
@@ -269,7 +300,13 @@ class Problem:
             tau = self.delays(X)[:, None, None]
             u = u - tau * self.data.deflection_rate[None] \
                 + 0.5 * tau ** 2 * self.data.deflection_accel[None]
-        S = pm.simulate(Phi, G0, G1, self.initial_states(X), u)
+        bias = None
+        if FORCE in self.physical or self.force0 != 0.0:
+            # the force is constant: its zero-order-hold matrix is the whole of its input
+            Gf = pm.discretize(A, pm.force_input(self.plane, vals, self.U, self.mass),
+                               self.data.h)[1]
+            bias = Gf * self.forces(X)[:, None]
+        S = pm.simulate(Phi, G0, G1, self.initial_states(X), u, bias)
         rate = self._smooth(rate_to_bus(S[..., pm.RATE_INDEX]))
         return rate, velocity_to_bus(S[..., pm.VELOCITY_INDEX])
 
@@ -352,7 +389,8 @@ class Problem:
 
 
 def is_input(name: str) -> bool:
-    """True for the parameters of the input (offset, latency), not of the plane model."""
+    """True for the parameters of the input (offset, latency) and the constant heave force,
+    not of the plane model."""
     return name in INPUT_PARAMS
 
 

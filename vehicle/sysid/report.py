@@ -3,16 +3,17 @@
 JSON keys (angles in degrees where the key says so, parameters SI as in the vehicle file):
 ``plane``, ``U``, ``initial`` / ``fitted`` (dicts keyed ``Yv``, ``Nv`` … as ``auv model
 linearize``), ``stderr`` (same keys, None where the data cannot determine the parameter),
-``offset_deg`` / ``offset_stderr_deg``, ``tf_initial`` / ``tf_fitted`` (as ``auv model tf``:
-``num``, ``den``, ``poles``, ``zeros`` plus the steady state and stability factor), ``rms_before``
-/ ``rms_after`` (deg/s: ``overall`` and ``windows``), ``unidentifiable`` (list of directions),
-``windows`` (every window found, with ``accepted`` / ``rejected``), ``accel`` (T9.1/T9.2),
-``sensitivity`` (T9.6), ``singular_values``, ``identifiability`` (plain statement),
-``fit`` (method, evaluations, seconds, message), ``speeds`` (carried sets), ``defaults`` (what
-the tool chose, one phrase each), ``inputs`` (per accepted window: ``model`` or ``actual`` and
-the readback offset taken off a logged angle), ``rates_derived`` (rates differentiated from
-angles), ``use_velocity``, ``verdict`` (``ok``, ``problems``, ``line``: see
-:mod:`vehicle.sysid.verdict`).
+``offset_deg`` / ``offset_stderr_deg``, ``heave_force_N`` / ``heave_force_stderr_N`` /
+``net_buoyancy_kg`` (pitch: the constant heave force Z0 and −Z0/g), ``tf_initial`` /
+``tf_fitted`` (as ``auv model tf``: ``num``, ``den``, ``poles``, ``zeros`` plus the steady state
+and stability factor), ``rms_before`` / ``rms_after`` (deg/s: ``overall`` and ``windows``),
+``unidentifiable`` (list of directions), ``windows`` (every window found, with ``accepted`` /
+``rejected``), ``accel`` (T9.1/T9.2), ``sensitivity`` (T9.6), ``singular_values``,
+``identifiability`` (plain statement), ``fit`` (method, evaluations, seconds, message),
+``speeds`` (carried sets), ``defaults`` (what the tool chose, one phrase each), ``inputs`` (per
+accepted window: ``model`` or ``actual`` and the readback offset taken off a logged angle),
+``rates_derived`` (rates differentiated from angles), ``use_velocity``, ``verdict`` (``ok``,
+``problems``, ``line``: see :mod:`vehicle.sysid.verdict`).
 """
 
 from __future__ import annotations
@@ -23,7 +24,15 @@ import numpy as np
 
 from vehicle.linear.tf import format_poly, format_roots
 from vehicle.sysid import model as pm
-from vehicle.sysid.problem import DELAY, OFFSET, FitSettings, Problem, is_input, is_nuisance
+from vehicle.sysid.problem import (
+    DELAY,
+    FORCE,
+    OFFSET,
+    FitSettings,
+    Problem,
+    is_input,
+    is_nuisance,
+)
 from vehicle.sysid.signals import ACTUAL_VAR
 
 __all__ = ["to_json", "to_text", "identifiability_statement", "window_curves", "SYMBOL"]
@@ -32,7 +41,7 @@ __all__ = ["to_json", "to_text", "identifiability_statement", "window_curves", "
 SYMBOL = {"Yv": "Y_v", "Nv": "N_v", "Yr": "Y_r", "Nr": "N_r", "Ydr": "Y_δr", "Ndr": "N_δr",
           "Yvdot": "Y_v̇", "Izz": "Izz", "Nrdot": "N_ṙ", "Zw": "Z_w", "Mw": "M_w", "Zq": "Z_q",
           "Mq": "M_q", "Zde": "Z_δe", "Mde": "M_δe", "Zwdot": "Z_ẇ", "zcm": "z_CM", "Iyy": "Iyy",
-          "Mqdot": "M_q̇", OFFSET: "offset", DELAY: "delay"}
+          "Mqdot": "M_q̇", OFFSET: "offset", DELAY: "delay", FORCE: "Z_0"}
 _TF = {"yaw": ("ψ/δr", "r/δr", "steady turn rate r/δr", "rad/s per rad"),
        "pitch": ("θ/δe", "q/δe", "steady pitch θ/δe", "rad/rad")}
 _TRANSFER = {"yaw": "psi/delta_r", "pitch": "theta/delta_e"}
@@ -114,6 +123,10 @@ def to_json(ident, extra: dict | None = None) -> dict:
                               if tr.stderr.get(OFFSET) is not None else None),
         "offset_estimated": OFFSET in ident.free,
         "delay_s": res.delay,
+        "heave_force_N": res.force if plane == "pitch" else None,
+        "heave_force_stderr_N": _num(tr.stderr.get(FORCE)),
+        "heave_force_estimated": FORCE in ident.free,
+        "net_buoyancy_kg": (-res.force / ident.problem.mass.g if plane == "pitch" else None),
         "delay_stderr_s": _num(tr.stderr.get(DELAY)),
         "delay_estimated": DELAY in ident.free,
         "after_s": o.after_s,
@@ -276,6 +289,15 @@ def to_text(ident) -> str:
                                                        else "undetermined")
         lines.append(f"  {'delay':<8s} {1e3 * ident.problem.delay0:8.2f}ms "
                      f"{1e3 * res.delay:8.2f}ms          {note:>12s}")
+    if FORCE in ident.free or res.force != 0.0:
+        se = tr.stderr.get(FORCE)
+        note = "held" if FORCE not in ident.free else (f"±{se:.2g} N" if se
+                                                       else "undetermined")
+        lines.append(f"  {'Z_0':<8s} {ident.problem.force0:9.2f}N {res.force:9.2f}N "
+                     f"         {note:>12s}")
+        lines.append(f"  (constant heave force: as net buoyancy (B − W)/g "
+                     f"{-res.force / ident.problem.mass.g:+.2f} kg, with whatever constant "
+                     "heave the trim needs)")
     lines.append("")
     sym, _, ss_name, ss_units = _TF[plane]
     pz_se = ident.tf_poles_zeros_stderr
@@ -339,7 +361,8 @@ def window_curves(ident) -> list[dict]:
     init = {k: float(getattr(getattr(ident.initial_set, ident.options.plane), k))
             for k in pm.PLANE_PARAMS[ident.options.plane]}
     p0 = Problem(ident.options.plane, ident.problem.data, init, (), ident.U, ident.problem.mass,
-                 FitSettings(offset=ident.settings.offset, delay=ident.settings.delay))
+                 FitSettings(offset=ident.settings.offset, delay=ident.settings.delay,
+                             force=ident.settings.force))
     r0, _ = p0.simulate(np.zeros((1, 0)))
     r1, _ = ident.problem.simulate(ident.result.x[None, :])
     st = ident.problem.data

@@ -21,6 +21,7 @@ from vehicle.linear.lti import zoh
 from vehicle.linear.plane import depth_state_space, yaw_state_space
 from vehicle.model import frames as F
 from vehicle.sim.actuator import Tailcone
+from vehicle.sysid.model import PLANE_PARAMS, force_input
 from vehicle.sysid.signals import Signal
 
 __all__ = ["Step", "Disturbance", "simulate_mission", "messages", "RUDDER_STEPS",
@@ -59,7 +60,8 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
                      rudder_offset_deg: float = -6.0, rate_noise_dps: float = 0.1,
                      velocity_noise_mps: float = 0.005, angle_noise_deg: float = 0.02,
                      gains: str = "B", heading_deg: float = 280.0, depth_m: float = 4.0,
-                     disturbances=(), rng=None, markers: bool = True) -> dict[str, Signal]:
+                     disturbances=(), rng=None, markers: bool = True,
+                     heave_force_N: float = 0.0) -> dict[str, Signal]:
     """Fly a step mission with a known linear model; return the bus variables.
 
     Parameters
@@ -87,6 +89,10 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
         Noise source (default: seeded with 0).
     markers : bool
         Post ``SYSID_STEP`` markers (False: only flags and command sources tell the steps).
+    heave_force_N : float
+        Constant heave force Z0 of the truth's pitch plane, N (body z, down positive; the
+        net buoyancy W − B of a vehicle that is not neutral): the vehicle then trims at an
+        angle of attack, which the depth loop's integral holds.
 
     Returns
     -------
@@ -102,6 +108,10 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
     Py, Gy = zoh(ys.A, ys.B, dt)
     Pp, Gp = zoh(ps.A, ps.B, dt)
     Gy, Gp = Gy[:, 0], Gp[:, 0]
+    # the constant force enters the heave row: M⁻¹ e Z0 in (w, q, θ), nothing in depth
+    fz = np.r_[force_input("pitch", {k: getattr(truth.pitch, k) for k in PLANE_PARAMS["pitch"]},
+                           U, mass)[0], 0.0]
+    Gf = zoh(ps.A, fz[:, None], dt)[1][:, 0] * float(heave_force_N)
     g = vehicle.gain_sets[gains]
     hpid, ppd, dpi = HeadingPID(g.heading), PitchPD(g.pitch), DepthPI(g.depth)
     act = Tailcone(vehicle.actuator, dt, rudder_zero_offset_deg=rudder_offset_deg,
@@ -202,7 +212,7 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
             d_r, d_e = act.step(rud, elev)
             # The duct angle over the substep: the mean of its ends (error O(dt²)).
             xy = Py @ xy + Gy * (0.5 * (r_prev + d_r))
-            xp = Pp @ xp + Gp * (0.5 * (e_prev + d_e))
+            xp = Pp @ xp + Gp * (0.5 * (e_prev + d_e)) + Gf
     signals = {}
     for name, rows in out.items():
         t, vals, srcs = zip(*rows, strict=True)

@@ -322,7 +322,7 @@ def tf_stderr(prob: Problem, x: np.ndarray, trust: Trust, tf_of,
 
 def sensitivity(prob: Problem, params: dict, offset: float, names=None,
                 change: float = 0.10, x0: np.ndarray | None = None,
-                delay: float = 0.0) -> list[dict]:
+                delay: float = 0.0, force: float = 0.0) -> list[dict]:
     """T9.6: change of the mean squared rate error for each parameter moved ±``change``.
 
     Parameters
@@ -341,6 +341,8 @@ def sensitivity(prob: Problem, params: dict, offset: float, names=None,
         Initial states of the windows (W, n) to use (default: the measured ones).
     delay : float
         The fitted input latency, s.
+    force : float
+        The fitted constant heave force Z0, N.
 
     Returns
     -------
@@ -351,7 +353,7 @@ def sensitivity(prob: Problem, params: dict, offset: float, names=None,
     names = tuple(pm.PLANE_PARAMS[prob.plane] if names is None else names)
     data = prob.data if x0 is None else dataclasses.replace(prob.data, x0=np.asarray(x0))
     p = Problem(prob.plane, data, params, names, prob.U, prob.mass,
-                FitSettings(offset=offset, delay=delay))
+                FitSettings(offset=offset, delay=delay, force=force))
     n = len(names)
     X = np.zeros((2 * n + 1, n))
     for j in range(n):
