@@ -94,7 +94,8 @@ def main(argv=None) -> int:
     print(f"{a.step:+g}° at {a.speed:g} m/s, {a.after:g} s after: trim w {trim.state[8]:.4f} "
           f"m/s, θ {math.degrees(trim.state[4]):.2f}°; RMS {res.rms_after:.4f} deg/s (start "
           f"{ident.rms_before:.3f}), velocity {'fitted' if ident.settings.use_velocity else 'not'}"
-          f" ({ident.velocity_rms_after:.4f} m/s), offset {math.degrees(res.offset):+.3f}°")
+          f" ({ident.velocity_rms_after:.4f} m/s), offset {math.degrees(res.offset):+.3f}°, Z0 "
+          f"{res.force:+.1f} N")
     print(f"  fit         {tpa._fmt(got[0])}; {tpa._fmt(got[1])}  (latency "
           f"{ident.options.latency_s} s)")
     print(f"  linearised  {tpa._fmt(own[0])}; {tpa._fmt(own[1])}  (fit: {vs(own)})")

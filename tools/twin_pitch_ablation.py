@@ -126,7 +126,8 @@ def main(argv=None) -> int:
     print(f"{a.label or a.log}: latency {ident.options.latency_s} s, windows "
           f"{[(round(w.t0, 1), round(w.end, 1)) for w in ident.windows if w.accepted]}, RMS "
           f"{res.rms_after:.3f} deg/s (noise {ident.settings.rate_sigma:.3f}), trusted "
-          f"{ident.verdict.ok if ident.verdict else None}")
+          f"{ident.verdict.ok if ident.verdict else None}; offset "
+          f"{np.degrees(res.offset):+.3f}°, Z0 {res.force:+.1f} N")
     print(f"  U {c['U']:.2f} m/s: poles {_fmt(c['poles'])}; zero {_fmt(c['zeros'])} | twin "
           f"linearised {_fmt(c['twin_poles'])}; {_fmt(c['twin_zeros'])} | vs twin: poles "
           f"{100 * c['vs_twin'][0]:.0f} %, zero {100 * c['vs_twin'][1]:.0f} % | vs T9.3: "
