@@ -51,7 +51,7 @@ def test_offset_and_heave_force_make_the_twins_trim_a_rest_point():
     # A x + B δ0 + F Z0 = 0 on the (w, q) rows; the θ row is q = 0
     off, z0 = np.linalg.solve(np.column_stack([B[0][:2], F[0][:2]]), -(A[0] @ x)[:2])
     Phi, G0, G1 = pm.discretize(A, B, 0.1)
-    Gf = pm.discretize(A, F, 0.1)[1]
+    Gf = pm.discretize(A, B, 0.1, F)[3]
     S = pm.simulate(Phi, G0, G1, x[None], np.full((1, 101), off), bias=Gf * z0)
     assert_allclose(S[0, 0], np.broadcast_to(x, (101, 3)), atol=1e-12)
     # a constant heave force of the size of the twin's 2.2 kg net buoyancy and crossflow

@@ -83,7 +83,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--free", nargs="+", default=[], metavar="NAME",
                    help="also fit these (e.g. Izz, which then no longer follows N_dr)")
     p.add_argument("--fix", nargs="+", default=[], metavar="NAME[=VALUE]",
-                   help="hold these (at VALUE, SI units; offset in degrees)")
+                   help="hold these (at VALUE, SI units; offset in degrees; Z0, the pitch "
+                        "plane's constant heave force fitted by default, in N: --fix Z0 "
+                        "holds it at 0, a neutral vehicle)")
     p.add_argument("--prior-weight", type=float, default=0.3, metavar="W",
                    help="pull toward the initial model: a 100%% change of every parameter "
                         "costs W times the rate noise of RMS error (default 0.3; 0 = none)")
@@ -111,7 +113,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="pitch: start each window about the log's trim (NAV_W, NAV_PITCH and "
                         "DESIRED_ELEVATOR before the steps) rather than w = θ = δe = 0, where "
                         "the linear model is not at rest on a vehicle trimmed at an angle of "
-                        "attack (exact when every step starts from that trim)")
+                        "attack (exact when every step starts from that trim; the fitted "
+                        "heave force Z0 makes any trim a rest point without it)")
     p.add_argument("--input", choices=("auto", "model", "actual"), default="auto",
                    help="duct angle: logged ACTUAL_* referred to the command's zero, or the "
                         "actuator model of DESIRED_* (default auto: ACTUAL_* when logged)")

@@ -176,8 +176,8 @@ def expm_batch(X: np.ndarray, order: int = 12) -> np.ndarray:
     return out
 
 
-def discretize(A: np.ndarray, B: np.ndarray, h: float
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def discretize(A: np.ndarray, B: np.ndarray, h: float, constant: np.ndarray | None = None
+               ) -> tuple[np.ndarray, ...]:
     """First-order-hold discretisation of ``ẋ = A x + B u`` at step h (s).
 
     Parameters
@@ -186,6 +186,9 @@ def discretize(A: np.ndarray, B: np.ndarray, h: float
     B : numpy.ndarray, shape (P, n)
     h : float
         Sample period, s.
+    constant : numpy.ndarray, shape (P, n), optional
+        Input vector of a constant input (e.g. :func:`force_input`), discretised in the same
+        matrix exponential.
 
     Returns
     -------
@@ -195,21 +198,29 @@ def discretize(A: np.ndarray, B: np.ndarray, h: float
         ``∫₀ʰ e^{As} ds B`` (the zero-order-hold input matrix).
     G1 : numpy.ndarray, shape (P, n)
         ``∫₀ʰ e^{A(h−τ)} (τ/h) dτ B`` (multiplies the input's change over the step).
+    Gc : numpy.ndarray, shape (P, n)
+        Only with ``constant``: ``∫₀ʰ e^{As} ds constant``.
     """
     P, n, _ = A.shape
-    aug = np.zeros((P, n + 2, n + 2))
+    m = n + 2 + (constant is not None)
+    aug = np.zeros((P, m, m))
     aug[:, :n, :n] = A * h
     aug[:, :n, n] = B * h
     aug[:, n, n + 1] = 1.0
+    if constant is not None:
+        aug[:, :n, n + 2] = constant * h
     bad = ~np.isfinite(aug).all(axis=(1, 2))
     if bad.any():
         aug[bad] = 0.0
     E = expm_batch(aug)
-    Phi, G0, G1 = E[:, :n, :n], E[:, :n, n], E[:, :n, n + 1]
+    out = [E[:, :n, :n], E[:, :n, n], E[:, :n, n + 1]]
+    if constant is not None:
+        out.append(E[:, :n, n + 2])
     if bad.any():
-        Phi, G0, G1 = Phi.copy(), G0.copy(), G1.copy()
-        Phi[bad], G0[bad], G1[bad] = np.nan, np.nan, np.nan
-    return Phi, G0, G1
+        out = [o.copy() for o in out]
+        for o in out:
+            o[bad] = np.nan
+    return tuple(out)
 
 
 def simulate(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, x0: np.ndarray,
@@ -243,10 +254,10 @@ def simulate(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, x0: np.ndarray,
     # log2(N) batched products instead of N small ones.
     g = np.empty((P, W, N, n))
     g[:, :, 0] = np.broadcast_to(np.asarray(x0, dtype=float), (P, W, n))
-    g[:, :, 1:] = (u[:, :, :-1, None] * (G0 - G1)[:, None, None, :]
-                   + u[:, :, 1:, None] * G1[:, None, None, :])
+    forcing = u[:, :, :-1, None] * (G0 - G1)[:, None, None, :]
     if bias is not None:
-        g[:, :, 1:] += np.asarray(bias, dtype=float)[:, None, None, :]
+        forcing += np.asarray(bias, dtype=float)[:, None, None, :]
+    g[:, :, 1:] = forcing + u[:, :, 1:, None] * G1[:, None, None, :]
     MT = np.swapaxes(Phi, 1, 2)[:, None]  # (P, 1, n, n): right-multiplies row vectors
     d = 1
     while d < N:

@@ -124,7 +124,8 @@ class Options:
         rather than about w = θ = δe = 0, where the linear model, with no constant force for
         the net buoyancy, is not at rest on a vehicle that trims at an angle of attack. Off by
         default: exact only when every window starts from that one trim (windows that start
-        in a recovery then start off it; docs/field_twin.md, "The open-loop check").
+        in a recovery then start off it; docs/field_twin.md, "The open-loop check"); the
+        fitted heave force Z0 (``estimate_force``) makes any trim a rest point instead.
     estimate_force : bool or None
         Pitch plane: fit a constant heave force Z0 (N: the net buoyancy W − B along body z and
         whatever constant heave the trim needs) beside the elevator offset, so that with the

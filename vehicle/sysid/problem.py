@@ -294,18 +294,19 @@ class Problem:
         smoothed like the data's where those were differentiated from an angle."""
         vals, off = self.values(X)
         A, B = pm.continuous(self.plane, vals, self.U, self.mass)
-        Phi, G0, G1 = pm.discretize(A, B, self.data.h)
+        bias = None
+        if FORCE in self.physical or self.force0 != 0.0:
+            # the force is constant: its zero-order-hold matrix is the whole of its input
+            Phi, G0, G1, Gf = pm.discretize(
+                A, B, self.data.h, pm.force_input(self.plane, vals, self.U, self.mass))
+            bias = Gf * self.forces(X)[:, None]
+        else:
+            Phi, G0, G1 = pm.discretize(A, B, self.data.h)
         u = self.data.deflection[None, :, :] + off[:, None, None]
         if DELAY in self.physical or self.delay0 != 0.0:
             tau = self.delays(X)[:, None, None]
             u = u - tau * self.data.deflection_rate[None] \
                 + 0.5 * tau ** 2 * self.data.deflection_accel[None]
-        bias = None
-        if FORCE in self.physical or self.force0 != 0.0:
-            # the force is constant: its zero-order-hold matrix is the whole of its input
-            Gf = pm.discretize(A, pm.force_input(self.plane, vals, self.U, self.mass),
-                               self.data.h)[1]
-            bias = Gf * self.forces(X)[:, None]
         S = pm.simulate(Phi, G0, G1, self.initial_states(X), u, bias)
         rate = self._smooth(rate_to_bus(S[..., pm.RATE_INDEX]))
         return rate, velocity_to_bus(S[..., pm.VELOCITY_INDEX])
