@@ -295,8 +295,8 @@ def to_text(ident) -> str:
                                                        else "undetermined")
         lines.append(f"  {'Z_0':<8s} {ident.problem.force0:9.2f}N {res.force:9.2f}N "
                      f"         {note:>12s}")
-        lines.append(f"  (constant heave force: as net buoyancy (B − W)/g "
-                     f"{-res.force / ident.problem.mass.g:+.2f} kg, with whatever constant "
+        kg = -res.force / ident.problem.mass.g
+        lines.append(f"  (Z_0 read as net buoyancy (B − W)/g: {kg:+.2f} kg, plus any constant "
                      "heave the trim needs)")
     lines.append("")
     sym, _, ss_name, ss_units = _TF[plane]
