@@ -25,7 +25,7 @@ import numpy as np
 __all__ = [
     "PLANE_PARAMS", "STATES", "RATE_INDEX", "VELOCITY_INDEX", "INERTIA", "ADDED_INERTIA",
     "CONTROL", "plane_matrices", "continuous", "expm_batch", "discretize", "simulate",
-    "implied_inertia", "tied_inertia",
+    "implied_inertia", "tied_inertia", "force_input",
 ]
 
 #: Parameters of each plane, in the order of the vehicle file (T9.3).
@@ -132,6 +132,28 @@ def continuous(plane: str, params: dict, U: float, mass) -> tuple[np.ndarray, np
     return sol[:, :, :-1], sol[:, :, -1]
 
 
+def force_input(plane: str, params: dict, U: float, mass) -> np.ndarray:
+    """``M⁻¹ e`` (P, n): the state derivative per newton of a constant force along the plane's
+    body velocity (sway Y for yaw, heave Z for pitch), e.g. the net buoyancy's ``(W − B)``.
+
+    The plane models of eq. 5.62/5.104 are linear about v = w = θ = δ = 0 with no constant
+    force; with one, ``M ẋ + K x = b δ + e F0`` (``e`` the unit vector of the velocity row),
+    so that a trim at an angle of attack is a rest point of the model.
+    """
+    M, _, _ = plane_matrices(plane, params, U, mass)
+    e = np.zeros(M.shape[:2])
+    e[:, VELOCITY_INDEX] = 1.0
+    det = np.linalg.det(M)
+    bad = ~(np.abs(det) > 1e-12 * np.abs(M).max(axis=(1, 2)) ** M.shape[1])
+    if bad.any():
+        M = M.copy()
+        M[bad] = np.eye(M.shape[1])
+    out = np.linalg.solve(M, e[:, :, None])[:, :, 0]
+    if bad.any():
+        out[bad] = np.nan
+    return out
+
+
 def expm_batch(X: np.ndarray, order: int = 12) -> np.ndarray:
     """Matrix exponential of a stack of square matrices, shape (..., n, n).
 
@@ -154,8 +176,8 @@ def expm_batch(X: np.ndarray, order: int = 12) -> np.ndarray:
     return out
 
 
-def discretize(A: np.ndarray, B: np.ndarray, h: float
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def discretize(A: np.ndarray, B: np.ndarray, h: float, constant: np.ndarray | None = None
+               ) -> tuple[np.ndarray, ...]:
     """First-order-hold discretisation of ``ẋ = A x + B u`` at step h (s).
 
     Parameters
@@ -164,6 +186,9 @@ def discretize(A: np.ndarray, B: np.ndarray, h: float
     B : numpy.ndarray, shape (P, n)
     h : float
         Sample period, s.
+    constant : numpy.ndarray, shape (P, n), optional
+        Input vector of a constant input (e.g. :func:`force_input`), discretised in the same
+        matrix exponential.
 
     Returns
     -------
@@ -173,25 +198,33 @@ def discretize(A: np.ndarray, B: np.ndarray, h: float
         ``∫₀ʰ e^{As} ds B`` (the zero-order-hold input matrix).
     G1 : numpy.ndarray, shape (P, n)
         ``∫₀ʰ e^{A(h−τ)} (τ/h) dτ B`` (multiplies the input's change over the step).
+    Gc : numpy.ndarray, shape (P, n)
+        Only with ``constant``: ``∫₀ʰ e^{As} ds constant``.
     """
     P, n, _ = A.shape
-    aug = np.zeros((P, n + 2, n + 2))
+    m = n + 2 + (constant is not None)
+    aug = np.zeros((P, m, m))
     aug[:, :n, :n] = A * h
     aug[:, :n, n] = B * h
     aug[:, n, n + 1] = 1.0
+    if constant is not None:
+        aug[:, :n, n + 2] = constant * h
     bad = ~np.isfinite(aug).all(axis=(1, 2))
     if bad.any():
         aug[bad] = 0.0
     E = expm_batch(aug)
-    Phi, G0, G1 = E[:, :n, :n], E[:, :n, n], E[:, :n, n + 1]
+    out = [E[:, :n, :n], E[:, :n, n], E[:, :n, n + 1]]
+    if constant is not None:
+        out.append(E[:, :n, n + 2])
     if bad.any():
-        Phi, G0, G1 = Phi.copy(), G0.copy(), G1.copy()
-        Phi[bad], G0[bad], G1[bad] = np.nan, np.nan, np.nan
-    return Phi, G0, G1
+        out = [o.copy() for o in out]
+        for o in out:
+            o[bad] = np.nan
+    return tuple(out)
 
 
 def simulate(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, x0: np.ndarray,
-             u: np.ndarray) -> np.ndarray:
+             u: np.ndarray, bias: np.ndarray | None = None) -> np.ndarray:
     """States of P models over W windows of N samples.
 
     Parameters
@@ -202,6 +235,9 @@ def simulate(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, x0: np.ndarray,
         Initial state of each window (model units).
     u : numpy.ndarray, shape (W, N) or (P, W, N)
         Input (rad) at the samples.
+    bias : numpy.ndarray, shape (P, n), optional
+        Constant forcing added to every step, ``∫₀ʰ e^{As} ds M⁻¹ e F0`` (the zero-order-hold
+        matrix of :func:`force_input` times the force).
 
     Returns
     -------
@@ -218,8 +254,10 @@ def simulate(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, x0: np.ndarray,
     # log2(N) batched products instead of N small ones.
     g = np.empty((P, W, N, n))
     g[:, :, 0] = np.broadcast_to(np.asarray(x0, dtype=float), (P, W, n))
-    g[:, :, 1:] = (u[:, :, :-1, None] * (G0 - G1)[:, None, None, :]
-                   + u[:, :, 1:, None] * G1[:, None, None, :])
+    forcing = u[:, :, :-1, None] * (G0 - G1)[:, None, None, :]
+    if bias is not None:
+        forcing += np.asarray(bias, dtype=float)[:, None, None, :]
+    g[:, :, 1:] = forcing + u[:, :, 1:, None] * G1[:, None, None, :]
     MT = np.swapaxes(Phi, 1, 2)[:, None]  # (P, 1, n, n): right-multiplies row vectors
     d = 1
     while d < N:

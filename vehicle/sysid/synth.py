@@ -21,6 +21,7 @@ from vehicle.linear.lti import zoh
 from vehicle.linear.plane import depth_state_space, yaw_state_space
 from vehicle.model import frames as F
 from vehicle.sim.actuator import Tailcone
+from vehicle.sysid.model import PLANE_PARAMS, force_input
 from vehicle.sysid.signals import Signal
 
 __all__ = ["Step", "Disturbance", "simulate_mission", "messages", "RUDDER_STEPS",
@@ -60,7 +61,8 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
                      velocity_noise_mps: float = 0.005, angle_noise_deg: float = 0.02,
                      gains: str = "B", heading_deg: float = 280.0, depth_m: float = 4.0,
                      disturbances=(), rng=None, markers: bool = True,
-                     position_check: bool = False) -> dict[str, Signal]:
+                     position_check: bool = False,
+                     heave_force_N: float = 0.0) -> dict[str, Signal]:
     """Fly a step mission with a known linear model; return the bus variables.
 
     Parameters
@@ -91,6 +93,10 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
     position_check : bool
         The rudder's stepper makes the vehicle file's position check (§11.1), its clock
         started at t = 0.
+    heave_force_N : float
+        Constant heave force Z0 of the truth's pitch plane, N (body z, down positive; the
+        net buoyancy W − B of a vehicle that is not neutral): the vehicle then trims at an
+        angle of attack, which the depth loop's integral holds.
 
     Returns
     -------
@@ -106,6 +112,10 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
     Py, Gy = zoh(ys.A, ys.B, dt)
     Pp, Gp = zoh(ps.A, ps.B, dt)
     Gy, Gp = Gy[:, 0], Gp[:, 0]
+    # the constant force enters the heave row: M⁻¹ e Z0 in (w, q, θ), nothing in depth
+    fz = np.r_[force_input("pitch", {k: getattr(truth.pitch, k) for k in PLANE_PARAMS["pitch"]},
+                           U, mass)[0], 0.0]
+    Gf = zoh(ps.A, fz[:, None], dt)[1][:, 0] * float(heave_force_N)
     g = vehicle.gain_sets[gains]
     hpid, ppd, dpi = HeadingPID(g.heading), PitchPD(g.pitch), DepthPI(g.depth)
     act = Tailcone(vehicle.actuator, dt, rudder_zero_offset_deg=rudder_offset_deg,
@@ -206,7 +216,7 @@ def simulate_mission(vehicle, truth, steps=RUDDER_STEPS, *, hold_s: float = 40.0
             d_r, d_e = act.step(rud, elev)
             # The duct angle over the substep: the mean of its ends (error O(dt²)).
             xy = Py @ xy + Gy * (0.5 * (r_prev + d_r))
-            xp = Pp @ xp + Gp * (0.5 * (e_prev + d_e))
+            xp = Pp @ xp + Gp * (0.5 * (e_prev + d_e)) + Gf
     signals = {}
     for name, rows in out.items():
         t, vals, srcs = zip(*rows, strict=True)
