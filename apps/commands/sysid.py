@@ -280,8 +280,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--latency-s {args.latency_s:g}: expected 0 or more seconds")
     logs = _load(args.logs)
     try:
-        # what no option fixes, the data decide (vehicle.sysid.timing_choice)
-        from vehicle.sysid.timing_choice import identify_choosing_timings
+        # what no option fixes, the data decide (vehicle.sysid.choices)
+        from vehicle.sysid.choices import identify_choosing_timings
 
         ident, _ = identify_choosing_timings(
             identify, logs, veh, initial, opts, progress=_Progress(args.quiet or False),

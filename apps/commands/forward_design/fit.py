@@ -55,6 +55,7 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say,
     Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
     """
     from vehicle.design.forward import needs_rescale, plane_key_numbers, rescale_moment
+    from vehicle.sysid.choices import identify_choosing_timings
     from vehicle.sysid.identify import identify
     from vehicle.sysid.options import Options, SysidError
     from vehicle.sysid.report import to_json
@@ -83,7 +84,10 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say,
             + (f"{window:g} s windows)" if window else "sysid's windows: each step and its "
                "recovery while the record stays linear)"))
         try:
-            ident = identify([(mission, signals(logs[mission]))], veh, seed, opts)
+            # the timings are the truth's (above); a fit still refused is tried on the steps
+            # alone, without their recoveries (vehicle.sysid.choices)
+            ident, _ = identify_choosing_timings(identify, [(mission, signals(logs[mission]))],
+                                                 veh, seed, opts, check=False, latency=False)
         except SysidError as exc:
             raise PipelineError(f"{plane} fit: {exc}") from None
         if ident.verdict is not None and not ident.verdict.ok:  # not trusted: no tuning on it
@@ -95,7 +99,9 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say,
                                 f"tuning (the fit's report: {out / f'fit_{plane}.json'}). "
                                 f"{advice}")
         fitted = ident.fitted_set
-        notes = [d for d in ident.defaults if d.startswith(("position check", "navigation"))]
+        notes = [d for d in ident.defaults
+                 if d.startswith(("position check", "navigation", "windows: fitted",
+                                  "windows: tried"))]
         notes += list(ident.warnings)
         if window is not None:  # a fixed length, checked against the data: the other one
             notes += _window_check(mission, logs, veh, seed, opts, ident, window)

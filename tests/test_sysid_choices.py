@@ -1,5 +1,5 @@
 """``auv sysid`` decides from the data whether the rudder stepper's position check (§11.1) and
-the navigation latency (§12) are modelled (:mod:`vehicle.sysid.timing_choice`).
+the navigation latency (§12) are modelled (:mod:`vehicle.sysid.choices`).
 
 Synthetic rudder step missions (:func:`vehicle.sysid.synth.simulate_mission`, truth T9.3's
 C1_3, the missions' gains A1 and noise, the field's −6° zero) flown with and without the
@@ -15,10 +15,10 @@ import pytest
 
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
+from vehicle.sysid.choices import describes_check, identify_choosing_timings
 from vehicle.sysid.identify import identify
 from vehicle.sysid.options import Options
 from vehicle.sysid.synth import RUDDER_STEPS, simulate_mission
-from vehicle.sysid.timing_choice import describes_check, identify_choosing_timings
 
 FIELD = load_vehicle("caribou_field")  # its file describes the check: −10° every 10 s, 1 s
 TRUTH = FIELD.linear_sets["C1_3"]      # T9.3, day 2 at 1.3 m/s
@@ -102,7 +102,7 @@ def _fake(table: dict):
 
 @pytest.fixture
 def noise(monkeypatch):
-    import vehicle.sysid.timing_choice as tc
+    import vehicle.sysid.choices as tc
 
     monkeypatch.setattr(tc, "noise_levels", lambda data: (0.1, None))  # deg/s, m/s
 
@@ -116,7 +116,7 @@ def noise(monkeypatch):
 def test_the_rule_keeps_a_refit_only_when_it_explains_more(noise, second, first_ok, kept):
     ident_fn, calls = _fake({(False, 0.0): (1.0, first_ok), (True, 0.0): second})
     got, phrases = identify_choosing_timings(ident_fn, [], FIELD, START, Options(plane="yaw"),
-                                             latency=False)
+                                             latency=False, windows=False)
     assert calls == [(False, 0.0), (True, 0.0)]
     assert got.options.position_check is kept
     assert len(phrases) == 1
@@ -129,7 +129,7 @@ def test_the_latency_is_tried_after_the_check_on_what_the_check_left(noise):
     table = {(False, 0.0): (1.0, False), (True, 0.0): (0.5, False), (True, None): (0.3, True)}
     ident_fn, calls = _fake(table)
     got, phrases = identify_choosing_timings(ident_fn, [], FIELD, START, Options(plane="yaw"))
-    assert calls == [(False, 0.0), (True, 0.0), (True, None)]
+    assert calls == [(False, 0.0), (True, 0.0), (True, None)]  # trusted: windows not tried
     assert got.options.position_check and got.options.latency_s is None
     assert [p.split(":")[0] for p in phrases] == ["position check", "navigation latency"]
     assert all(": modelled" in p for p in phrases)
@@ -150,6 +150,7 @@ def test_only_what_no_option_fixed_is_fitted_again(noise):
                           (Options(plane="yaw"), SimpleNamespace(actuator=SimpleNamespace()),
                            {"latency": False}),
                           (Options(plane="yaw", latency_s=None), FIELD, {"check": False})):
+        kw = {"windows": False, **kw}
         ident_fn, calls = _fake(refused)
         _, phrases = identify_choosing_timings(ident_fn, [], veh, START, opts, **kw)
         assert len(calls) == 1 and phrases == [], (opts, kw)
@@ -158,3 +159,38 @@ def test_only_what_no_option_fixed_is_fitted_again(noise):
     got, _ = identify_choosing_timings(ident_fn, [], FIELD, START, Options(plane="yaw"),
                                        latency=False)
     assert calls == [(False, 0.0), (True, 0.0)] and got.options.position_check
+
+
+def _fake_windows(table: dict):
+    """As :func:`_fake`, keyed by ``after_s`` (None: the recoveries too; 0: the steps)."""
+    calls = []
+
+    def ident(logs, vehicle, initial, options, progress=None):
+        calls.append(options.after_s)
+        rms, ok = table[options.after_s]
+        return SimpleNamespace(options=options, defaults=["given"], data=[],
+                               result=SimpleNamespace(rms_after=rms),
+                               verdict=SimpleNamespace(ok=ok))
+
+    return ident, calls
+
+
+@pytest.mark.parametrize(("table", "opts", "want"), [
+    ({None: (0.27, False), 0.0: (0.21, True)}, Options(plane="yaw"), [None, 0.0]),  # kept
+    ({None: (0.27, False), 0.0: (0.21, False)}, Options(plane="yaw"), [None, 0.0]),  # tried
+    ({None: (0.5, True), 0.0: (0.2, True)}, Options(plane="yaw"), [None]),  # trusted: no try
+    ({None: (0.27, False)}, Options(plane="yaw", window_s=10.0), [None]),  # windows given
+    ({20.0: (0.27, False)}, Options(plane="yaw", after_s=20.0), [20.0]),
+])
+def test_a_refused_fit_is_tried_on_the_steps_alone(noise, table, opts, want):
+    ident_fn, calls = _fake_windows(table)
+    got, phrases = identify_choosing_timings(ident_fn, [], FIELD, START, opts, check=False,
+                                             latency=False)
+    assert calls == want
+    if len(want) == 1:
+        assert phrases == [] and got.options.after_s == want[0]
+        return
+    kept = table[0.0][1]
+    assert got.options.after_s == (0.0 if kept else None)
+    assert phrases[0].startswith("windows: fitted on the steps alone" if kept
+                                 else "windows: tried the steps alone")
