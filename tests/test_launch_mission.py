@@ -179,3 +179,39 @@ def test_relative_vehicle_path_in_a_mission_file_is_relative_to_that_file(tmp_pa
     # a -D path stays as typed (relative to where the user is)
     m = load_mission(str(d / "m.yaml"), ["vehicle=trip/boat.yaml"])
     assert [e.config.vehicle for e in m.apps if e.kind == "sim"] == ["trip/boat.yaml"]
+
+
+def test_a_mission_read_again_is_its_file_now_and_the_callers_own(tmp_path):
+    """A file is parsed once per text (a batch loads its mission per flight): each load gets
+    its own tree (an override edits only it), and a changed file is read as it is now."""
+    base = tmp_path / "base.yaml"
+    base.write_text("apps:\n  sim: {start_depth_m: 2.0}\n  helm:\n    plan:\n"
+                    "      - {leg: hold, heading_deg: 10, depth_m: 1, thrust_pct: 50, "
+                    "duration_s: 5}\n")
+    child = tmp_path / "child.yaml"
+    child.write_text("extends: base.yaml\nseed: 3\n")
+    a = load_mission(str(child), ["apps.sim.start_depth_m=4.5"])
+    a.raw["apps"]["helm"]["plan"][0]["depth_m"] = 99.0
+    b = load_mission(str(child))
+    sims = [{x.name: x for x in m.apps}["sim"].config for m in (a, b)]
+    assert (sims[0].start_depth_m, sims[1].start_depth_m, sims[1].seed) == (4.5, 2.0, 3)
+    assert b.raw["apps"]["helm"]["plan"][0]["depth_m"] == 1
+    base.write_text(base.read_text().replace("start_depth_m: 2.0", "start_depth_m: 7.25"))
+    c = load_mission(str(child))
+    assert {x.name: x for x in c.apps}["sim"].config.start_depth_m == 7.25
+    base.write_text(base.read_text().replace("start_depth_m: 7.25", "start_depth_m: [1"))
+    with pytest.raises(MissionError, match=r"base\.yaml:2: not valid YAML"):
+        load_mission(str(child))
+
+
+@pytest.mark.parametrize("text", ["1.5", "-3", "1e-05", "1.0e+3", "true", "no", "~", "A1",
+                                  "'007'", "[1, 2.5]", "{a: 1}", "2026-12-22", "0x1F", ".inf",
+                                  "a: b: c", "[1", "x # c", "  7  "])
+def test_override_values_read_as_pyyaml_reads_them(text):
+    import yaml
+
+    try:
+        want = yaml.safe_load(text)
+    except yaml.YAMLError:
+        want = text
+    assert parse_override(f"k={text}") == (("k",), want)

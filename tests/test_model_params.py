@@ -180,3 +180,71 @@ def test_dump_round_trip(tmp_path):
         p = tmp_path / f"{name}.yaml"
         p.write_text(yaml.safe_dump(to_plain(v), sort_keys=False, default_flow_style=None))
         assert load_vehicle(p) == v
+
+
+# -- with_values: a copy with single values replaced (a batch flight's perturbed vehicle) ------
+EDITS = [
+    [(("coefficients", "Nrr"), -1100.25), (("coefficients", "Mqq"), -2345.5)],  # block
+    [(("linear_sets", "C1_3", "yaw", "Nr"), 0.123456789)],  # flow mapping in a table
+    [(("actuator", "rudder", "lag_den", "1"), 0.35)],  # a list item
+    [(("actuator", "position_check", "enabled"), True)],  # a flag
+    [(("coefficients", "Nrr"), 1e-05)],  # a float whose shortest text has no point
+    [(("name",), "caribou: perturbed")],  # text with YAML's punctuation
+]
+
+
+@pytest.mark.parametrize("edits", EDITS)
+def test_with_values_gives_what_reading_the_copy_gives(tmp_path, edits):
+    from vehicle.model import files
+
+    src = vehicle_path("caribou_extended")
+    out = files.with_values(src, edits, tmp_path / "v.yaml", "# a copy\n#   with edits\n")
+    kept = load_vehicle(out)  # the vehicle with_values kept for the copy's bytes
+    files._LOADED.clear()
+    read = load_vehicle(out)  # the copy read and built as any file
+    assert kept == read and kept is not read
+    for keys, value in edits:
+        node = yaml.safe_load(out.read_text())
+        for k in keys:
+            node = node[int(k)] if isinstance(node, list) else node[k]
+        assert node == value and type(node) is type(value)
+    # every other line as in the source, comments too
+    old, new = src.read_text().splitlines(), out.read_text().splitlines()[2:]
+    changed = [i for i, (a, b) in enumerate(zip(old, new, strict=True)) if a != b]
+    assert 1 <= len(changed) <= len(edits)
+    assert read != load_vehicle(src)
+
+
+def test_with_values_out_of_range_is_the_copys_error(tmp_path):
+    from vehicle.model import files
+
+    out = files.with_values("caribou_extended", [(("water", "rho_kgpm3"), 5.0)],
+                            tmp_path / "v.yaml", "# a copy\n")
+    line = next(i for i, t in enumerate(out.read_text().splitlines(), 1) if "rho_kgpm3" in t)
+    with pytest.raises(VehicleFileError,
+                       match=rf"v\.yaml:{line}: water\.rho_kgpm3: expected a finite number "
+                             r"in \[900, 1100\], got 5\.0"):
+        load_vehicle(out)
+    with pytest.raises(VehicleFileError, match=r"coefficients\.Nope: no such key"):
+        files.with_values("caribou_extended", [(("coefficients", "Nope"), 1.0)],
+                          tmp_path / "w.yaml")
+    with pytest.raises(VehicleFileError, match=r"coefficients: is a mapping, not a single"):
+        files.with_values("caribou_extended", [(("coefficients",), 1.0)], tmp_path / "w.yaml")
+
+
+def test_with_values_of_a_file_with_an_alias_reads_the_copy(tmp_path):
+    from vehicle.model import files
+
+    text = vehicle_path("caribou_extended").read_text()
+    text = text.replace("  Mqq: ", "  Mqq: &n ", 1).replace("  Nrr: ", "  Nrr: *n #", 1)
+    src = tmp_path / "aliased.yaml"
+    src.write_text(text)
+    assert load_vehicle(src).coefficients.Mqq == load_vehicle(src).coefficients.Nrr
+    out = files.with_values(src, [(("coefficients", "Zww"), -950.0)], tmp_path / "v.yaml")
+    assert (str(out), out.read_bytes()) not in files._LOADED  # not taken from the nodes
+    veh = load_vehicle(out)
+    assert veh.coefficients.Zww == -950.0 and veh.coefficients.Mqq == veh.coefficients.Nrr
+    with pytest.raises(VehicleFileError, match="an anchor, alias or tag"):
+        files.with_values(src, [(("coefficients", "Nrr"), -1.0)], tmp_path / "w.yaml")
+    with pytest.raises(VehicleFileError, match=r"aliased\.yaml:\d+: coefficients\.Mqq: cannot"):
+        files.with_values(src, [(("coefficients", "Mqq"), -1.0)], tmp_path / "w.yaml")

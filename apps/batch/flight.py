@@ -11,23 +11,12 @@ memory, and without the logger the other apps fly exactly the same (none reads i
 from __future__ import annotations
 
 import contextlib
-import copy
 import dataclasses
 import time
 import traceback
 from pathlib import Path
 
-import yaml
-
 __all__ = ["Job", "fly", "mission_for", "sim_vehicle_file", "vehicle_copy", "warm_up"]
-
-#: libyaml's safe loader and dumper when there are (the vehicle file, once per flight).
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-
-
-#: (path, text) of a vehicle file -> its parsed YAML (vehicle_copy copies it before editing).
-_SOURCES: dict[tuple[str, str], object] = {}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,27 +29,14 @@ class Job:
 
 
 def vehicle_copy(src: Path, edits: list[tuple[tuple[str, ...], object]], dest: Path) -> Path:
-    """Write ``src`` with ``edits`` ((path in the file, value), …) to ``dest`` (comments go;
-    the header names the source and the changes)."""
-    text = src.read_text(encoding="utf-8")
-    parsed = _SOURCES.get((str(src), text))
-    if parsed is None:  # a worker's flights perturb one file: parsed once per worker
-        if len(_SOURCES) >= 8:
-            _SOURCES.clear()
-        parsed = _SOURCES[(str(src), text)] = yaml.load(text, Loader=_LOADER)  # noqa: S506
-    changed = copy.deepcopy(parsed)
-    for path, value in edits:
-        node = changed
-        for k in path[:-1]:
-            node = node[int(k)] if isinstance(node, list) else node[k]
-        if isinstance(node, list):
-            node[int(path[-1])] = value
-        else:
-            node[path[-1]] = value
+    """Write ``src`` with ``edits`` ((path in the file, value), …) to ``dest``: every other line
+    and comment as in ``src``, a header naming the source and the changes
+    (:func:`vehicle.model.files.with_values`: the apps' load of the copy then costs only the
+    edited sections)."""
+    from vehicle.model.files import with_values
+
     head = "".join(f"#   {'.'.join(p)}: {v!r}\n" for p, v in edits)
-    dest.write_text(f"# A perturbed copy of {src} (auv batch), with\n{head}"
-                    + yaml.dump(changed, Dumper=_DUMPER, sort_keys=False), encoding="utf-8")
-    return dest
+    return with_values(src, edits, dest, f"# A perturbed copy of {src} (auv batch), with\n{head}")
 
 
 def sim_vehicle_file(mission) -> Path:

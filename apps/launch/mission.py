@@ -128,6 +128,22 @@ def _read(path: Path) -> tuple[dict, dict]:
         raise MissionError(f"{path}: no such mission file") from None
     except OSError as exc:
         raise MissionError(f"{path}: cannot read: {exc.strerror}") from None
+    key = (str(path), text)
+    hit = _PARSED.get(key)
+    if hit is None:  # a batch worker loads one mission per flight: parsed once
+        hit = _parse(path, text)
+        while len(_PARSED) >= 16:
+            del _PARSED[next(iter(_PARSED))]
+        _PARSED[key] = hit
+    data, where = hit
+    return copy.deepcopy(data), dict(where)  # the caller's own: overrides edit it
+
+
+#: (path, text) -> the mission file's (data, where) (:func:`_read`).
+_PARSED: dict[tuple[str, str], tuple[dict, dict]] = {}
+
+
+def _parse(path: Path, text: str) -> tuple[dict, dict]:
     try:
         try:  # libyaml's parser when there is one; errors in pure PyYAML's words
             fast = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -189,11 +205,17 @@ def parse_override(text: str) -> tuple[tuple[str, ...], Any]:
     keys = tuple(k for k in key.strip().split("."))
     if not keys or any(not k for k in keys):
         raise MissionError(f"-D {text}: bad key path {key!r}")
-    try:
-        v = yaml.safe_load(value) if value.strip() else ""
+    try:  # libyaml's parser when there is one: the same values, the same resolution
+        v = yaml.load(value, Loader=_LOADER) if value.strip() else ""  # noqa: S506 - safe
     except yaml.YAMLError:
-        v = value
+        try:
+            v = yaml.safe_load(value)
+        except yaml.YAMLError:
+            v = value
     return keys, v
+
+
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 def override(key: str, value: Any) -> str:

@@ -6,7 +6,8 @@ unknown, missing, mistyped or out-of-range entries raise :class:`VehicleFileErro
 ``ValueError``) naming ``file:line``, the dotted key path and what was expected.
 
 Editing: :func:`with_linear_set` and :func:`with_gain_set` write a copy of a vehicle file with
-one parameter set replaced or added, keeping every other line (and comment) of the file.
+one parameter set replaced or added, keeping every other line (and comment) of the file;
+:func:`with_values` one with single values replaced (a batch flight's perturbed vehicle).
 """
 
 from __future__ import annotations
@@ -23,12 +24,14 @@ from vehicle.model.yamlfile import (
     build,
     compose_file,
     replace_entry,
+    replace_values,
+    shared_nodes,
     to_plain,
 )
 
 __all__ = [
     "MODELS_DIR", "VehicleFileError", "load_vehicle", "vehicle_path",
-    "with_gain_set", "with_linear_set",
+    "with_gain_set", "with_linear_set", "with_values",
 ]
 
 #: Folder of the packaged vehicle files.
@@ -74,14 +77,85 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
         root, _ = compose_file(path)
         veh = build(Vehicle, Context(str(path)), root, "")
         if key is not None:
-            if len(_LOADED) >= 32:
-                _LOADED.clear()
-            _LOADED[key] = veh
+            _keep(key, veh)
     return dataclasses.replace(veh, path=str(path))
 
 
-#: (path, file bytes) -> the vehicle built from them (:func:`load_vehicle`).
+#: (path, file bytes) -> the vehicle built from them (:func:`load_vehicle`, :func:`with_values`).
 _LOADED: dict[tuple[str, bytes], Vehicle] = {}
+
+
+def _keep(key: tuple[str, bytes], veh: Vehicle) -> None:
+    while len(_LOADED) >= 32:  # the oldest goes first
+        del _LOADED[next(iter(_LOADED))]
+    _LOADED[key] = veh
+
+
+def with_values(path_in: str | Path, edits, path_out: str | Path, header: str = "") -> Path:
+    """Write a copy of a vehicle file with single values replaced, keeping every other line.
+
+    The copy is not checked here: :func:`load_vehicle` checks it as any file (a value out of
+    range is its error, naming the copy's line). Loading it in this process costs only the
+    edited sections: their nodes are built from the source file's (parsed and built once per
+    process), and when they build the vehicle is kept for :func:`load_vehicle`, under the
+    copy's bytes, as the whole copy read and built gives it. (A source whose YAML aliases a
+    node is not taken that way: the copy is read as any file.)
+
+    Parameters
+    ----------
+    path_in : str or Path
+        Source vehicle (bare name or path).
+    edits : list of (tuple of str, value)
+        Key paths in the file (``("coefficients", "Nrr")``; list items by index) and the
+        value (number, bool or text) to write at each.
+    path_out : str or Path
+        Destination file.
+    header : str
+        Comment lines (each starting with ``#``) written before the file's text.
+
+    Returns
+    -------
+    Path
+        ``path_out``.
+    """
+    if any(line and not line.startswith("#") for line in header.splitlines()):
+        raise ValueError(f"header: expected comment lines, got {header!r}")
+    src = vehicle_path(path_in)
+    text, root, shared, memo = _source(src)
+    new_text, new_root = replace_values(text, root, edits, str(src), shared)
+    out = Path(path_out)
+    data = (header + new_text).encode("utf-8")
+    out.write_bytes(data)
+    if memo is not None:
+        try:
+            veh = build(Vehicle, Context(str(out)), new_root, "", dict(memo))
+        except VehicleFileError:
+            return out  # load_vehicle(out) says what is wrong, at the copy's line
+        _keep((str(out), data), veh)
+    return out
+
+
+#: (path, file bytes) -> (text, root node, its shared nodes, memo of its build or None).
+_SOURCES: dict[tuple[str, bytes], tuple] = {}
+
+
+def _source(src: Path) -> tuple:
+    key = (str(src), src.read_bytes())
+    hit = _SOURCES.get(key)
+    if hit is None:
+        root, text = compose_file(src)
+        shared = shared_nodes(root)
+        memo: dict | None = None
+        if not shared:
+            memo = {}
+            try:
+                build(Vehicle, Context(str(src)), root, "", memo)
+            except VehicleFileError:
+                memo = None  # the copies are read as any file (and say what is wrong)
+        while len(_SOURCES) >= 8:
+            del _SOURCES[next(iter(_SOURCES))]
+        hit = _SOURCES[key] = (text, root, shared, memo)
+    return hit
 
 
 def _edit(path_in: str | Path, section: str, name: str, plain: dict,
