@@ -4,6 +4,8 @@ file and the mission before anything flies."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -100,6 +102,11 @@ def test_a_vehicle_key_flies_a_perturbed_copy(tmp_path):
     m = mission_for(spec, f, tmp_path)
     copy = tmp_path / "vehicle.yaml"
     assert copy.is_file() and "A perturbed copy of" in copy.read_text()
+    src = load_vehicle("caribou_extended").path
+    # the source's lines, comments too, but the drawn value's (and the header's 2)
+    old, new = Path(src).read_text().splitlines(), copy.read_text().splitlines()[2:]
+    assert [i for i, (a, b) in enumerate(zip(old, new, strict=True)) if a != b] == [
+        next(i for i, t in enumerate(old) if t.startswith("  Nrr:"))]
     for a in m.apps:
         if "vehicle" in a.config.__dataclass_fields__:
             assert a.config.vehicle == str(copy), a.name   # every app of the same file
