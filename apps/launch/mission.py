@@ -133,7 +133,7 @@ def _read(path: Path) -> tuple[dict, dict]:
     if hit is None:  # a batch worker loads one mission per flight: parsed once
         hit = _parse(path, text)
         while len(_PARSED) >= 16:
-            del _PARSED[next(iter(_PARSED))]
+            _PARSED.pop(next(iter(_PARSED), None), None)
         _PARSED[key] = hit
     data, where = hit
     return copy.deepcopy(data), dict(where)  # the caller's own: overrides edit it

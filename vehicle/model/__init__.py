@@ -2,7 +2,8 @@
 
 - :mod:`~vehicle.model.params`: the typed vehicle description (frozen dataclasses).
 - :mod:`~vehicle.model.files`: vehicle files — loading by name or path, editing sets, dumping.
-- :mod:`~vehicle.model.yamlfile`: the line-aware YAML machinery behind the vehicle files.
+- :mod:`~vehicle.model.yamlfile`: the line-aware YAML machinery behind the vehicle files;
+  :mod:`~vehicle.model.yamledit`: single values rewritten in place (a batch's perturbed copies).
 - :mod:`~vehicle.model.frames`: rotations, Euler rates, angle wrapping, model ↔ bus conventions.
 - :mod:`~vehicle.model.dynamics`: the nonlinear equations of motion (§6.1).
 - :mod:`~vehicle.model.propulsion`: propeller thrust and the vectored duct (§3.5, §4.5).

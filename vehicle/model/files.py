@@ -18,14 +18,13 @@ from pathlib import Path
 import yaml
 
 from vehicle.model.params import GainSet, LinearSet, Vehicle
+from vehicle.model.yamledit import replace_values, shared_nodes
 from vehicle.model.yamlfile import (
     Context,
     VehicleFileError,
     build,
     compose_file,
     replace_entry,
-    replace_values,
-    shared_nodes,
     to_plain,
 )
 
@@ -87,7 +86,7 @@ _LOADED: dict[tuple[str, bytes], Vehicle] = {}
 
 def _keep(key: tuple[str, bytes], veh: Vehicle) -> None:
     while len(_LOADED) >= 32:  # the oldest goes first
-        del _LOADED[next(iter(_LOADED))]
+        _LOADED.pop(next(iter(_LOADED), None), None)
     _LOADED[key] = veh
 
 
@@ -153,7 +152,7 @@ def _source(src: Path) -> tuple:
             except VehicleFileError:
                 memo = None  # the copies are read as any file (and say what is wrong)
         while len(_SOURCES) >= 8:
-            del _SOURCES[next(iter(_SOURCES))]
+            _SOURCES.pop(next(iter(_SOURCES), None), None)
         hit = _SOURCES[key] = (text, root, shared, memo)
     return hit
 
