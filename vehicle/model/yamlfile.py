@@ -144,8 +144,27 @@ def _show(node: Node) -> str:
     return "a list" if isinstance(node, SequenceNode) else "a mapping"
 
 
-def build(cls: type, ctx: Context, node: Node, path: str) -> Any:
-    """Build dataclass ``cls`` from mapping ``node`` (key path ``path``), validating everything."""
+def build(cls: type, ctx: Context, node: Node, path: str, memo: dict | None = None) -> Any:
+    """Build dataclass ``cls`` from mapping ``node`` (key path ``path``), validating everything.
+
+    ``memo`` (optional, kept by the caller between builds) holds what was built from each node
+    object: a node built before gives the object built then, without being walked again. A
+    tree edited by :func:`vehicle.model.yamledit.replace_values` shares every node it did not
+    change with the tree it came from, so building it with the first build's memo builds only
+    the edited nodes' sections (each with its checks) and gives what a build of the whole
+    tree gives. Nodes are never changed in place.
+    """
+    if memo is not None:
+        hit = memo.get((id(node), cls))
+        if hit is not None and hit[0] is node:
+            return hit[1]
+    obj = _build(cls, ctx, node, path, memo)
+    if memo is not None:
+        memo[(id(node), cls)] = (node, obj)  # the node kept with it: its id stays its own
+    return obj
+
+
+def _build(cls: type, ctx: Context, node: Node, path: str, memo: dict | None) -> Any:
     if not isinstance(node, MappingNode):
         raise ctx.fail(node, path, f"expected a mapping of {_keys(cls)}, got {_show(node)}")
     pairs = _pairs(ctx, node, path)
@@ -161,7 +180,7 @@ def build(cls: type, ctx: Context, node: Node, path: str) -> Any:
             if has_default:
                 continue
             raise ctx.fail(node, where, f"missing key ({_expect(f.metadata)})")
-        kwargs[f.name] = _value(ctx, f.metadata, pairs[key][1], where)
+        kwargs[f.name] = _value(ctx, f.metadata, pairs[key][1], where, memo)
     obj = cls(**kwargs)
     check = getattr(obj, "_check", None)
     if check is not None:
@@ -171,16 +190,16 @@ def build(cls: type, ctx: Context, node: Node, path: str) -> Any:
     return obj
 
 
-def _value(ctx: Context, meta: dict, node: Node, where: str) -> Any:
+def _value(ctx: Context, meta: dict, node: Node, where: str, memo: dict | None) -> Any:
     kind = meta["kind"]
     if kind == "num":
         return _number(ctx, node, where, meta)
     if kind == "sub":
-        return build(meta["cls"], ctx, node, where)
+        return build(meta["cls"], ctx, node, where, memo)
     if kind == "table":
         if not isinstance(node, MappingNode) or not node.value:
             raise ctx.fail(node, where, f"expected a non-empty mapping of names, got {_show(node)}")
-        return {k: build(meta["cls"], ctx, v, _join(where, k))
+        return {k: build(meta["cls"], ctx, v, _join(where, k), memo)
                 for k, (_, v) in _pairs(ctx, node, where).items()}
     if kind == "floats":
         if not isinstance(node, SequenceNode) or len(node.value) != meta["n"]:
@@ -291,3 +310,4 @@ def _content_end(text: str, node: Node) -> int:
     while end > 0 and text[end - 1] in " \t\r\n":
         end -= 1
     return end
+
