@@ -126,6 +126,41 @@ def test_compiled_modal_sum_is_numpys_to_the_bit():
     assert kinds == {(False, False), (False, True), (True, False), (True, True)}
 
 
+def test_compiled_frequency_response_is_numpys_to_the_bit():
+    """``frequency_response`` gives, bit for bit, numpy's ``polyval(num, s)/polyval(den, s)``
+    (the margins and residues the tuner searches with stay the same): on the margins' grid
+    and on real and complex root sets, numerators and denominators over eight decades."""
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n = int(rng.integers(1, 16))
+        d = n + int(rng.integers(0, 4))
+        num = rng.normal(size=n) * 10.0 ** rng.uniform(-4, 4, size=n)
+        den = rng.normal(size=d) * 10.0 ** rng.uniform(-4, 4, size=d)
+        for s in (1j * tm.W_GRID, np.roots(den[:6]), rng.normal(size=7)):
+            with np.errstate(all="ignore"):
+                want = np.polyval(num, s) / np.polyval(den, s)
+                got = tm.frequency_response(num, den, s)
+            assert got.dtype == want.dtype
+            np.testing.assert_array_equal(got, want)
+    with np.errstate(all="ignore"):   # a zero divisor: numpy's inf/nan, not an exception
+        np.testing.assert_array_equal(tm.frequency_response([1.0], [0.0], np.array([2j])),
+                                      np.polyval([1.0], [2j]) / np.polyval([0.0], [2j]))
+
+
+def test_loop_roots_found_once_are_the_step_responses():
+    """A loop's roots found once (``char_roots``) give the same step response as roots found
+    again from its characteristic polynomial."""
+    num = np.array([0.3, 0.2, 0.01])
+    lp = tm.LoopPolys(num, np.array([1.0, 2.1, 1.3, 0.2, 0.0]), num, num)
+    r, char = responses.cancel_origin(lp.r_num, lp.char, "reference")
+    t1, y1 = responses.step_response(r, char, 200.0, 512)
+    t2, y2 = responses.step_response(r, char, 200.0, 512, lp.char_roots)
+    np.testing.assert_array_equal(y1, y2)
+    np.testing.assert_array_equal(t1, t2)
+    np.testing.assert_array_equal(tm.closed_loop_roots(lp), np.roots(char).astype(complex))
+    assert lp.char_roots is lp.char_roots   # found once
+
+
 def test_strip_origin_and_settling_time():
     p, k = tm.strip_origin([1.0, 3.0, 0.0, 0.0])
     assert k == 2

@@ -167,7 +167,7 @@ def trim_time(name: str, loop: tm.LoopPolys, gains, U: float, goals: TuneGoals) 
     d, residual = trim_disturbance(name, gains, goals, U)
     t_end = max(TRIM_HORIZON_S, 3.0 * goals.trim_s)
     num, char = responses.cancel_origin(loop.d_num, loop.char, "disturbance")
-    t, y = responses.step_response(num, char, t_end, 1024)
+    t, y = responses.step_response(num, char, t_end, 1024, loop.char_roots)
     e = np.abs(d * y)
     out = np.nonzero(e > residual)[0]
     if out.size == 0:

@@ -19,11 +19,16 @@ paths in the tuner's polynomials"). Integral needs and clamped-integral errors:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+from numba import njit
+
+from vehicle.design.fused import fma
 
 #: Frequency grid for the fast margins, rad/s.
 W_GRID = np.logspace(-3, 2, 500)
+_S_GRID = 1j * W_GRID
 _ORIGIN_RTOL = 1e-13
 
 
@@ -87,10 +92,18 @@ class LoopPolys:
     r_num: np.ndarray
     d_num: np.ndarray
 
-    @property
+    @cached_property
     def char(self) -> np.ndarray:
         """Closed-loop characteristic polynomial (descending powers)."""
         return poly_add(self.l_den, self.l_num)
+
+    @cached_property
+    def char_roots(self) -> np.ndarray:
+        """``np.roots`` of :attr:`char` without its structural roots at the origin, as
+        ``np.roots`` gives them (a real array when every root is real), found once for a
+        loop's poles, its step and its trim response (the same polynomial)."""
+        p, _ = strip_origin(self.char)
+        return np.roots(p) if p.size >= 2 else np.zeros(0)
 
 
 PATHS = ("measurement", "error")
@@ -197,10 +210,7 @@ def strip_origin(p: np.ndarray) -> tuple[np.ndarray, int]:
 
 def closed_loop_roots(loop: LoopPolys) -> np.ndarray:
     """Closed-loop poles without the structural roots at the origin (complex array)."""
-    p, _ = strip_origin(loop.char)
-    if p.size < 2:
-        return np.zeros(0, dtype=complex)
-    return np.roots(p).astype(complex)
+    return loop.char_roots.astype(complex)
 
 
 # ---------------------------------------------------------------------------- pole figures
@@ -246,8 +256,8 @@ def grid_margins(l_num: np.ndarray, l_den: np.ndarray, w: np.ndarray = W_GRID
     points per 5 decades: ~1 % in gain, ~1° in phase) — good enough for a search; reports use
     :func:`vehicle.design.analysis.margins`.
     """
-    s = 1j * w
-    L = np.polyval(l_num, s) / np.polyval(l_den, s)
+    s = _S_GRID if w is W_GRID else 1j * np.asarray(w, dtype=float)
+    L = frequency_response(l_num, l_den, s)
     im = L.imag
     idx = np.nonzero(np.signbit(im[:-1]) != np.signbit(im[1:]))[0]
     gm = np.inf
@@ -267,3 +277,73 @@ def grid_margins(l_num: np.ndarray, l_den: np.ndarray, w: np.ndarray = W_GRID
         p = np.degrees(np.angle(-z))
         pm = float(p[np.argmin(np.abs(p))])
     return gm, pm
+
+
+def frequency_response(num, den, s: np.ndarray) -> np.ndarray:
+    """``num(s)/den(s)`` at the points ``s``, compiled: to the bit what numpy's
+    ``np.polyval(num, s) / np.polyval(den, s)`` gives (Horner's rule with numpy's fused
+    complex product, its complex division; pinned by tests/test_design_polys.py), without
+    numpy's call per coefficient.
+
+    Returns
+    -------
+    numpy.ndarray, shape of ``s``
+        Complex (real for real ``s``, as numpy's).
+    """
+    num, den = np.asarray(num, dtype=float), np.asarray(den, dtype=float)
+    s = np.asarray(s)
+    if not np.iscomplexobj(s):   # numpy's real polyval and division then
+        x = np.ascontiguousarray(s, dtype=float)
+        out = np.empty(x.shape)
+        _ratio_real(num, den, x.ravel(), out.ravel())
+        return out
+    s = np.ascontiguousarray(s, dtype=complex)
+    out = np.empty(s.shape, dtype=complex)
+    _ratio(num, den, s.ravel(), out.ravel())
+    return out
+
+
+@njit(cache=True)
+def _horner(c, xr, xi):  # pragma: no cover - compiled
+    """numpy's ``polyval`` at one complex point: ``y = y·x + c_j`` from ``y = 0``."""
+    yr, yi = 0.0, 0.0
+    for j in range(c.size):
+        tr = fma(yr, xr, -(yi * xi))
+        ti = fma(yr, xi, yi * xr)
+        yr, yi = tr + c[j], ti + 0.0
+    return yr, yi
+
+
+@njit(cache=True, error_model="numpy")
+def _ratio_real(num, den, x, out):  # pragma: no cover - compiled
+    """``out_k = num(x_k)/den(x_k)`` for real ``x``: numpy's real Horner (a product, then
+    a sum: two roundings) and division."""
+    for k in range(x.size):
+        a, b = 0.0, 0.0
+        for j in range(num.size):
+            a = a * x[k] + num[j]
+        for j in range(den.size):
+            b = b * x[k] + den[j]
+        out[k] = a / b
+
+
+@njit(cache=True, error_model="numpy")
+def _ratio(num, den, s, out):  # pragma: no cover - compiled
+    """``out_k = num(s_k)/den(s_k)`` by :func:`_horner` and numpy's complex division
+    (Smith's: scaled by the larger of the divisor's parts)."""
+    for k in range(s.size):
+        xr, xi = s[k].real, s[k].imag
+        ar, ai = _horner(num, xr, xi)
+        br, bi = _horner(den, xr, xi)
+        if abs(br) >= abs(bi):
+            if br == 0.0 and bi == 0.0:
+                qr, qi = ar / abs(br), ai / abs(br)
+            else:
+                rat = bi / br
+                scl = 1.0 / (br + bi * rat)
+                qr, qi = (ar + ai * rat) * scl, (ai - ar * rat) * scl
+        else:
+            rat = br / bi
+            scl = 1.0 / (bi + br * rat)
+            qr, qi = (ar * rat + ai) * scl, (ai * rat - ar) * scl
+        out[k] = complex(qr, qi)

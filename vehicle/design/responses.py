@@ -10,20 +10,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.extending import intrinsic
+from numba import njit
 from scipy.linalg import expm, solve_continuous_lyapunov
 from scipy.signal import tf2ss
 
-from vehicle.design.polys import LoopPolys, poly_mul, strip_origin
+from vehicle.design.fused import fma as _fma
+from vehicle.design.polys import LoopPolys, frequency_response, poly_mul, strip_origin
 
 
 # ---------------------------------------------------------------------------- time domain
-def step_response(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def step_response(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024,
+                  roots: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Unit-step response of the strictly proper ``num/den`` at ``n`` times in ``[0, t_end]``.
 
     By partial fractions when the poles are distinct and nonzero,
@@ -31,18 +31,21 @@ def step_response(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
     ill-conditioned (clustered poles: large residues that cancel) it falls back to
     :func:`step_response_expm`, which is exact at the samples for any poles.
 
+    ``roots``, when given, is ``np.roots(den)`` found before (e.g.
+    :attr:`vehicle.design.polys.LoopPolys.char_roots`): it is not found again.
+
     Returns
     -------
     t, y : numpy.ndarray, shape (n,)
     """
     num = np.trim_zeros(np.asarray(num, dtype=float), "f")
     den = np.trim_zeros(np.asarray(den, dtype=float), "f")
-    t = np.linspace(0.0, t_end, n)
+    t = _times(float(t_end), int(n)).copy()
     if num.size == 0:
         return t, np.zeros(n)
-    p = np.roots(den)
+    p = np.roots(den) if roots is None else roots
     with np.errstate(divide="ignore", invalid="ignore"):  # repeated poles: fallback below
-        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
+        r = frequency_response(num, np.polyder(den), p)   # numpy's polyval ratio
     scale = float(np.max(np.abs(num))) / abs(den[0]) + 1.0
     with np.errstate(divide="ignore", invalid="ignore"):
         big = float(np.max(np.abs(r / p))) if p.size else 0.0
@@ -60,17 +63,12 @@ def step_response(num: np.ndarray, den: np.ndarray, t_end: float, n: int = 1024
     return t, yr
 
 
-@intrinsic
-def _fma(typingctx, a, b, c):
-    """``a·b + c`` rounded once (LLVM's ``fma``), for :func:`_modal_sum`."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        d = ir.DoubleType()
-        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
-        return builder.call(fn, args)
-
-    return sig, codegen
+@lru_cache(maxsize=16)
+def _times(t_end: float, n: int) -> np.ndarray:
+    """``np.linspace(0, t_end, n)``, made once per horizon (the tuner asks for a few)."""
+    t = np.linspace(0.0, t_end, n)
+    t.setflags(write=False)
+    return t
 
 
 @njit(cache=True)
@@ -241,7 +239,7 @@ def cancel_origin(num: np.ndarray, den: np.ndarray, path: str) -> tuple[np.ndarr
 def loop_step_figures(loop: LoopPolys, t_end: float = 200.0, n: int = 1024) -> LoopStepFigures:
     """Reference step through the flown path (``Kp s + Ki``, see the module docstring)."""
     r, char = cancel_origin(loop.r_num, loop.char, "reference")
-    t, y = step_response(r, char, t_end, n)
+    t, y = step_response(r, char, t_end, n, loop.char_roots)
     final = float(np.polyval(r, 0.0) / np.polyval(char, 0.0))
     os = max(0.0, float((np.max(y) - final) / abs(final))) if final != 0.0 else np.inf
     return LoopStepFigures(os, settling_time(t, y, final, 0.02), settling_time(t, y, final, 0.05))
@@ -272,7 +270,7 @@ def trim_figures(loop: LoopPolys, d: float, band: float, t_end: float = 400.0,
                  n: int = 2048) -> TrimFigures:
     """:class:`TrimFigures` for a disturbance of size ``d`` and an error band (output units)."""
     num, char = cancel_origin(loop.d_num, loop.char, "disturbance")
-    t, y = step_response(num, char, t_end, n)
+    t, y = step_response(num, char, t_end, n, loop.char_roots)
     final = float(np.polyval(num, 0.0) / np.polyval(char, 0.0))
     outside = np.nonzero(np.abs(d * y) > band)[0]
     if outside.size == 0:
