@@ -330,25 +330,3 @@ def test_speed_robustness_rows_are_the_loops_worst():
                                                   for r in ref))
     assert b["overshoot_depth"] == pytest.approx(next(r.step.overshoot for r in ref
                                                       if r.loop == "depth"))
-
-
-def test_work_forked_aside_returns_its_result_or_raises(tmp_path):
-    """``_forked`` runs a call in a forked process without pickling its arguments (a closure
-    here), hands back its result, and raises there what the call raised."""
-    from apps.commands.forward_design.pipeline import _forked
-
-    scale = 3.0
-
-    def write(path: Path, f) -> list[Path]:
-        path.write_text(f"{f(2.0):g}")
-        return [path]
-
-    wait = _forked(write, tmp_path / "a.txt", lambda x: scale * x)   # a lambda: not picklable
-    assert wait() == [tmp_path / "a.txt"]
-    assert (tmp_path / "a.txt").read_text() == "6"
-
-    def bad() -> None:
-        raise ValueError("no figure")
-
-    with pytest.raises(ValueError, match="no figure"):
-        _forked(bad)()

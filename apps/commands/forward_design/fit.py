@@ -25,18 +25,6 @@ def write_json(path: Path, doc: dict) -> Path:
     return path
 
 
-def _figures(ident, out: Path) -> list[Path]:
-    """The fit's PNGs in ``out`` (none without matplotlib); their paths."""
-    try:
-        from vehicle.sysid.figures import write_png
-    except ImportError:
-        return []
-    try:
-        return write_png(ident, out)
-    except ImportError:
-        return []
-
-
 def _window_check(mission, logs, veh, seed, opts, ident, window: float) -> list[str]:
     """The same fit with the other window length (5 or 10 s), as a note."""
     from vehicle.sysid.identify import identify
@@ -56,17 +44,13 @@ def _window_check(mission, logs, veh, seed, opts, ident, window: float) -> list[
 
 
 def identify_planes(logs: dict, veh, start, args, out: Path, say,
-                    stepper: tuple[bool, bool] = (False, False), aside=None) -> tuple:
+                    stepper: tuple[bool, bool] = (False, False)) -> tuple:
     """Yaw from the rudder steps (``STEP_MISSIONS[0]``), then pitch from ``elevator_steps``
     seeded with the yaw fit.
 
     ``stepper``: the truth's rudder makes the position check (its phase is found by the fit)
     and its navigation data are late (the latency is found by the fit);
     :func:`apps.commands.forward_design.missions.truth_stepper`.
-
-    ``aside``: ``aside(fn, *args)`` starts ``fn(*args)`` elsewhere and returns a function
-    waiting for its result; the fits' figures (PNG) are then drawn there while the design
-    goes on, and their entry in the files is that function (it returns their paths).
 
     Returns ``(fitted LinearSet, {plane: summary dict}, [files])``.
     """
@@ -138,10 +122,12 @@ def identify_planes(logs: dict, veh, start, args, out: Path, say,
             "key": key, "notes": notes}
         doc = to_json(ident, {"pipeline_set": summaries[plane]})
         files.append(write_json(out / f"fit_{plane}.json", doc))
-        if aside is None:
-            files += _figures(ident, out)
-        else:
-            files.append(aside(_figures, ident, out))
+        try:
+            from vehicle.sysid.figures import write_png
+
+            files += write_png(ident, out)
+        except ImportError:
+            pass
         say(f"fit: {plane}: RMS rate error {ident.rms_before:.3f} -> {res.rms_after:.3f} deg/s "
             f"at U {ident.U:.2f} m/s; poles {key['poles']}")
         for n in notes:

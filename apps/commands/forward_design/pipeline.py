@@ -103,61 +103,14 @@ def _fly_on_fit(flights: dict, out: Path, vfile: Path, set_name: str) -> dict:
 def _beside(fn, calls: list[tuple]):
     """Run ``fn(*call)`` for each of ``calls`` in order in one forked process while the
     body runs; yields a function that waits for and returns their results (a list). The
-    flights are the same in any process (their seed and run folders are given). When the
-    body raises, the calls not yet begun are dropped."""
+    flights are the same in any process (their seed and run folders are given)."""
     if "fork" not in multiprocessing.get_all_start_methods():  # pragma: no cover
         results = [fn(*c) for c in calls]
         yield lambda: results
         return
     with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
         futures = [pool.submit(fn, *c) for c in calls]
-        try:
-            yield lambda: [f.result() for f in futures]
-        except BaseException:   # e.g. a fit not trusted: the calls not begun are not made
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
-
-
-def _forked(fn, *args):
-    """Start ``fn(*args)`` in a forked process (its arguments are not pickled) and return a
-    function that waits for and returns its result (raising what it raised); here when
-    processes cannot fork."""
-    if "fork" not in multiprocessing.get_all_start_methods():  # pragma: no cover
-        try:
-            result = fn(*args)
-        except Exception as exc:  # raised again when asked for
-            err = exc
-
-            def fail():
-                raise err
-            return fail
-        return lambda: result
-    ctx = multiprocessing.get_context("fork")
-    recv, send = ctx.Pipe(duplex=False)
-
-    def run() -> None:
-        try:
-            send.send((True, fn(*args)))
-        except Exception as exc:  # handed to the parent
-            send.send((False, exc))
-
-    proc = ctx.Process(target=run, daemon=True)
-    proc.start()
-    send.close()
-
-    def wait():
-        try:
-            ok, value = recv.recv()
-        except EOFError:
-            raise PipelineError(f"{getattr(fn, '__name__', fn)}: its process ended with "
-                                f"exit status {proc.exitcode}") from None
-        finally:
-            proc.join()
-            recv.close()
-        if not ok:
-            raise value
-        return value
-    return wait
+        yield lambda: [f.result() for f in futures]
 
 
 def _out_dir(args) -> Path:
@@ -218,98 +171,96 @@ def pipeline(args, say) -> dict:
                 say(f"steps/{m}: rudder steps ±{about:g}° about the straight-running rudder "
                     f"command {trim:.2f}° ({', '.join(e.split('=')[1] for e in extra[1:])}°)")
             step_logs[m] = load(fly(m, over(m, extra), out / "steps" / m, say))
-    # the A1 missions depend on neither the fits nor the tuning: a second process flies
-    # them meanwhile
+    # 2. identification
+    stepper = truth_stepper(args, veh)
+    fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say, stepper)
+    # 3. mission speed, trims, tuning sets
+    logs = list(step_logs.values())
+    speed_var = "NAV_U" if all("NAV_U" in lg for lg in logs) else "NAV_SPEED"
+    U = round(approach_mean(logs, speed_var), 2)
+    rudder = abs(approach_mean(logs, "DESIRED_RUDDER"))
+    # the duct angle where the truth posts it, else the command (no elevator zero offset)
+    elev_var = "ACTUAL_ELEVATOR" if all("ACTUAL_ELEVATOR" in lg for lg in logs) else \
+        "DESIRED_ELEVATOR"
+    elev = abs(approach_mean(logs, elev_var))
+    pitch = abs(approach_mean(logs, "NAV_PITCH"))
+    # The heading integral must hold the trim rudder the approach legs needed (or the offset
+    # held in the fit, if larger), plus the position check's −1° mean when it is on; the
+    # tuner adds its own margin.
+    bias = math.ceil(2.0 * (max(rudder, abs(fits["yaw"]["offset_deg"]))
+                            + (1.0 if stepper[0] else 0.0))) / 2.0
+    say(f"mission speed {U:.2f} m/s ({speed_var}); trims: rudder command {rudder:.2f}°, "
+        f"elevator {elev:.2f}°, pitch {pitch:.2f}° -> integral sized for a {bias:.1f}° rudder "
+        "bias")
+    inadequate = () if args.no_start_plane else \
+        tuple(p for p in ("yaw", "pitch") if not fits[p]["adequate"])
+    sets = tuning_sets(fitted, veh, U, args.tune_speeds)
+    if inadequate:
+        # A plane the fit does not describe (H5's adequacy test: RMS rate error > 2 × noise)
+        # is not trusted alone: the goals must also hold with the start model's plane.
+        k = f"{set_name}_{'_'.join(inadequate)}_{U:.2f}".replace(".", "_")
+        sets[k] = robustness_set(fitted, start, veh, U, inadequate)
+        say(f"tune: the {' and '.join(inadequate)} fit is inadequate; the goals must also "
+            f"hold on {k} (the fit with the start model's {'/'.join(inadequate)} plane)")
+    # Fin jitter from sensor noise sets the straight-run bands near the noise floor: ask
+    # for less than the start gains cause (by --noise-margin), at the missions' noise.
+    noise = noise_levels(over("straight_run", [f"gains={args.gains}"]))
+    noise = with_seen_rate_noise(noise, logs, say)
+    # the navigation latency the fits found joins the modelled loop delays
+    latency = max(fits[p].get("latency_s", 0.0) for p in ("yaw", "pitch"))
+    # §8: hold heading within 2° and depth within 10 cm — over the §9 changes flown here
+    # (20°, 1 m) that bounds the overshoot at band/step.
+    steps = {"heading": largest_step(over("heading_change"), "heading_deg"),
+             "depth": largest_step(over("depth_change"), "depth_m")}
+    overshoot = {"heading": HEADING_BAND_DEG / steps["heading"],
+                 "depth": DEPTH_BAND_M / steps["depth"]}
+    g0 = TuneGoals(rudder_bias_deg=bias, elevator_trim_deg=elev, pitch_trim_deg=pitch,
+                   trim_speed=U, overshoot=overshoot, depth_step=steps["depth"],
+                   heading_step_deg=steps["heading"], nav_latency_s=latency, **noise)
+    # per fin: the rudder's own bound (its jitter is a sixth of the elevator's)
+    jitter_h = deflection_noise("heading", gains0, g0)
+    jitter0 = max(jitter_h, deflection_noise("depth", gains0, g0))
+    # the biases a mission starts with must be trimmed out before the straight run's figures
+    trim_s = 0.8 * args.settle_s if args.trim_s is None else args.trim_s
+    goals = dataclasses.replace(g0, deflection_noise_deg=args.noise_margin * jitter0,
+                                heading_noise_deg=args.noise_margin * jitter_h,
+                                desired_rate_tau_s=args.desired_rate_tau_s, trim_s=trim_s)
+    # ... and for less of the depth motion that jitter drives through the closed loop: less
+    # jitter through a softer depth hold can move the vehicle more (the start gains as they
+    # fly: without the desired-rate low-pass)
+    wander0 = nominal_depth_noise(gains0, next(iter(sets.values())), veh,
+                                  dataclasses.replace(goals, desired_rate_tau_s=0.0))
+    goals = dataclasses.replace(goals, depth_noise_m=args.noise_margin * wander0)
+    if args.goal:
+        try:
+            goals = dataclasses.replace(goals, **args.goal)
+        except (TypeError, ValueError) as exc:
+            raise UsageError(f"--goal: {exc}") from None
+    say("tune: overshoot at most " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in
+                                                 goals.overshoot.items())
+        + f"; biases trimmed to the sensor noise within {goals.trim_s:g} s"
+        + f"; fin jitter from sensor noise: {args.gains} {jitter0:.2f}° RMS, asking for at "
+        f"most {goals.deflection_noise_deg:.2f}° (rudder: {args.gains} {jitter_h:.2f}°, at most "
+        f"{goals.heading_noise_deg:.2f}°); depth it drives: {args.gains} {wander0:.3f} m RMS, "
+        f"at most {goals.depth_noise_m:.3f} m")
+    say(f"tune: {len(sets)} sets ({', '.join(f'{k} U {v.U:.2f}' for k, v in sets.items())})")
+    # 4. tuning, then 5a. the A1 closed-loop missions (every mission flies in this process)
+    table, details, cl_logs = {"A1": {}, "new": {}}, {"A1": {}, "new": {}}, {}
+
+    def fly_closed(key: str, extra: list[str], flown: dict | None = None) -> None:
+        for m in CLOSED_LOOP:
+            log = load(flown[m] if flown else fly(m, over(m, extra), out / key / m, say))
+            cl_logs.setdefault(m, {})[key if key == "new" else args.gains] = log
+            try:
+                table[key][m], details[key][m] = mission_figures(m, log, args.settle_s)
+            except ValueError as exc:
+                raise PipelineError(f"{key} {m}: {exc}") from None
+            say(f"{key} {m}: " + ", ".join(f"{n} {v:.3g}" for n, v in table[key][m].items()))
+
+    # the A1 missions do not depend on the tuning: a second process flies them meanwhile
     a1 = [f"gains={args.gains}"]
     with _beside(fly, [(m, over(m, a1), out / "A1" / m, Say(True)) for m in CLOSED_LOOP]) \
             as a1_flown:
-        # 2. identification
-        stepper = truth_stepper(args, veh)
-        fitted, fits, files = identify_planes(step_logs, veh, start, args, out, say, stepper,
-                                              _forked)
-        # 3. mission speed, trims, tuning sets
-        logs = list(step_logs.values())
-        speed_var = "NAV_U" if all("NAV_U" in lg for lg in logs) else "NAV_SPEED"
-        U = round(approach_mean(logs, speed_var), 2)
-        rudder = abs(approach_mean(logs, "DESIRED_RUDDER"))
-        # the duct angle where the truth posts it, else the command (no elevator zero offset)
-        elev_var = "ACTUAL_ELEVATOR" if all("ACTUAL_ELEVATOR" in lg for lg in logs) else \
-            "DESIRED_ELEVATOR"
-        elev = abs(approach_mean(logs, elev_var))
-        pitch = abs(approach_mean(logs, "NAV_PITCH"))
-        # The heading integral must hold the trim rudder the approach legs needed (or the offset
-        # held in the fit, if larger), plus the position check's −1° mean when it is on; the
-        # tuner adds its own margin.
-        bias = math.ceil(2.0 * (max(rudder, abs(fits["yaw"]["offset_deg"]))
-                                + (1.0 if stepper[0] else 0.0))) / 2.0
-        say(f"mission speed {U:.2f} m/s ({speed_var}); trims: rudder command {rudder:.2f}°, "
-            f"elevator {elev:.2f}°, pitch {pitch:.2f}° -> integral sized for a {bias:.1f}° rudder "
-            "bias")
-        inadequate = () if args.no_start_plane else \
-            tuple(p for p in ("yaw", "pitch") if not fits[p]["adequate"])
-        sets = tuning_sets(fitted, veh, U, args.tune_speeds)
-        if inadequate:
-            # A plane the fit does not describe (H5's adequacy test: RMS rate error > 2 × noise)
-            # is not trusted alone: the goals must also hold with the start model's plane.
-            k = f"{set_name}_{'_'.join(inadequate)}_{U:.2f}".replace(".", "_")
-            sets[k] = robustness_set(fitted, start, veh, U, inadequate)
-            say(f"tune: the {' and '.join(inadequate)} fit is inadequate; the goals must also "
-                f"hold on {k} (the fit with the start model's {'/'.join(inadequate)} plane)")
-        # Fin jitter from sensor noise sets the straight-run bands near the noise floor: ask
-        # for less than the start gains cause (by --noise-margin), at the missions' noise.
-        noise = noise_levels(over("straight_run", [f"gains={args.gains}"]))
-        noise = with_seen_rate_noise(noise, logs, say)
-        # the navigation latency the fits found joins the modelled loop delays
-        latency = max(fits[p].get("latency_s", 0.0) for p in ("yaw", "pitch"))
-        # §8: hold heading within 2° and depth within 10 cm — over the §9 changes flown here
-        # (20°, 1 m) that bounds the overshoot at band/step.
-        steps = {"heading": largest_step(over("heading_change"), "heading_deg"),
-                 "depth": largest_step(over("depth_change"), "depth_m")}
-        overshoot = {"heading": HEADING_BAND_DEG / steps["heading"],
-                     "depth": DEPTH_BAND_M / steps["depth"]}
-        g0 = TuneGoals(rudder_bias_deg=bias, elevator_trim_deg=elev, pitch_trim_deg=pitch,
-                       trim_speed=U, overshoot=overshoot, depth_step=steps["depth"],
-                       heading_step_deg=steps["heading"], nav_latency_s=latency, **noise)
-        # per fin: the rudder's own bound (its jitter is a sixth of the elevator's)
-        jitter_h = deflection_noise("heading", gains0, g0)
-        jitter0 = max(jitter_h, deflection_noise("depth", gains0, g0))
-        # the biases a mission starts with must be trimmed out before the straight run's figures
-        trim_s = 0.8 * args.settle_s if args.trim_s is None else args.trim_s
-        goals = dataclasses.replace(g0, deflection_noise_deg=args.noise_margin * jitter0,
-                                    heading_noise_deg=args.noise_margin * jitter_h,
-                                    desired_rate_tau_s=args.desired_rate_tau_s, trim_s=trim_s)
-        # ... and for less of the depth motion that jitter drives through the closed loop: less
-        # jitter through a softer depth hold can move the vehicle more (the start gains as they
-        # fly: without the desired-rate low-pass)
-        wander0 = nominal_depth_noise(gains0, next(iter(sets.values())), veh,
-                                      dataclasses.replace(goals, desired_rate_tau_s=0.0))
-        goals = dataclasses.replace(goals, depth_noise_m=args.noise_margin * wander0)
-        if args.goal:
-            try:
-                goals = dataclasses.replace(goals, **args.goal)
-            except (TypeError, ValueError) as exc:
-                raise UsageError(f"--goal: {exc}") from None
-        say("tune: overshoot at most " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in
-                                                     goals.overshoot.items())
-            + f"; biases trimmed to the sensor noise within {goals.trim_s:g} s"
-            + f"; fin jitter from sensor noise: {args.gains} {jitter0:.2f}° RMS, asking for "
-            f"at most {goals.deflection_noise_deg:.2f}° (rudder: {args.gains} {jitter_h:.2f}°, "
-            f"at most {goals.heading_noise_deg:.2f}°); depth it drives: {args.gains} "
-            f"{wander0:.3f} m RMS, at most {goals.depth_noise_m:.3f} m")
-        say(f"tune: {len(sets)} sets ({', '.join(f'{k} U {v.U:.2f}' for k, v in sets.items())})")
-        # 4. tuning, then 5a. the A1 closed-loop missions
-        table, details, cl_logs = {"A1": {}, "new": {}}, {"A1": {}, "new": {}}, {}
-
-        def fly_closed(key: str, extra: list[str], flown: dict | None = None) -> None:
-            for m in CLOSED_LOOP:
-                log = load(flown[m] if flown else fly(m, over(m, extra), out / key / m, say))
-                cl_logs.setdefault(m, {})[key if key == "new" else args.gains] = log
-                try:
-                    table[key][m], details[key][m] = mission_figures(m, log, args.settle_s)
-                except ValueError as exc:
-                    raise PipelineError(f"{key} {m}: {exc}") from None
-                say(f"{key} {m}: " + ", ".join(f"{n} {v:.3g}" for n, v in table[key][m].items()))
-
         tuned = tune_gains(sets, veh, goals, args.seed, args.tune_maxiter, args.tune_popsize,
                            say, out / "step_check")
         say(f"A1: {', '.join(CLOSED_LOOP)} flown beside the tuning")
@@ -381,7 +332,6 @@ def pipeline(args, say) -> dict:
            "desired_rate_tau_s": goals.desired_rate_tau_s, "robustness": rob,
            "agreement": agree}
     doc["wall_time_s"] = say.elapsed
-    files = [p for f in files for p in (f() if callable(f) else [f])]   # figures drawn aside
     files += [out / "forward_design.json", out / "summary.md"]
     doc["files"] = [str(Path(f).relative_to(out)) if Path(f).is_relative_to(out) else str(f)
                     for f in files]
