@@ -74,7 +74,8 @@ class LocalLockstep:
         self._periods: list[int] = []
         #: The frames of the tick being run, [(app, [Message, ...]), ...].
         self._frames: list[tuple[str, list[Message]]] = []
-        #: Variable name -> the ``append`` of the inbox of each member registered for it, and
+        #: Variable name -> what files a post for each member registered for it (its inbox's
+        #: ``append``, :meth:`LocalMember._filer`), and
         #: the members (rebuilt on every registration).
         self._index: dict[str, list[Callable[[Message], None]]] = {}
         self._members: dict[str, list[LocalMember]] = {}
@@ -140,7 +141,7 @@ class LocalLockstep:
             members.append(self.observer)
         members += self._recorders
         out = self._members[name] = [m for m in members if m._route_name(name) is not None]
-        adds = self._index[name] = [m._inbox.append for m in out]
+        adds = self._index[name] = [m._filer(name) for m in out]
         return adds
 
     def _relay(self) -> None:

@@ -43,6 +43,11 @@ class LocalMember(Member):
         #: (:class:`LocalLockstep` holds its ``append``).
         self._inbox: list[Message] = []
 
+    def _filer(self, name: str) -> Callable[[Message], None]:
+        """What the relay calls with each post of ``name`` for this member: its inbox's
+        ``append``."""
+        return self._inbox.append
+
     def _take_inbox(self) -> list[tuple[str, list[Message]]]:
         """The posts relayed since the last call as frames ``[(app, [Message, ...]), ...]``:
         one for a member whose every post goes to the mail (the frame's app matters only to
