@@ -211,10 +211,11 @@ def _log_rows(log) -> list[tuple]:
                   for t, v, src, q in zip(s.times, s.values, s.sources, s.seq, strict=True))
 
 
-@pytest.mark.parametrize("case", ["common", "two_kinds", "out_of_order"])
+@pytest.mark.parametrize("case", ["common", "two_kinds", "out_of_order", "two_posters"])
 def test_the_recorders_log_is_its_mail(case, tmp_path):
-    """take_log builds the columns from the inbox when it already is the mail, else takes the
-    mail: either way the log holds what fetch_mail returns (admitted, in time order)."""
+    """take_log builds each series from its variable's posts when they already are the mail,
+    else takes the mail: either way the log holds what fetch_mail returns (admitted, in time
+    order; "two_posters": a variable posted by two apps, one with an aux source)."""
     logs = []
     for way in ("take_log", "fetch_mail"):
         lock = LocalLockstep("test", 0.1)
@@ -228,11 +229,17 @@ def test_the_recorders_log_is_its_mail(case, tmp_path):
                 q.notify("X", "text", t)  # q has not seen X: a string of a double variable
             if case == "out_of_order" and k == 2:
                 q.notify("Z", -1.0, 0.05)  # stamped before the posts of the earlier ticks
+            if case == "two_posters":
+                q.notify("W", 10.0 + k, t, aux="a")
+                p.notify("W", 20.0 + k, t)
             lock._frames += [("p", p.take_frame()), ("q", q.take_frame())]
             lock._relay()
         lock.finish()
         if way == "take_log":
+            mailed = []
+            rec.fetch_mail = lambda f=rec.fetch_mail, m=mailed: m.append(1) or f()
             logs.append(rec.take_log(tmp_path / "a.recorded"))
+            assert bool(mailed) == (case in ("two_kinds", "out_of_order"))  # else in bulk
         else:
             from bus.logs.types import Log, series_from_lists
 
@@ -240,16 +247,21 @@ def test_the_recorders_log_is_its_mail(case, tmp_path):
             kinds = {"D": "double", "S": "string", "B": "binary"}
             logs.append(Log(tmp_path / "b", "memory", series_from_lists(
                 [m.name for m in msgs], [m.time for m in msgs], [m.value for m in msgs],
-                [m.source for m in msgs], {m.name: kinds[m.kind] for m in msgs}),
-                lines=len(msgs)))
+                [f"{m.source}:{m.aux}" if m.aux else m.source for m in msgs],
+                {m.name: kinds[m.kind] for m in msgs}), lines=len(msgs)))
         rejected = rec.stats["rejected_type"]
     new, old = logs
-    assert new.lines == old.lines == (12 if case == "common" else 13) - (case == "two_kinds")
+    assert new.lines == old.lines == {"common": 12, "two_kinds": 12, "out_of_order": 13,
+                                      "two_posters": 18}[case]
     assert _log_rows(new) == _log_rows(old)
+    assert list(new.series) == list(old.series)
     assert rejected == (case == "two_kinds")
     assert list(new.series["Z"].times) == ([0.0, 0.1, 0.2] if case != "out_of_order"
                                            else [0.0, 0.05, 0.1, 0.2])
     assert list(new.series["Z"].seq) == sorted(new.series["Z"].seq)
+    if case == "two_posters":  # p's post before q's at each tick: the mail sorts by source
+        assert list(new.series["W"].values) == [20.0, 10.0, 21.0, 11.0, 22.0, 12.0]
+        assert list(new.series["W"].sources) == ["p", "q:a"] * 3
 
 
 def test_a_tick_of_known_doubles_is_posted_as_one_run():
