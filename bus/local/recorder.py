@@ -1,17 +1,18 @@
 """The member that keeps a run's posts in memory: :class:`LocalRecorder`.
 
 A batch flight's figures come from a few variables recorded as posted (``auv batch``, the
-design tools). The relay files each post for the recorder by its variable, as it delivers it
-(one list ``append`` per post, as into any member's inbox); the recorder never ticks. At the
-end :meth:`LocalRecorder.take_log` turns each variable's posts into its
-:class:`bus.logs.types.Series` in bulk: when they already are what the mail would be — one
-kind per variable (the first value's), each variable's posts in the mail's order (time,
-source, seq) and no two posts with the same three — it makes the arrays straight from them
-(one pass per variable over its posts; the positions in the log's time order from one
-``lexsort`` of all), else it takes the mail (:meth:`bus.mailbox.Mailbox.fetch_mail`:
-admission one by one and the sort). The lockstep relays a tick's frames sorted by app and
-each app's posts in its order, all at the tick's time, so the bulk path is the common one;
-both give the same log.
+design tools). The relay files each post for the recorder as it delivers it, by variable:
+its fields go into that variable's columns (time, value, source, aux, seq, kind) while the
+post is new; the recorder never ticks. At the end :meth:`LocalRecorder.take_log` makes each
+variable's :class:`bus.logs.types.Series` from its columns, with no pass over the posts
+(over a flight's 15,000 scattered messages each pass costs about as much as the arrays):
+when the columns already are what the mail would be — one kind per variable (the first
+value's), each variable's posts in the mail's order (time, source, seq) and no two posts
+with the same three — the arrays come straight from them and the positions in the log's
+time order from one ``lexsort`` of all; else it takes the mail
+(:meth:`bus.mailbox.Mailbox.fetch_mail`: admission one by one and the sort). The lockstep
+relays a tick's frames sorted by app and each app's posts in its order, all at the tick's
+time, so the bulk path is the common one; both give the same log.
 """
 
 from __future__ import annotations
@@ -37,19 +38,36 @@ class LocalRecorder(LocalMember):
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        #: Variable name -> its posts as relayed (names in the order of their first post).
-        self._posts: dict[str, list[Message]] = {}
+        #: Variable name -> its posts as relayed, as columns (time, value, source, aux, seq,
+        #: kind); names in the order of their first post.
+        self._cols: dict[str, tuple[list, ...]] = {}
 
     def _filer(self, name: str) -> Callable[[Message], None]:
-        """The ``append`` of ``name``'s list of posts (the relay holds it)."""
-        return self._posts.setdefault(name, []).append
+        """What files a post of ``name`` into its columns (the relay holds it): the post's
+        fields taken while it is new, so that the log needs no pass over the posts."""
+        cols = self._cols.get(name)
+        if cols is None:
+            cols = self._cols[name] = ([], [], [], [], [], [])
+        t, v, s, a, q, k = (c.append for c in cols)
+
+        def file(m: Message) -> None:
+            t(m.time)
+            v(m.value)
+            s(m.source)
+            a(m.aux)
+            q(m.seq)
+            k(m.kind)
+
+        return file
 
     def _take_inbox(self) -> list[tuple[str, list[Message]]]:
         """Every post filed so far as one frame, variable by variable (admission is per
         variable and the mail's sort stable, so the mail is the same as in relay order)."""
-        msgs = [m for lst in self._posts.values() for m in lst]
-        for lst in self._posts.values():
-            lst.clear()  # in place: the relay holds the appends
+        msgs = [Message(name, v, k, t, s, a, q) for name, cols in self._cols.items()
+                for t, v, s, a, q, k in zip(*cols, strict=True)]
+        for cols in self._cols.values():
+            for c in cols:
+                c.clear()  # in place: the relay holds the appends
         return [("", msgs)] if msgs else []
 
     def fetch_mail(self, until: float | None = None) -> list[Message]:
@@ -74,26 +92,23 @@ class LocalRecorder(LocalMember):
 
     def _series(self) -> dict[str, Series] | None:
         """The series of the posts filed so far if they are the mail as it stands (admission
-        would pass each and the sort change nothing but interleave the variables), and the
-        posts taken; else None (the posts stay)."""
+        would pass each and the sort change nothing but interleave the variables), the
+        columns emptied; else None (the columns stay)."""
         cols = []
-        for name, lst in self._posts.items():
-            if not lst:
+        for name, (t, v, src, a, q, k) in self._cols.items():
+            if not t:
                 continue
-            kind = lst[0].kind
-            if self._types.get(name, kind) != kind or len({m.kind for m in lst}) > 1:
+            kind = k[0]
+            if self._types.get(name, kind) != kind or k.count(kind) != len(k):
                 return None  # a variable with values of two kinds: admission rejects some
-            src = s = [m.source for m in lst]  # the mail sorts by the source alone
-            if {m.aux for m in lst} != {""}:  # the log's source with its aux is source:aux
-                s = [f"{m.source}:{m.aux}" if m.aux else m.source for m in lst]
-            cols.append((name, kind, np.array([m.time for m in lst], dtype=np.float64),
-                         [m.value for m in lst], src, s,
-                         np.array([m.seq for m in lst], dtype=np.int64)))
+            s = src  # the mail sorts by the source alone
+            if a.count("") != len(a):  # the log's source with its aux is source:aux
+                s = [f"{x}:{y}" if y else x for x, y in zip(src, a, strict=True)]
+            cols.append((name, kind, np.array(t, dtype=np.float64), v, src, s,
+                         np.array(q, dtype=np.int64)))
         rank = _mail_ranks([c[2] for c in cols], [c[4] for c in cols], [c[6] for c in cols])
         if rank is None:
             return None
-        for lst in self._posts.values():
-            lst.clear()  # in place: the relay holds the appends
         for name, kind, *_ in cols:
             self._types[name] = kind
         if cols:
@@ -112,6 +127,8 @@ class LocalRecorder(LocalMember):
             sources[:] = s
             made.append((int(seq[0]), Series(name, _KINDS[kind], t, values, sources, seq)))
         made.sort(key=operator.itemgetter(0))  # in order of first appearance in the mail
+        for c in (c for cs in self._cols.values() for c in cs):
+            c.clear()  # in place: the relay holds the appends
         return {s.name: s for _, s in made}
 
 
