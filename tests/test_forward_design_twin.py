@@ -21,11 +21,16 @@ import pytest
 from apps.commands.forward_design.missions import (
     STEP_MISSIONS,
     approach_mean,
+    elevator_step_sizes,
     fly,
     load,
     steps_about_trim,
 )
-from apps.commands.forward_design.pipeline import AUTO_TRIM_STEP_DEG, identify_planes
+from apps.commands.forward_design.pipeline import (
+    AUTO_TRIM_STEP_DEG,
+    USABLE_ELEVATOR_STEPS_DEG,
+    identify_planes,
+)
 from vehicle.linear.plane import plane_tf
 from vehicle.model.files import load_vehicle
 from vehicle.sysid import speeds as sp
@@ -52,7 +57,11 @@ def _worst(fitted, plane, name):
 def test_both_planes_fit_trusted_on_the_field_twin(tmp_path):
     over = [f"vehicle={EXT.path}", "seed=1", f"apps.sim.vehicle={TWIN.path}", "gains=A1"]
     rudder, elevator = STEP_MISSIONS
-    logs = {elevator: load(fly(elevator, over, tmp_path / "steps" / elevator, lambda _: None))}
+    # as the command flies them: the thesis's usable elevator steps, 3, 5, 3, 5° (Fig. 9.5)
+    sizes = elevator_step_sizes(elevator, over, USABLE_ELEVATOR_STEPS_DEG)
+    assert [float(x.split("=")[1]) for x in sizes] == [3.0, 5.0, 3.0, 5.0]
+    logs = {elevator: load(fly(elevator, over + sizes, tmp_path / "steps" / elevator,
+                               lambda _: None))}
     # as the command flies them: ±2.5° about the straight-running rudder (the approach's)
     trim = approach_mean([logs[elevator]], "DESIRED_RUDDER")
     assert trim == pytest.approx(7.0, abs=0.5)  # the −6° zero and the swings' −1° mean
@@ -77,10 +86,11 @@ def test_both_planes_fit_trusted_on_the_field_twin(tmp_path):
     assert 0.1 <= latency <= 0.3, pitch["notes"]  # 0.2 s posting + 10 Hz sampling
     for f in (yaw, pitch):
         assert f["rms_after"] < 2.5 * f["rate_noise"], f  # not 5.8x, as without the swing
-    # T9.3 C1_3 (1.3 m/s) and C1_5: the yaw plane within 15 %, the pitch plane within 45 %
+    # T9.3 C1_3 (1.3 m/s) and C1_5: the yaw plane within 15 %, the pitch plane within 30 %
+    # (22-24 % measured with the usable steps; 38-44 % with the mission's 10° and 15°)
     # (measured 8 % and 29 % at seed 1: these steps do not pin the pitch plane's fast pole and
     # zero, which trade against the latency; docs/field_twin.md, "Why the pitch fit misses")
     for name in ("C1_3", "C1_5"):
         assert _worst(fitted, "yaw", name) < 0.15, name
-        assert _worst(fitted, "pitch", name) < 0.45, name
+        assert _worst(fitted, "pitch", name) < 0.30, name
     assert math.isfinite(yaw["alpha"])

@@ -55,6 +55,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="fly the rudder steps at ±D about the straight-running rudder "
                         "command (0: the mission's own steps; default 2.5 on a truth whose "
                         "stepper makes the position check, else 0)")
+    p.add_argument("--elevator-steps-deg", type=number(0, 15, units='deg'), nargs="+",
+                   default=None, metavar="D",
+                   help="the sizes the elevator steps are flown at, in turn (deg; 0: the "
+                        "mission's own, 3 to 15°). Default 3 5, the thesis's usable steps "
+                        "(Fig. 9.5), on a truth flown as the field vehicle (its stepper "
+                        "makes the position check), else 0")
     p.add_argument("--pitch-window-s", type=float,
                    default=None, metavar="S",
                    help="seconds of each elevator step fitted (default: auv sysid's windows)")

@@ -112,6 +112,26 @@ def steps_about_trim(mission_name: str, overrides: list[str], trim_deg: float,
             for k, i in enumerate(idx)]
 
 
+def elevator_step_sizes(mission_name: str, overrides: list[str], sizes) -> list[str]:
+    """Overrides that fly ``mission_name``'s elevator steps at ``sizes`` in turn (deg; none
+    when ``sizes`` is empty or ``[0]``): the thesis's usable steps (§9.3, Fig. 9.5: 3° and 5°)
+    in place of the mission's 3, 5, 10 and 15°, which on the field twin pitch it 48° and 68°
+    in their 10 s and saturate A1's recoveries (docs/field_twin.md)."""
+    from apps.launch.mission import MissionError, load_mission
+
+    sizes = [float(d) for d in sizes or ()]
+    if not sizes or sizes == [0.0]:
+        return []
+    try:
+        m = load_mission(mission_name, overrides)
+    except MissionError as exc:
+        raise UsageError(str(exc)) from None
+    plan = next(a.config.plan for a in m.apps if a.kind == "helm")
+    idx = [i for i, leg in enumerate(plan) if leg.leg == "elevator_step"]
+    return [f"apps.helm.plan.{i}.elevator_deg={sizes[k % len(sizes)]:g}"
+            for k, i in enumerate(idx)]
+
+
 def defines(items: list[str]) -> dict[str, list[str]]:
     out: dict[str, list[str]] = {m: [] for m in MISSIONS}
     for item in items:

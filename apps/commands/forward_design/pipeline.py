@@ -23,6 +23,7 @@ from apps.commands.forward_design.missions import (
     controller_overrides,
     defines,
     durations,
+    elevator_step_sizes,
     finite_or_none,
     fly,
     gains_dict,
@@ -51,6 +52,12 @@ __all__ = ["pipeline", "identify_planes", "tune_gains", "worst_a1", "GOALS", "AD
 #: whose stepper makes the position check (its swings fill the recoveries; the held steps
 #: must pin the plane, and ±1° about the trim does not).
 AUTO_TRIM_STEP_DEG = 2.5
+#: The elevator steps flown on such a truth (deg, in turn): the thesis's usable ones (§9.3,
+#: Fig. 9.5). The mission's 10° and 15° pitch the field twin 48° and 68° in their 10 s and
+#: saturate A1's recoveries: its pitch fit is 38-44 % off T9.3's C sets with them, 22-24 %
+#: with 3, 5, 3, 5°. On the default truth the same change put the tuner's pitch Kp at its
+#: floor (depth band 0.048 against A1's 0.042 m): there the mission's own are kept.
+USABLE_ELEVATOR_STEPS_DEG = (3.0, 5.0)
 #: Scale of each figure for "which does A1 do worst": the §8 holding goals (heading 2°, depth
 #: 0.1 m; overshoots likewise), T11.1's pitch band of controller B (2.5°) and, for settling,
 #: the 60 s the thesis's mission legs allowed before a new goal (half a 120 s leg).
@@ -165,6 +172,16 @@ def pipeline(args, say) -> dict:
             about = AUTO_TRIM_STEP_DEG if truth_stepper(args, veh)[0] else 0.0
         for m in (STEP_MISSIONS[1], STEP_MISSIONS[0]):  # elevator first: its approach trims
             extra = [f"gains={args.gains}"]
+            if m == STEP_MISSIONS[1]:
+                want = args.elevator_steps_deg
+                if want is None:  # the field vehicle's usable steps (as for the rudder's)
+                    want = USABLE_ELEVATOR_STEPS_DEG if truth_stepper(args, veh)[0] else [0.0]
+                sizes = elevator_step_sizes(m, over(m, extra), want)
+                if sizes:
+                    extra += sizes
+                    say(f"steps/{m}: elevator steps of "
+                        f"{', '.join(e.split('=')[1] for e in sizes)}° (the thesis's usable "
+                        f"steps, Fig. 9.5; --elevator-steps-deg 0 flies the mission's own)")
             if m == STEP_MISSIONS[0] and about > 0.0:
                 trim = approach_mean([step_logs[STEP_MISSIONS[1]]], "DESIRED_RUDDER")
                 extra += steps_about_trim(m, over(m, extra), trim, about)
