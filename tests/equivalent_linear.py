@@ -141,6 +141,31 @@ def linear_mass_of(veh):
                       Zqdot=c.Zqdot, Mwdot=c.Mwdot, g=veh.water.g)
 
 
+def twin_pitch_at_trim(U: float = 1.4):
+    """The field twin's pitch plane, linearised by the build-up (T5.3/T5.4) at ``U`` (m/s,
+    trim thrust), and its absolute open-loop straight trim.
+
+    Returns
+    -------
+    x : numpy.ndarray, shape (3,)
+        The trim's (w m/s, q rad/s, θ rad).
+    params : dict
+        The pitch-plane coefficients (:data:`vehicle.sysid.model.PLANE_PARAMS`).
+    mass : vehicle.model.params.LinearMass
+    """
+    from vehicle.model.dynamics import build_model
+    from vehicle.model.files import load_vehicle
+    from vehicle.sysid import model as pm
+
+    twin = load_vehicle("caribou_field")
+    trim = straight_trim(twin, U, build_model(twin))
+    T, pct = lb.trim_thrust(twin, U)
+    lin = lb.linear_set_from_buildup(
+        lb.analytic_buildup(lb.inputs_from_vehicle(twin), U, T), twin, pct)
+    params = {k: getattr(lin.pitch, k) for k in pm.PLANE_PARAMS["pitch"]}
+    return np.array([trim.state[8], 0.0, trim.state[4]]), params, linear_mass_of(twin)
+
+
 @dataclass(frozen=True)
 class EquivalentBuildup:
     """The build-up at a step's amplitude and its response.

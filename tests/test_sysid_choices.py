@@ -95,16 +95,10 @@ def _fake(table: dict):
         rms, ok = table[key]
         return SimpleNamespace(options=options, defaults=["given"], data=[],
                                result=SimpleNamespace(rms_after=rms),
+                               settings=SimpleNamespace(rate_sigma=0.1),  # deg/s
                                verdict=SimpleNamespace(ok=ok))
 
     return ident, calls
-
-
-@pytest.fixture
-def noise(monkeypatch):
-    import vehicle.sysid.choices as tc
-
-    monkeypatch.setattr(tc, "noise_levels", lambda data: (0.1, None))  # deg/s, m/s
 
 
 @pytest.mark.parametrize(("second", "first_ok", "kept"), [
@@ -113,7 +107,7 @@ def noise(monkeypatch):
     ((0.9, True), False, True),    # trusted where the first was refused, and less left
     ((0.3, False), True, False),   # a trusted fit beats a refused one
 ])
-def test_the_rule_keeps_a_refit_only_when_it_explains_more(noise, second, first_ok, kept):
+def test_the_rule_keeps_a_refit_only_when_it_explains_more(second, first_ok, kept):
     ident_fn, calls = _fake({(False, 0.0): (1.0, first_ok), (True, 0.0): second})
     got, phrases = identify_choosing_timings(ident_fn, [], FIELD, START, Options(plane="yaw"),
                                              latency=False, windows=False)
@@ -125,7 +119,7 @@ def test_the_rule_keeps_a_refit_only_when_it_explains_more(noise, second, first_
     assert got.defaults == [*phrases, "given"]
 
 
-def test_the_latency_is_tried_after_the_check_on_what_the_check_left(noise):
+def test_the_latency_is_tried_after_the_check_on_what_the_check_left():
     table = {(False, 0.0): (1.0, False), (True, 0.0): (0.5, False), (True, None): (0.3, True)}
     ident_fn, calls = _fake(table)
     got, phrases = identify_choosing_timings(ident_fn, [], FIELD, START, Options(plane="yaw"))
@@ -141,7 +135,7 @@ def test_the_latency_is_tried_after_the_check_on_what_the_check_left(noise):
     assert len(phrases) == 1 and phrases[0].startswith("navigation latency: modelled")
 
 
-def test_only_what_no_option_fixed_is_fitted_again(noise):
+def test_only_what_no_option_fixed_is_fitted_again():
     refused = {(False, 0.0): (1.0, False), (True, 0.0): (0.3, True),
                (False, None): (0.9, False), (True, 0.2): (0.3, True)}
     for opts, veh, kw in ((Options(plane="pitch"), FIELD, {"latency": False}),
@@ -170,6 +164,7 @@ def _fake_windows(table: dict):
         rms, ok = table[options.after_s]
         return SimpleNamespace(options=options, defaults=["given"], data=[],
                                result=SimpleNamespace(rms_after=rms),
+                               settings=SimpleNamespace(rate_sigma=0.1),  # deg/s
                                verdict=SimpleNamespace(ok=ok))
 
     return ident, calls
@@ -182,7 +177,7 @@ def _fake_windows(table: dict):
     ({None: (0.27, False)}, Options(plane="yaw", window_s=10.0), [None]),  # windows given
     ({20.0: (0.27, False)}, Options(plane="yaw", after_s=20.0), [20.0]),
 ])
-def test_a_refused_fit_is_tried_on_the_steps_alone(noise, table, opts, want):
+def test_a_refused_fit_is_tried_on_the_steps_alone(table, opts, want):
     ident_fn, calls = _fake_windows(table)
     got, phrases = identify_choosing_timings(ident_fn, [], FIELD, START, opts, check=False,
                                              latency=False)

@@ -15,16 +15,14 @@ import pytest
 from numpy.testing import assert_allclose
 
 from vehicle.linear.plane import plane_tf
-from vehicle.model.dynamics import build_model
 from vehicle.model.files import load_vehicle
-from vehicle.model.params import LinearMass
 from vehicle.sysid import model as pm
 from vehicle.sysid.identify import identify
 from vehicle.sysid.options import Options, SysidError, free_list
 from vehicle.sysid.synth import ELEVATOR_STEPS, simulate_mission
 
 sys.path.insert(0, str(Path(__file__).parent))
-from equivalent_linear import straight_trim  # noqa: E402
+from equivalent_linear import twin_pitch_at_trim  # noqa: E402
 
 VEH = load_vehicle("caribou_extended")
 TRUTH = VEH.linear_sets["C1_3"]  # T9.3
@@ -34,20 +32,10 @@ def test_offset_and_heave_force_make_the_twins_trim_a_rest_point():
     # the twin's own linearisation at its absolute open-loop trim (w 0.052 m/s, θ 4.17°
     # nose down): not at rest with the offset alone (tests/test_sysid_trim.py), at rest with
     # the offset and Z0 solved from the heave and pitch equations
-    from vehicle.linear import buildup as lb
-
-    twin, U = load_vehicle("caribou_field"), 1.4
-    trim = straight_trim(twin, U, build_model(twin))
-    T, pct = lb.trim_thrust(twin, U)
-    lin = lb.linear_set_from_buildup(
-        lb.analytic_buildup(lb.inputs_from_vehicle(twin), U, T), twin, pct)
-    params = {k: getattr(lin.pitch, k) for k in pm.PLANE_PARAMS["pitch"]}
-    c = twin.coefficients
-    mass = LinearMass(m=twin.mass.m, xcm=twin.mass.x_cm, Yrdot=c.Yrdot, Nvdot=c.Nvdot,
-                      Zqdot=c.Zqdot, Mwdot=c.Mwdot, g=twin.water.g)
+    U = 1.4
+    x, params, mass = twin_pitch_at_trim(U)
     A, B = pm.continuous("pitch", params, U, mass)
     F = pm.force_input("pitch", params, U, mass)
-    x = np.array([trim.state[8], 0.0, trim.state[4]])
     # A x + B δ0 + F Z0 = 0 on the (w, q) rows; the θ row is q = 0
     off, z0 = np.linalg.solve(np.column_stack([B[0][:2], F[0][:2]]), -(A[0] @ x)[:2])
     Phi, G0, G1 = pm.discretize(A, B, 0.1)

@@ -14,16 +14,14 @@ from pathlib import Path
 import numpy as np
 from numpy.testing import assert_allclose
 
-from vehicle.model.dynamics import build_model
 from vehicle.model.files import load_vehicle
-from vehicle.model.params import LinearMass
 from vehicle.sysid import model as pm
 from vehicle.sysid.data import operating_point, prepare_window
 from vehicle.sysid.signals import Signal
 from vehicle.sysid.windows import Window
 
 sys.path.insert(0, str(Path(__file__).parent))
-from equivalent_linear import straight_trim  # noqa: E402
+from equivalent_linear import twin_pitch_at_trim  # noqa: E402
 
 
 def _sig(t, v):
@@ -59,19 +57,9 @@ def test_the_twins_linearisation_is_not_at_rest_at_its_absolute_trim():
     # the twin trims at 1.4 m/s with w = 0.052 m/s and θ = 4.2° nose down (open loop, duct
     # centred); its own linearisation started there, with the elevator offset that best
     # balances both equations, still pitches up at 0.44 deg/s² and has turned 1.6° in 10 s
-    from vehicle.linear import buildup as lb
-
-    twin, U = load_vehicle("caribou_field"), 1.4
-    trim = straight_trim(twin, U, build_model(twin))
-    T, pct = lb.trim_thrust(twin, U)
-    lin = lb.linear_set_from_buildup(
-        lb.analytic_buildup(lb.inputs_from_vehicle(twin), U, T), twin, pct)
-    params = {k: getattr(lin.pitch, k) for k in pm.PLANE_PARAMS["pitch"]}
-    c = twin.coefficients
-    mass = LinearMass(m=twin.mass.m, xcm=twin.mass.x_cm, Yrdot=c.Yrdot, Nvdot=c.Nvdot,
-                      Zqdot=c.Zqdot, Mwdot=c.Mwdot, g=twin.water.g)
+    U = 1.4
+    x, params, mass = twin_pitch_at_trim(U)
     A, B = pm.continuous("pitch", params, U, mass)
-    x = np.array([trim.state[8], 0.0, trim.state[4]])
     assert_allclose([x[0], math.degrees(x[2])], [0.0524, 4.17], atol=0.005)
     f = A[0] @ x
     off = -np.dot(f[:2], B[0][:2]) / np.dot(B[0][:2], B[0][:2])

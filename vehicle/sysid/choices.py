@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 
-from vehicle.sysid.data import noise_levels
-
 __all__ = ["IMPROVEMENT", "TRY_ABOVE_NOISE", "describes_check", "identify_choosing_timings"]
 
 #: A fit is tried again when it leaves more than this many times the rate noise (or is
@@ -43,7 +41,7 @@ def describes_check(vehicle) -> bool:
 
 
 def _poor(ident) -> bool:
-    rate_sigma, _ = noise_levels(ident.data)
+    rate_sigma = float(ident.settings.rate_sigma)  # the noise the fit measured
     rms = float(ident.result.rms_after)
     return not ident.verdict.ok or (rate_sigma > 0 and rms > TRY_ABOVE_NOISE * rate_sigma)
 

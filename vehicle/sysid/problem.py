@@ -251,13 +251,18 @@ class Problem:
             out[pm.INERTIA[plane]] = pm.tied_inertia(plane, out, self.tie_alpha, self.mass)
         return out, off
 
+    def _constants(self, X: np.ndarray, name: str, base: float, unit: float) -> np.ndarray:
+        """``base`` plus ``unit`` times unknown ``name`` of each unknown vector (``base`` when
+        it is held), shape (P,)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        out = np.full(X.shape[0], base)
+        if name in self.physical:
+            out = out + unit * X[:, self.physical.index(name)]
+        return out
+
     def delays(self, X: np.ndarray) -> np.ndarray:
         """Input latency (s) of each unknown vector, shape (P,)."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        out = np.full(X.shape[0], self.delay0)
-        if DELAY in self.physical:
-            out = out + DELAY_UNIT * X[:, self.physical.index(DELAY)]
-        return out
+        return self._constants(X, DELAY, self.delay0, DELAY_UNIT)
 
     def delay(self, x: np.ndarray) -> float:
         """Input latency (s) of one unknown vector."""
@@ -265,11 +270,7 @@ class Problem:
 
     def forces(self, X: np.ndarray) -> np.ndarray:
         """Constant heave force Z0 (N) of each unknown vector, shape (P,)."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        out = np.full(X.shape[0], self.force0)
-        if FORCE in self.physical:
-            out = out + FORCE_UNIT * X[:, self.physical.index(FORCE)]
-        return out
+        return self._constants(X, FORCE, self.force0, FORCE_UNIT)
 
     def force(self, x: np.ndarray) -> float:
         """Constant heave force Z0 (N) of one unknown vector."""

@@ -93,12 +93,9 @@ def truth_stepper(args, start_veh) -> tuple[bool, bool]:
     return check, bool(sensors is not None and sensors.delay > 0.0)
 
 
-def steps_about_trim(mission_name: str, overrides: list[str], trim_deg: float,
-                     step_deg: float) -> list[str]:
-    """Overrides that fly ``mission_name``'s rudder steps at ``trim_deg ± step_deg``
-    alternately (deg, the first one up): steps about the straight-running rudder, as the
-    thesis's field steps were (§9.3, steps under 10°), rather than about the command's zero,
-    which on a vehicle with a −6° zero offset makes the +5°/+7° steps ±1°."""
+def _step_legs(mission_name: str, overrides: list[str], kind: str) -> list[int]:
+    """Indices in the helm's plan of ``mission_name`` (with ``overrides``) of its ``kind``
+    legs (``rudder_step``, ``elevator_step``)."""
     from apps.launch.mission import MissionError, load_mission
 
     try:
@@ -106,7 +103,16 @@ def steps_about_trim(mission_name: str, overrides: list[str], trim_deg: float,
     except MissionError as exc:
         raise UsageError(str(exc)) from None
     plan = next(a.config.plan for a in m.apps if a.kind == "helm")
-    idx = [i for i, leg in enumerate(plan) if leg.leg == "rudder_step"]
+    return [i for i, leg in enumerate(plan) if leg.leg == kind]
+
+
+def steps_about_trim(mission_name: str, overrides: list[str], trim_deg: float,
+                     step_deg: float) -> list[str]:
+    """Overrides that fly ``mission_name``'s rudder steps at ``trim_deg ± step_deg``
+    alternately (deg, the first one up): steps about the straight-running rudder, as the
+    thesis's field steps were (§9.3, steps under 10°), rather than about the command's zero,
+    which on a vehicle with a −6° zero offset makes the +5°/+7° steps ±1°."""
+    idx = _step_legs(mission_name, overrides, "rudder_step")
     return [f"apps.helm.plan.{i}.rudder_deg="
             f"{trim_deg + (step_deg if k % 2 == 0 else -step_deg):.2f}"
             for k, i in enumerate(idx)]
@@ -117,17 +123,10 @@ def elevator_step_sizes(mission_name: str, overrides: list[str], sizes) -> list[
     when ``sizes`` is empty or ``[0]``): the thesis's usable steps (§9.3, Fig. 9.5: 3° and 5°)
     in place of the mission's 3, 5, 10 and 15°, which on the field twin pitch it 48° and 68°
     in their 10 s and saturate A1's recoveries (docs/field_twin.md)."""
-    from apps.launch.mission import MissionError, load_mission
-
     sizes = [float(d) for d in sizes or ()]
     if not sizes or sizes == [0.0]:
         return []
-    try:
-        m = load_mission(mission_name, overrides)
-    except MissionError as exc:
-        raise UsageError(str(exc)) from None
-    plan = next(a.config.plan for a in m.apps if a.kind == "helm")
-    idx = [i for i, leg in enumerate(plan) if leg.leg == "elevator_step"]
+    idx = _step_legs(mission_name, overrides, "elevator_step")
     return [f"apps.helm.plan.{i}.elevator_deg={sizes[k % len(sizes)]:g}"
             for k, i in enumerate(idx)]
 
